@@ -1,0 +1,186 @@
+"""The command line: certify run | check | simulate | report | sos.
+
+Exit codes (SPEC_FORMAT.md): 0 everything PROVED (or the simulation met its bar),
+1 something REFUTED, 2 usage or spec error (one message, no traceback), 3 something
+UNKNOWN and nothing REFUTED, 4 internal error.
+"""
+
+from __future__ import annotations
+
+import difflib
+import json
+import sys
+import traceback
+from pathlib import Path
+
+import click
+
+from certify import __version__
+
+EXIT_OK, EXIT_REFUTED, EXIT_USAGE, EXIT_UNKNOWN, EXIT_INTERNAL = 0, 1, 2, 3, 4
+
+
+class UsageFailure(click.ClickException):
+    exit_code = EXIT_USAGE
+
+    def show(self, file=None):
+        click.echo(f"certify: {self.message}", err=True)
+
+
+def _load_all(specs):
+    """Load every spec before anything runs: bad input executes and writes nothing."""
+    from certify.spec.errors import SpecError
+    from certify.system import load_system
+
+    systems = []
+    for path in specs:
+        try:
+            systems.append(load_system(path))
+        except SpecError as exc:
+            raise UsageFailure(str(exc)) from None
+    names = [s.name for s in systems]
+    for name in set(names):
+        if names.count(name) > 1:
+            raise UsageFailure(f"two specs share the system name {name!r}; proofs/ and reports/ need distinct names")
+    return systems
+
+
+def _check_ids(only):
+    from certify.obligations import IDS
+
+    for oid in only:
+        if oid not in IDS:
+            close = difflib.get_close_matches(oid, IDS, n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            raise UsageFailure(f"--only {oid}: unknown obligation id{hint}; known ids: {', '.join(IDS)}")
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="certify")
+def main():
+    """Certify hierarchical switched controllers built on navigation functions."""
+
+
+@main.command()
+@click.argument("specs", nargs=-1, required=True, type=click.Path(dir_okay=False))
+@click.option("--only", multiple=True, metavar="ID", help="Check only these obligation ids (repeatable).")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Sampling seed.")
+@click.option("--samples", type=click.IntRange(min=16, max=10_000_000), default=20000, show_default=True,
+              help="Sample budget of the falsification pass.")
+@click.option("--proofs", type=click.Path(file_okay=False), default="proofs", show_default=True,
+              help="Folder of certificates (its parent is the root for spec paths).")
+@click.option("--seconds", type=click.FloatRange(min=0.1), default=60.0, show_default=True,
+              help="Time budget per proof engine call.")
+@click.option("--max-boxes", type=click.IntRange(min=1), default=200_000, show_default=True,
+              help="Box budget per branch and bound.")
+@click.option("--reproducible", is_flag=True, help="Report 0.0 seconds so the JSON bytes depend on spec and seed only.")
+@click.option("--junit", type=click.Path(dir_okay=False), default=None, help="Also write a JUnit XML file.")
+@click.option("--github", is_flag=True, help="Print GitHub workflow-command annotations for failures.")
+def run(specs, only, as_json, seed, samples, proofs, seconds, max_boxes, reproducible, junit, github):
+    """Check every obligation of each SPEC; PROVED only after the kernel's re-check."""
+    _check_ids(only)
+    systems = _load_all(specs)
+    from certify import pipeline
+    from certify.ui import Progress, print_table
+
+    outputs, codes = [], []
+    with Progress(enabled=not as_json) as bar:
+        for system in systems:
+            options = pipeline.RunOptions(samples=samples, seed=seed, proofs=Path(proofs), seconds=seconds,
+                                          max_boxes=max_boxes, only=tuple(only), progress=bar.obligation,
+                                          box_progress=bar.boxes)
+            results = _guard(lambda: pipeline.run_system(system, options))
+            codes.append(pipeline.exit_code(results))
+            outputs.append((system, results))
+    if as_json:
+        objs = [pipeline.to_json(s, r, reproducible) for s, r in outputs]
+        obj = objs[0] if len(objs) == 1 else {"systems": objs, "exit_code": _combine(codes)}
+        click.echo(json.dumps(obj, indent=2, sort_keys=False))
+    else:
+        for system, results in outputs:
+            print_table(system, results)
+    if junit:
+        from certify.report.junit import write_junit
+
+        write_junit(Path(junit), outputs)
+    if github:
+        from certify.report.github import annotations
+
+        for line in annotations(outputs):
+            click.echo(line)
+    sys.exit(_combine(codes))
+
+
+def _combine(codes) -> int:
+    if EXIT_REFUTED in codes:
+        return EXIT_REFUTED
+    if EXIT_UNKNOWN in codes:
+        return EXIT_UNKNOWN
+    return EXIT_OK
+
+
+def _guard(thunk):
+    try:
+        return thunk()
+    except KeyboardInterrupt:
+        raise
+    except Exception as exc:
+        click.echo(f"certify: internal error: {type(exc).__name__}: {exc}", err=True)
+        if "--debug" in sys.argv or __import__("os").environ.get("CERTIFY_DEBUG"):
+            traceback.print_exc()
+        sys.exit(EXIT_INTERNAL)
+
+
+@main.command()
+@click.argument("paths", nargs=-1, required=True, type=click.Path())
+@click.option("--root", type=click.Path(file_okay=False), default=None,
+              help="Folder that spec paths are relative to (default: the parent of proofs/).")
+@click.option("--json", "as_json", is_flag=True)
+def check(paths, root, as_json):
+    """Re-check certificates (files or folders) with the kernel; exit 0 only if all check."""
+    try:
+        from certify.kernel import check_file
+    except ImportError:
+        raise UsageFailure("the kernel is not installed") from None
+    files = []
+    for p in paths:
+        path = Path(p)
+        if path.is_dir():
+            files.extend(sorted(path.rglob("*.json")))
+        elif path.is_file():
+            files.append(path)
+        else:
+            raise UsageFailure(f"{p}: no such file or folder")
+    if not files:
+        raise UsageFailure("no certificate files found in " + ", ".join(paths))
+    verdicts = [_guard(lambda f=f: check_file(f, Path(root) if root else None)) for f in files]
+    bad = [v for v in verdicts if v.status != "ACCEPTED"]
+    if as_json:
+        click.echo(json.dumps({"checked": len(verdicts), "rejected": len(bad),
+                               "certificates": [v.__dict__ for v in verdicts]}, indent=2))
+    else:
+        for v in verdicts:
+            mark = {"ACCEPTED": "ok", "STALE": "STALE", "REJECTED": "REJECTED"}[v.status]
+            claim = f" {v.verdict}" if v.verdict else ""
+            click.echo(f"{mark:8} {v.path}  {v.system} {v.obligation}{claim}  {v.reason}")
+        click.echo(f"{len(verdicts) - len(bad)} accepted, {len(bad)} rejected or stale")
+    sys.exit(EXIT_OK if not bad else EXIT_REFUTED)
+
+
+def _attach_optional():
+    for module, name in (("certify.sos_cli", "sos"), ("certify.simulate_cli", "simulate"),
+                         ("certify.report.cli", "report")):
+        try:
+            mod = __import__(module, fromlist=[name])
+        except ImportError:
+            continue
+        cmd = getattr(mod, name, None)
+        if cmd is not None:
+            main.add_command(cmd)
+
+
+_attach_optional()
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,1 @@
+"""Untrusted engines: sampling, interval branch and bound, sums of squares."""

@@ -1,0 +1,237 @@
+"""Outward-rounded interval arithmetic on numpy arrays: the IEEE-exact operations.
+
+An interval is a pair (lo, hi) of float64 arrays (or scalars) that broadcast together;
+it stands for every real x with lo <= x <= hi, endpoints possibly infinite.  The claim
+of every operation f here: for all x_i in X_i, f(x_1, ...) lies in f(X_1, ...).
+
+Rounding.  + - * / and sqrt are correctly rounded in IEEE 754 (round to nearest), so
+the exact result lies within one ulp of the computed float; one `np.nextafter` step
+outward after every such operation encloses it.  The rounding mode is never changed.
+A sum that rounds to 0 is exact (with gradual underflow a nonzero sum of floats is at
+least the smallest subnormal), so zero sums are not widened: 1 - 1 stays [0, 0], and
+sums of squares keep the lower bound 0 that the "gamma >= 0" tags rely on.
+
+NaN means "no information": a domain error (sqrt or log of an interval entirely < 0)
+gives [NaN, NaN], and every operation keeps NaN in both endpoints once it appears.
+Decisions (`positive`, `negative`, `excludes_zero`, ...) are strict comparisons that are
+False on NaN, so an undefined value can never support a claim.
+"""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+
+import numpy as np
+
+NINF = -np.inf
+PINF = np.inf
+MAX_FLOAT = float(np.finfo(float).max)
+
+
+def down(x):
+    """The float just below x (one step): a lower bound for a correctly rounded result x."""
+    return np.nextafter(x, NINF)
+
+
+def up(x):
+    """The float just above x (one step): an upper bound for a correctly rounded result x."""
+    return np.nextafter(x, PINF)
+
+
+def _down_sum(s):
+    # a floating-point sum that came out 0 was exact: keep it
+    return np.where(s == 0, 0.0, np.nextafter(s, NINF))
+
+
+def _up_sum(s):
+    return np.where(s == 0, 0.0, np.nextafter(s, PINF))
+
+
+# ---------------------------------------------------------------------------------
+# constants
+
+
+def point(x):
+    """The degenerate interval [x, x] of floats x (exact)."""
+    x = np.asarray(x, dtype=float)
+    return x, x
+
+
+def rational(q: Fraction):
+    """The tightest float interval containing the rational q (exact when q is a float)."""
+    q = Fraction(q)
+    try:
+        f = float(q)  # int / int is correctly rounded in Python
+    except OverflowError:
+        return (np.float64(MAX_FLOAT), np.float64(PINF)) if q > 0 else (np.float64(NINF), np.float64(-MAX_FLOAT))
+    if math.isinf(f):
+        return (np.float64(MAX_FLOAT), np.float64(PINF)) if f > 0 else (np.float64(NINF), np.float64(-MAX_FLOAT))
+    fq = Fraction(f)
+    f = np.float64(f)
+    if fq == q:
+        return f, f
+    if fq < q:
+        return f, up(f)
+    return down(f), f
+
+
+# math.pi = 3.141592653589793115997... < pi = 3.141592653589793238462...; next float is above
+PI = (np.float64(math.pi), np.nextafter(np.float64(math.pi), PINF))
+# math.e = 2.718281828459045090795... < e = 2.718281828459045235360...
+E = (np.float64(math.e), np.nextafter(np.float64(math.e), PINF))
+HALF_PI = (np.float64(math.pi / 2), np.nextafter(np.float64(math.pi / 2), PINF))
+TWO_PI = (np.float64(2 * math.pi), np.nextafter(np.float64(2 * math.pi), PINF))
+
+
+# ---------------------------------------------------------------------------------
+# the field operations
+
+
+def neg(a):
+    return -a[1], -a[0]
+
+
+def add(a, b):
+    return _down_sum(a[0] + b[0]), _up_sum(a[1] + b[1])
+
+
+def sub(a, b):
+    return _down_sum(a[0] - b[1]), _up_sum(a[1] - b[0])
+
+
+def add_many(items):
+    items = list(items)
+    out = items[0]
+    for b in items[1:]:
+        out = add(out, b)
+    return out
+
+
+def mul(a, b):
+    """All four endpoint products; rounding is monotone, so one outward step on the
+    extreme rounded product bounds the extreme exact product.  fmin/fmax skip the NaN
+    of 0 * inf (the product of 0 with any real is 0) but keep NaN when every product is
+    NaN (an operand without information)."""
+    al, ah = a
+    bl, bh = b
+    p1, p2, p3, p4 = al * bl, al * bh, ah * bl, ah * bh
+    lo = down(np.fmin(np.fmin(p1, p2), np.fmin(p3, p4)))
+    hi = up(np.fmax(np.fmax(p1, p2), np.fmax(p3, p4)))
+    # the sign of a product of sign-definite factors is exact: do not let rounding or
+    # underflow push a nonnegative product below 0
+    nonneg = ((al >= 0) & (bl >= 0)) | ((ah <= 0) & (bh <= 0))
+    nonpos = ((al >= 0) & (bh <= 0)) | ((ah <= 0) & (bl >= 0))
+    lo = np.where(nonneg & (lo < 0), 0.0, lo)
+    hi = np.where(nonpos & (hi > 0), 0.0, hi)
+    nan = np.isnan(lo) | np.isnan(hi)
+    return np.where(nan, np.nan, lo), np.where(nan, np.nan, hi)
+
+
+def mul_many(items):
+    items = list(items)
+    out = items[0]
+    for b in items[1:]:
+        out = mul(out, b)
+    return out
+
+
+def inv(a):
+    """1 / X; an X containing 0 gives [-inf, inf] (no information about sign or size)."""
+    lo, hi = a
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rlo = down(1.0 / hi)
+        rhi = up(1.0 / lo)
+    straddle = (lo <= 0) & (hi >= 0)
+    return np.where(straddle, NINF, rlo), np.where(straddle, PINF, rhi)
+
+
+def div(a, b):
+    return mul(a, inv(b))
+
+
+def abs_(a):
+    lo, hi = a
+    # max(0, lo, -hi) is lo for X >= 0, -hi for X <= 0, 0 across 0; maximum keeps NaN
+    return np.maximum(np.maximum(lo, -hi), 0.0), np.maximum(-lo, hi)
+
+
+def sign(a):
+    return np.sign(a[0]), np.sign(a[1])
+
+
+def sqr_nonneg_pow(x, n, rounder):
+    """x^n for x >= 0 (floats) by binary powering, every product rounded by `rounder`.
+    x -> x^n is increasing on x >= 0, so rounding each partial product the same way
+    gives a bound of the same side."""
+    result = None
+    base = x
+    while n:
+        if n & 1:
+            result = base if result is None else rounder(result * base)
+        n >>= 1
+        if n:
+            base = rounder(base * base)
+    return result
+
+
+def ipow(a, n: int):
+    """X^n for an integer n >= 1: even powers are >= 0, odd powers increasing."""
+    if n < 1:
+        raise ValueError("ipow needs n >= 1")
+    if n == 1:
+        return a
+    lo, hi = a
+    if n % 2 == 0:
+        alo, ahi = abs_(a)
+        plo = sqr_nonneg_pow(alo, n, down)
+        phi = sqr_nonneg_pow(ahi, n, up)
+        return np.maximum(plo, 0.0), phi
+    # odd: x^n = sign(x) |x|^n, increasing
+    lo_mag = np.abs(lo)
+    hi_mag = np.abs(hi)
+    plo = np.where(lo >= 0, np.maximum(sqr_nonneg_pow(lo_mag, n, down), 0.0), -sqr_nonneg_pow(lo_mag, n, up))
+    phi = np.where(hi >= 0, sqr_nonneg_pow(hi_mag, n, up), np.minimum(-sqr_nonneg_pow(hi_mag, n, down), 0.0))
+    return plo, phi
+
+
+def sqrt(a):
+    """sqrt over the part of X in [0, inf) (domain clipped at 0); X entirely < 0 gives NaN."""
+    lo, hi = a
+    with np.errstate(invalid="ignore"):
+        slo = np.maximum(down(np.sqrt(np.maximum(lo, 0.0))), 0.0)
+        shi = up(np.sqrt(hi))
+    empty = hi < 0
+    return np.where(empty, np.nan, slo), np.where(empty, np.nan, shi)
+
+
+# ---------------------------------------------------------------------------------
+# set operations and decisions (all False on NaN)
+
+
+def hull(a, b):
+    return np.minimum(a[0], b[0]), np.maximum(a[1], b[1])
+
+
+def positive(a):
+    return (a[0] > 0) & (a[1] >= a[0])
+
+
+def negative(a):
+    return (a[1] < 0) & (a[1] >= a[0])
+
+
+def nonnegative(a):
+    return (a[0] >= 0) & (a[1] >= a[0])
+
+
+def excludes_zero(a):
+    return positive(a) | negative(a)
+
+
+def contains(a, x):
+    return (a[0] <= x) & (x <= a[1])
+
+
+def width(a):
+    return a[1] - a[0]

@@ -1,0 +1,188 @@
+"""Falsification by sampling: the fast first pass over every analytic obligation.
+
+Each function searches for a counterexample and returns Evidence with claim "REFUTED"
+only when the witness was re-evaluated rigorously (arb at an exact rational point) and
+the claim fails there for certain; otherwise claim None and a reason in words
+("sampling found no counterexample in N points", or the candidate, not yet certified).
+Sampling never claims PROVED.
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+import numpy as np
+import sympy
+
+from certify.engines import sampling
+from certify.engines.arb_eval import arb_float, run_arb, sign_of
+from certify.expr.program import Program
+from certify.verdict import Evidence, Witness
+
+
+def _exact(p) -> list[Fraction]:
+    return [Fraction(float(x)) for x in p]
+
+
+def _interior_samples(system, n, seed):
+    ns = system.numeric
+    if system.body_box is None:
+        return None
+    pts = sampling.sobol(system.body_box, n, seed)
+    return pts[:, ns.inside(pts)]
+
+
+def _no_box(method="sampling"):
+    return Evidence(method, None, "B is not known to be bounded: declare [body] bounds to sample and certify it")
+
+
+def morse(system, samples: int, seed: int) -> Evidence:
+    """Candidate spurious minima: many descents on psi = log(gamma^k / beta) from Sobol starts."""
+    if system.body_box is None:
+        return _no_box()
+    ns = system.numeric
+    starts = _interior_samples(system, min(samples, 4096), seed)
+    if starts is None or starts.shape[1] == 0:
+        return Evidence("sampling", None, "sampling found no interior point of B")
+    ends = sampling.descend(ns, starts, system.body_box, system.body_periodic)
+    d = np.array([float(q) for q in system.destination])
+    width = max(float(b - a) for a, b in system.body_box)
+    reps = sampling.cluster(ends, 1e-3 * width, system.body_periodic)
+    candidates = []
+    for p in reps:
+        if sampling.periodic_distance(p, d, system.body_periodic) < 1e-3 * width:
+            continue
+        g = ns.g(p[:, None])[:, 0]
+        H = sampling.hessian_fd(ns, p)
+        eig = np.linalg.eigvalsh(H)
+        if np.all(eig > 0) and np.linalg.norm(g) < 1e-5 * (1 + np.abs(eig).max()):
+            candidates.append((p, float(np.exp(ns.log_phi(p[:, None])[0]))))
+    if candidates:
+        p, phi = candidates[0]
+        where = ", ".join(f"{x:.4f}" for x in p)
+        return Evidence("sampling", None, f"candidate spurious minimum near ({where}), phi = {phi:.4g}, "
+                        "not yet certified", detail={"candidates": [[float(x) for x in c[0]] for c in candidates]})
+    return Evidence("sampling", None, f"sampling found no spurious minimum in {starts.shape[1]} descents")
+
+
+def boundary(system, samples: int, seed: int) -> Evidence:
+    if system.body_box is None:
+        return _no_box()
+    pts = _interior_samples(system, samples, seed)
+    if pts is None or pts.shape[1] == 0:
+        return Evidence("sampling", None, "sampling found no interior point of B")
+    gamma = system.numeric.parts(pts)["gamma"]
+    bad = np.flatnonzero(gamma < 0)
+    if bad.size:
+        i = int(bad[np.argmin(gamma[bad])])
+        point = _exact(pts[:, i])
+        val = run_arb(Program.from_sympy([system.gamma], system.body_syms), point)[0]
+        if sign_of(val) == -1:
+            return Evidence("sampling", "REFUTED", f"gamma = {arb_float(val):.4g} < 0 inside B, so phi < 0 there",
+                            witness=Witness(tuple(float(q) for q in point), system.body_coords, "gamma_negative",
+                                            {"gamma": arb_float(val)}))
+    return Evidence("sampling", None, f"sampling found no counterexample in {pts.shape[1]} points")
+
+
+def contact_complete(system, samples: int, seed: int) -> Evidence:
+    pts = _interior_samples(system, min(samples, 4096), seed)
+    if pts is None or pts.shape[1] == 0:
+        return _no_box() if system.body_box is None else Evidence("sampling", None, "no interior sample")
+    ns = system.numeric
+    g = ns.g(pts)
+    norm = np.sqrt(np.sum(g * g, axis=0))
+    ok = np.isfinite(norm) & (norm > 0)
+    pts, g, norm = pts[:, ok], g[:, ok], norm[ok]
+    _, best, _ = ns.contact_max(pts, g=g)
+    ratio = best / norm
+    i = int(np.argmin(ratio))
+    detail = {"min_ratio": float(ratio[i]), "at": [float(x) for x in pts[:, i]]}
+    if ratio[i] < 1e-9:
+        return Evidence("sampling", None, f"candidate: max over s of |pi| is ~0 at b = ({_fmt(pts[:, i])}) "
+                        "although grad phi != 0, not yet certified", detail=detail)
+    return Evidence("sampling", None, f"sampling found no counterexample in {pts.shape[1]} points "
+                    f"(smallest max_s |pi| / |g| = {ratio[i]:.3g})", detail=detail)
+
+
+def smooth_cover(system, samples: int, seed: int) -> Evidence:
+    pts = _interior_samples(system, min(samples, 4096), seed)
+    if pts is None or pts.shape[1] == 0:
+        return _no_box() if system.body_box is None else Evidence("sampling", None, "no interior sample")
+    if len(system.steer_syms) != 1:
+        return Evidence("sampling", None, "smooth contact cover is implemented for one steering coordinate")
+    ns = system.numeric
+    g = ns.g(pts)
+    s_star, best, _ = ns.contact_max(pts, g=g)
+    p, dp, d2p = ns.pi_log_derivatives(s_star[None, :], pts, g)
+    scale = np.maximum(np.abs(p), 1e-300)
+    curvature = p * d2p / scale ** 2  # dimensionless: < 0 at a strict maximum of |pi|
+    i = int(np.argmax(curvature))
+    detail = {"max_curvature": float(curvature[i]), "at": [float(s_star[i])] + [float(x) for x in pts[:, i]]}
+    if curvature[i] > -1e-9:
+        return Evidence("sampling", None, f"candidate: the maximiser of |pi| at b = ({_fmt(pts[:, i])}), "
+                        f"s = {s_star[i]:.4f} is flat or not a strict maximum (pi D_s^2 pi / pi^2 = "
+                        f"{curvature[i]:.3g}), not yet certified", detail=detail)
+    return Evidence("sampling", None, f"sampling found no counterexample in {pts.shape[1]} points "
+                    f"(largest pi D_s^2 pi / pi^2 at the maximiser = {curvature[i]:.3g})", detail=detail)
+
+
+def drive_decrease(system, samples: int, seed: int) -> Evidence:
+    """d/dt phi = dphi . c * delta(p(q)) under DRIVE, sampled on Q."""
+    if system.body_box is None:
+        return _no_box()
+    box = list(system.steer_box) + list(system.body_box)
+    pts = sampling.sobol(box, samples, seed)
+    m = len(system.steer_syms)
+    S, B = pts[:m], pts[m:]
+    ns = system.numeric
+    keep = ns.inside(B)
+    S, B = S[:, keep], B[:, keep]
+    pi = np.sum(ns.grad_phi(B) * ns.c_parts(S, B)[0], axis=0)
+    p = ns.projection(S, B)
+    v = -float(system.plans.drive_gain) * p / (1 + np.abs(p))
+    u0 = _np_expr(system.plans.drive_u0, system.v, v)
+    u1 = _np_expr(system.plans.drive_u1, system.v, v)
+    rate = pi * ns.delta(u0, u1)
+    i = int(np.argmax(rate))
+    if rate.size and rate[i] > 0 and abs(pi[i]) > 0:
+        return Evidence("sampling", None, f"candidate: phi rises under DRIVE at ({_fmt(pts[:, keep][:, i])}), "
+                        f"d/dt phi = {rate[i]:.3g}, not yet certified")
+    return Evidence("sampling", None, f"sampling found no counterexample in {B.shape[1]} points of Q")
+
+
+def gain_decrease(system, which: str, samples: int, seed: int) -> Evidence:
+    """STEER / DONE: d/dt DIST(s - t) = -gain sin^2(s - t) / 4 for s' = -gain sin(s - t) / 2."""
+    gain = float(system.plans.steer_gain if which == "steer" else system.plans.nest_gain)
+    s = np.linspace(-np.pi, np.pi, max(samples, 16))
+    rate = 0.5 * np.sin(s) * (-gain * np.sin(s) / 2)
+    bad = (rate > 0) | ((rate == 0) & (np.abs(np.sin(s)) > 1e-12))
+    if np.any(bad):
+        return Evidence("sampling", None, "candidate: no decrease somewhere, not yet certified")
+    return Evidence("sampling", None, f"sampling found no counterexample in {s.size} points")
+
+
+def brockett(system, samples: int, seed: int) -> Evidence:
+    return Evidence("sampling", None, "sampling does not decide the Brockett obstruction; it needs a witness "
+                    "velocity and a certified distance bound")
+
+
+def _np_expr(expr, sym, values):
+    from certify.expr.numeric import run
+
+    return run(Program.from_sympy([expr], (sym,)), [values])[0]
+
+
+def _fmt(p) -> str:
+    return ", ".join(f"{float(x):.4f}" for x in p)
+
+
+FALSIFIERS = {
+    "navigation.morse": morse,
+    "navigation.boundary": boundary,
+    "contact.complete": contact_complete,
+    "contact.smooth_cover": smooth_cover,
+    "plan.drive.decrease": drive_decrease,
+    "plan.steer.decrease": lambda s, n, seed: gain_decrease(s, "steer", n, seed),
+    "plan.done.decrease": lambda s, n, seed: gain_decrease(s, "done", n, seed),
+    "brockett.obstruction": brockett,
+}

@@ -1,0 +1,107 @@
+"""The input assumptions of section 3.3: Decoupled Inputs, Full Steering and Driving Range.
+
+inputs.decoupled: delta(0, u1) = 0 for every u1 in U1 (sympy decides delta(0, u1) == 0;
+a refutation is a u1 with delta(0, u1) != 0, re-evaluated with arb).
+inputs.full_steering_range: lo < 0 < hi for U1 (exact rationals).
+inputs.full_driving_range: witnesses u+ and u- in the box U with delta(u+) >= dl and
+delta(u-) <= -dl; U is a box, hence connected, and delta continuous on it, so the
+intermediate value theorem puts [-dl, dl] in Im delta.  A refutation is a certified sign:
+delta >= 0 (or <= 0) on all of U.
+"""
+
+from __future__ import annotations
+
+import itertools
+from fractions import Fraction
+
+import numpy as np
+import sympy
+
+from certify.engines.arb_eval import arb_float, run_arb, sign_of, to_arb
+from certify.expr.numeric import run
+from certify.expr.program import Program
+from certify.verdict import Evidence, Witness
+
+
+def check_decoupled(system) -> Evidence:
+    at_zero = sympy.simplify(system.delta.xreplace({system.u0: sympy.Integer(0)}))
+    if at_zero == 0:
+        return Evidence("exact", "PROVED", "delta(0, u1) simplifies to 0", certificate={})
+    program = Program.from_sympy([at_zero], (system.u1,))
+    lo, hi = system.U1
+    candidates = [lo, hi, (lo + hi) / 2] + [lo + (hi - lo) * Fraction(i, 64) for i in range(1, 64)]
+    for u1 in candidates:
+        try:
+            val = run_arb(program, [u1])[0]
+        except ValueError:
+            continue
+        if sign_of(val) in (1, -1):
+            return Evidence("exact", "REFUTED", f"delta(0, {float(u1):g}) = {arb_float(val):.6g} != 0: "
+                            "steering also drives the body", certificate={"u1": str(u1)},
+                            witness=Witness((0.0, float(u1)), ("u0", "u1"), "coupled_inputs",
+                                            {"delta": arb_float(val)}))
+    return Evidence("exact", None, "delta(0, u1) does not simplify to 0, and no u1 with delta(0, u1) != 0 "
+                    "was certified")
+
+
+def check_full_steering_range(system) -> Evidence:
+    lo, hi = system.U1
+    if lo < 0 < hi:
+        return Evidence("exact", "PROVED", f"U1 = [{float(lo):g}, {float(hi):g}] contains a neighbourhood of 0",
+                        certificate={}, detail={"margin": float(min(-lo, hi))})
+    return Evidence("exact", "REFUTED", f"U1 = [{float(lo):g}, {float(hi):g}] does not contain a neighbourhood of 0",
+                    certificate={"lo": str(lo), "hi": str(hi)},
+                    witness=Witness((float(lo), float(hi)), ("u1_lo", "u1_hi"), "steering_range", {}))
+
+
+def check_full_driving_range(system, samples: int = 33) -> Evidence:
+    program = Program.from_sympy([system.delta], (system.u0, system.u1))
+    (a0, b0), (a1, b1) = system.U0, system.U1
+    grid0 = [a0 + (b0 - a0) * Fraction(i, samples - 1) for i in range(samples)] if a0 < b0 else [a0]
+    grid1 = [a1 + (b1 - a1) * Fraction(i, samples - 1) for i in range(samples)] if a1 < b1 else [a1]
+    pts = list(itertools.product(grid0, grid1))
+    vals = run(program, [np.array([float(p[0]) for p in pts]), np.array([float(p[1]) for p in pts])])[0]
+    vals = np.nan_to_num(vals, nan=0.0)
+    i_plus, i_minus = int(np.argmax(vals)), int(np.argmin(vals))
+    if vals[i_plus] > 0 and vals[i_minus] < 0:
+        u_plus, u_minus = pts[i_plus], pts[i_minus]
+        try:
+            d_plus = run_arb(program, u_plus)[0]
+            d_minus = run_arb(program, u_minus)[0]
+        except ValueError as exc:
+            return Evidence("exact", None, f"delta could not be evaluated rigorously at the witnesses: {exc}")
+        if d_plus > 0 and d_minus < 0:
+            floor = Fraction(min(float(d_plus.lower()), float(-d_minus.upper()))).limit_denominator(10**6)
+            floor = min(floor, Fraction(float(d_plus.lower())), Fraction(float(-d_minus.upper())))
+            if floor > 0 and d_plus >= to_arb(floor) and -d_minus >= to_arb(floor):
+                return Evidence("exact", "PROVED",
+                                f"delta({_fmt(u_plus)}) >= {float(floor):.6g} and delta({_fmt(u_minus)}) <= "
+                                f"-{float(floor):.6g}; U is a box, so [-dl, dl] lies in Im delta with "
+                                f"dl = {float(floor):.6g}",
+                                certificate={"u_plus": [str(q) for q in u_plus], "u_minus": [str(q) for q in u_minus],
+                                             "floor": str(floor)},
+                                detail={"driving_floor": float(floor)})
+    side = "-" if vals[i_minus] >= 0 else "+"
+    sign = _certified_sign(system, program, side)
+    where = pts[i_minus] if side == "-" else pts[i_plus]
+    if sign is not None:
+        word = "negative" if side == "-" else "positive"
+        return Evidence("exact", "REFUTED", f"delta takes no {word} value on U (certified {sign}), so Im delta "
+                        "contains no interval around 0", certificate={"side": side, "bound": "0"},
+                        witness=Witness(tuple(float(q) for q in where), ("u0", "u1"), "driving_range",
+                                        {"delta": float(vals[i_minus] if side == '-' else vals[i_plus])}))
+    return Evidence("exact", None, f"sampling found delta of one sign only ({'>= 0' if side == '-' else '<= 0'}) "
+                    f"in {len(pts)} points, but no certificate of the sign was found")
+
+
+def _certified_sign(system, program, side, depth: int = 6):
+    """'delta >= 0 on U' (side '-') or '<= 0' (side '+') by sympy: a sum of even powers and squares."""
+    expr = sympy.factor(system.delta)
+    nonneg = expr.is_nonnegative if side == "-" else (-expr).is_nonnegative
+    if nonneg:
+        return "delta >= 0" if side == "-" else "delta <= 0"
+    return None
+
+
+def _fmt(u) -> str:
+    return ", ".join(f"{float(q):g}" for q in u)

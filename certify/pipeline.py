@@ -1,0 +1,216 @@
+"""The pipeline for one System: exact decisions, falsification, proof, kernel re-check.
+
+For every obligation: run its checkers in order; a certificate goes to proofs/ and then
+to the kernel; only the kernel's acceptance gives PROVED (or a certified REFUTED from a
+certificate).  A sampled witness re-evaluated with arb gives REFUTED.  Everything else
+is UNKNOWN with the reasons of every method tried.
+"""
+
+from __future__ import annotations
+
+import importlib
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+from certify import certificates
+from certify.obligations import IDS
+from certify.obligations import falsify, inputs, structure
+from certify.verdict import Evidence, Result, Verdict
+
+EXACT = {
+    "structure.decoupled_obstacles": lambda s, o: structure.check_decoupled_obstacles(s, o.seed),
+    "inputs.decoupled": lambda s, o: inputs.check_decoupled(s),
+    "inputs.full_steering_range": lambda s, o: inputs.check_full_steering_range(s),
+    "inputs.full_driving_range": lambda s, o: inputs.check_full_driving_range(s),
+    "navigation.destination": lambda s, o: structure.check_destination(s),
+}
+
+# Proof engines by obligation: (module, function); imported lazily so that an engine
+# that is absent leaves its obligation UNKNOWN rather than breaking the run.
+PROVERS: dict[str, list[tuple[str, str]]] = {
+    "navigation.morse": [("certify.obligations.navigation", "check_morse")],
+    "navigation.boundary": [("certify.obligations.navigation", "check_boundary")],
+    "contact.complete": [("certify.obligations.contact", "check_complete")],
+    "contact.smooth_cover": [("certify.obligations.contact", "check_smooth_cover")],
+    "plan.drive.realizes": [("certify.obligations.plans", "check_drive_realizes")],
+    "plan.drive.decrease": [("certify.obligations.plans", "check_drive_decrease")],
+    "plan.steer.decrease": [("certify.obligations.plans", "check_steer_decrease"),
+                            ("certify.obligations.plan_sos", "check_steer_decrease_sos")],
+    "plan.done.decrease": [("certify.obligations.plans", "check_done_decrease"),
+                           ("certify.obligations.plan_sos", "check_done_decrease_sos")],
+    "brockett.obstruction": [("certify.obligations.brockett", "check_obstruction")],
+}
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    samples: int = 20000
+    seed: int = 0
+    proofs: Path = Path("proofs")
+    seconds: float = 60.0
+    max_boxes: int = 200_000
+    only: tuple[str, ...] = ()
+    write: bool = True
+    progress: Callable[[str, str], None] | None = None
+    box_progress: Callable | None = None
+
+
+def _prover(module: str, name: str):
+    try:
+        mod = importlib.import_module(module)
+    except ModuleNotFoundError as exc:
+        if exc.name == module:
+            return None
+        raise
+    return getattr(mod, name, None)
+
+
+def _budget(options):
+    try:
+        from certify.engines.interval.bnb import Budget
+    except ImportError:
+        return None
+    return Budget(max_boxes=options.max_boxes, seconds=options.seconds)
+
+
+def run_system(system, options: RunOptions) -> list[Result]:
+    ids = options.only or IDS
+    results = []
+    for oid in ids:
+        if options.progress:
+            options.progress(system.name, oid)
+        start = time.perf_counter()
+        results.append(_run_one(system, oid, options, start))
+    return results
+
+
+def _run_one(system, oid: str, options: RunOptions, start: float) -> Result:
+    tried: list[Evidence] = []
+    if oid in EXACT:
+        tried.append(_safe(lambda: EXACT[oid](system, options), "exact"))
+    else:
+        fal = falsify.FALSIFIERS.get(oid)
+        if fal is not None:
+            ev = _safe(lambda: fal(system, options.samples, options.seed), "sampling")
+            if ev.claim == "REFUTED" and ev.witness is not None:
+                _drop_certificate(system, oid, options)
+                return _result(oid, Verdict.REFUTED, ev, ev.reason, start, witness=ev.witness)
+            tried.append(ev)
+        for module, name in PROVERS.get(oid, []):
+            fn = _prover(module, name)
+            if fn is None:
+                continue
+            tried.append(_safe(lambda: _call_prover(fn, system, options), name))
+            if tried[-1].claim == "PROVED" and tried[-1].certificate is not None:
+                break
+    return _decide(system, oid, tried, options, start)
+
+
+def _call_prover(fn, system, options):
+    import inspect
+
+    params = inspect.signature(fn).parameters
+    kwargs = {}
+    if "budget" in params:
+        kwargs["budget"] = _budget(options)
+    if "progress" in params:
+        kwargs["progress"] = options.box_progress
+    if "seed" in params:
+        kwargs["seed"] = options.seed
+    return fn(system, **kwargs)
+
+
+def _safe(thunk, method) -> Evidence:
+    try:
+        return thunk()
+    except Exception as exc:  # an engine failure is never evidence: UNKNOWN, with the reason
+        return Evidence(method, None, f"engine error ({type(exc).__name__}: {exc})")
+
+
+def _decide(system, oid, tried: list[Evidence], options, start) -> Result:
+    reasons = []
+    proved_by: list[str] = []
+    accepted = None
+    for ev in tried:
+        if ev.claim in ("PROVED", "REFUTED") and ev.certificate is not None:
+            status, verdict, why, path = _kernel(system, oid, ev, options)
+            if status == "ACCEPTED":
+                if verdict == "PROVED":
+                    proved_by.append(ev.method)
+                    accepted = accepted or (ev, path)
+                    continue
+                if verdict == "REFUTED":
+                    return _result(oid, Verdict.REFUTED, ev, ev.reason, start, witness=ev.witness,
+                                   certificate=path)
+            reasons.append(f"{ev.method}: {ev.reason}; {why}")
+        elif ev.claim == "REFUTED" and ev.witness is not None:
+            _drop_certificate(system, oid, options)
+            return _result(oid, Verdict.REFUTED, ev, ev.reason, start, witness=ev.witness)
+        else:
+            reasons.append(f"{ev.method}: {ev.reason}")
+    if accepted:
+        ev, path = accepted
+        return _result(oid, Verdict.PROVED, ev, ev.reason + " (re-checked by the kernel)", start,
+                       certificate=path, methods=tuple(proved_by))
+    _drop_certificate(system, oid, options)
+    if not tried:
+        reasons.append("no method is available for this obligation yet")
+    method = tried[-1].method if tried else "none"
+    facts = {}
+    for ev in tried:
+        facts.update(ev.detail)
+    return Result(oid, Verdict.UNKNOWN, method, "; ".join(reasons), time.perf_counter() - start, facts=facts)
+
+
+def _result(oid, verdict, ev: Evidence, detail, start, witness=None, certificate=None, methods=()) -> Result:
+    return Result(oid, verdict, ev.method, detail, time.perf_counter() - start, witness=witness,
+                  certificate=certificate, methods=methods or (ev.method,), facts=dict(ev.detail))
+
+
+def _kernel(system, oid, ev: Evidence, options) -> tuple[str, str | None, str, str | None]:
+    root = options.proofs.resolve().parent
+    cert = certificates.envelope(system, oid, ev.claim, ev.method, ev.certificate, root)
+    path = certificates.certificate_path(options.proofs, system.name, oid)
+    try:
+        from certify.kernel import check_certificate
+    except ImportError:
+        check_certificate = None
+    if check_certificate is None:
+        return "REJECTED", None, "kernel: not available", None
+    verdict = check_certificate(cert, Path(system.spec_path).read_bytes())
+    if verdict.status != "ACCEPTED":
+        return verdict.status, None, f"the kernel rejected the certificate ({verdict.reason})", None
+    if options.write:
+        certificates.write(path, cert)
+    return "ACCEPTED", verdict.verdict, verdict.reason, path.as_posix()
+
+
+def _drop_certificate(system, oid, options) -> None:
+    """A run that proves nothing for `oid` leaves no old certificate behind."""
+    if not options.write:
+        return
+    path = certificates.certificate_path(options.proofs, system.name, oid)
+    if path.exists():
+        path.unlink()
+
+
+def exit_code(results: list[Result]) -> int:
+    verdicts = {r.verdict for r in results}
+    if Verdict.REFUTED in verdicts:
+        return 1
+    if Verdict.UNKNOWN in verdicts:
+        return 3
+    return 0
+
+
+def to_json(system, results: list[Result], reproducible: bool = False) -> dict:
+    obligations = []
+    for r in results:
+        item = r.to_json()
+        if reproducible:
+            item["seconds"] = 0.0
+        obligations.append(item)
+    return {"system": system.name, "spec_sha256": system.spec_sha256, "exit_code": exit_code(results),
+            "obligations": obligations}

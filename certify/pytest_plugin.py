@@ -1,0 +1,1 @@
+"""pytest plugin placeholder: collects systems/*.toml (see certify.pytest_plugin)."""

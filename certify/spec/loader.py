@@ -1,0 +1,263 @@
+"""Read a spec file into a validated `Spec`: every table, key, type and range checked.
+
+Nothing in a spec is executed: TOML is parsed by tomllib, expressions stay strings here
+and are parsed by certify.expr.parser when the System is built.
+"""
+
+from __future__ import annotations
+
+import difflib
+import hashlib
+import re
+import tomllib
+from dataclasses import dataclass, field
+from fractions import Fraction
+from pathlib import Path
+from typing import Any
+
+from certify.expr.parser import BUILTINS, RESERVED
+from certify.spec.errors import SpecError, locate
+from certify.spec.schema import (FREE_TABLES, NAME, REQUIRED_TABLES, SPHERE_WORLD_KEYS, SYSTEM_NAME, TABLES,
+                                 FieldError, exact, number)
+
+MAX_SPEC_BYTES = 1_000_000
+
+
+@dataclass(frozen=True)
+class Disk:
+    center: tuple[Fraction, ...]
+    radius: Fraction
+
+
+@dataclass(frozen=True)
+class SphereWorld:
+    """The plane sphere world: workspace disk, obstacle disks, robot radius (dilation)."""
+
+    workspace: Disk
+    disks: tuple[Disk, ...]
+    robot_radius: Fraction
+
+
+@dataclass(frozen=True)
+class Spec:
+    """A validated spec: `values[table][key]` normalised, defaults filled in."""
+
+    path: str
+    text: str
+    sha256: str
+    values: dict[str, dict[str, Any]]
+    constants: dict[str, Fraction]
+    functions: dict[str, str]
+    sphere_world: SphereWorld | None = None
+    present: frozenset = field(default_factory=frozenset)
+
+    def __getitem__(self, table: str) -> dict[str, Any]:
+        return self.values[table]
+
+    def error(self, table: str, key: str | None, message: str, value=None) -> SpecError:
+        shown = f"[{table}] {key}" if key else f"[{table}]"
+        return SpecError(self.path, shown, message, value, locate(self.text, table, key.split("[")[0] if key else None))
+
+
+def _suggest(word: str, options) -> str:
+    close = difflib.get_close_matches(word, list(options), n=1, cutoff=0.6)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def load_spec(path: str | Path) -> Spec:
+    """Load and validate; raise SpecError (one clear message) on anything off-contract."""
+    shown = str(path)
+    p = Path(path)
+    try:
+        data = p.read_bytes()
+    except FileNotFoundError:
+        raise SpecError(shown, "", "no such file") from None
+    except OSError as exc:
+        raise SpecError(shown, "", f"cannot read: {exc.strerror or exc}") from None
+    if len(data) > MAX_SPEC_BYTES:
+        raise SpecError(shown, "", f"file is larger than {MAX_SPEC_BYTES} bytes")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError:
+        raise SpecError(shown, "", "file is not UTF-8 text") from None
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        msg = str(exc)
+        m = re.search(r"line (\d+)", msg)
+        raise SpecError(shown, "", f"not valid TOML: {msg}", line=int(m.group(1)) if m else None) from None
+    return _validate(shown, text, hashlib.sha256(data).hexdigest(), raw)
+
+
+def _validate(path: str, text: str, sha: str, raw: dict) -> Spec:
+    def err(table, key, message, value=None):
+        shown = f"[{table}] {key}" if key else f"[{table}]"
+        return SpecError(path, shown, message, value, locate(text, table, key))
+
+    known = set(TABLES) | set(FREE_TABLES) | {"body.sphere_world"}
+    flat: dict[str, Any] = {}
+    for name, value in raw.items():
+        if name in ("plans", "body") and isinstance(value, dict):
+            for sub in ("drive",) if name == "plans" else ("sphere_world",):
+                if sub in value and isinstance(value[sub], dict):
+                    flat[f"{name}.{sub}"] = value[sub]
+            flat[name] = {k: v for k, v in value.items()
+                          if not (k in ("drive", "sphere_world") and isinstance(v, dict))}
+        else:
+            flat[name] = value
+    for name, value in flat.items():
+        if name not in known:
+            raise SpecError(path, f"[{name}]", f"unknown table{_suggest(name, sorted(known))}",
+                            line=locate(text, name, None))
+        if not isinstance(value, dict):
+            raise err(name, None, f"must be a table, got {type(value).__name__}")
+    for name in REQUIRED_TABLES:
+        if name not in flat:
+            raise SpecError(path, f"[{name}]", "missing required table")
+
+    values: dict[str, dict[str, Any]] = {}
+    for table, fields in TABLES.items():
+        given = flat.get(table, {})
+        out: dict[str, Any] = {}
+        for key, value in given.items():
+            if key not in fields:
+                raise err(table, key, f"unknown key{_suggest(key, fields)}", None)
+            try:
+                out[key] = fields[key].check(value)
+            except FieldError as exc:
+                raise err(table, key, str(exc), value) from None
+        for key, f in fields.items():
+            if key not in out:
+                if f.required:
+                    raise err(table, key, "missing required key")
+                out[key] = f.default
+        values[table] = out
+
+    sysname = values["system"]["name"]
+    if not SYSTEM_NAME.match(sysname) or len(sysname) > 64:
+        raise err("system", "name", "must match [a-z0-9_-]+ (at most 64 characters)", sysname)
+
+    steer, body = values["steering"], values["body"]
+    taken = set(steer["coords"]) | set(body["coords"]) | {"u0", "u1"}
+    if set(steer["coords"]) & set(body["coords"]):
+        raise err("body", "coords", "steering and body coordinates must have distinct names", list(body["coords"]))
+    for coords, table in ((steer["coords"], "steering"), (body["coords"], "body")):
+        for c in coords:
+            if c in (RESERVED - {"x"}) or c in ("u0", "u1"):
+                raise err(table, "coords", f"{c!r} is a reserved name", list(coords))
+    if steer["space"] == "interval":
+        if steer["bounds"] is None:
+            raise err("steering", "bounds", "an interval steering space needs bounds = [[lo, hi], ...]")
+        if len(steer["bounds"]) != len(steer["coords"]):
+            raise err("steering", "bounds", f"needs one [lo, hi] per coordinate ({len(steer['coords'])})",
+                      len(steer["bounds"]))
+    elif steer["bounds"] is not None:
+        raise err("steering", "bounds", "bounds apply to an interval steering space only")
+    if body["bounds"] is not None:
+        if body["space"] != "plane":
+            raise err("body", "bounds", "bounds apply to a plane body space only")
+        if len(body["bounds"]) != len(body["coords"]):
+            raise err("body", "bounds", f"needs one [lo, hi] per coordinate ({len(body['coords'])})")
+
+    constants = _free_table(flat.get("constants", {}), "constants", taken, err)
+    functions = _free_table(flat.get("functions", {}), "functions", taken | set(constants), err)
+    for name, value in functions.items():
+        if not isinstance(value, str):
+            raise err("functions", name, "must be an expression string in x", value)
+
+    nb, ns = len(body["coords"]), len(steer["coords"])
+    if len(values["dynamics"]["c"]) != nb:
+        raise err("dynamics", "c", f"needs one entry per body coordinate ({nb}), got {len(values['dynamics']['c'])}")
+    if len(values["task"]["destination"]) != nb:
+        raise err("task", "destination", f"needs {nb} numbers (one per body coordinate)",
+                  [float(q) for q in values["task"]["destination"]])
+    if len(values["task"]["nest"]) != ns:
+        raise err("task", "nest", f"needs {ns} number{'s' if ns > 1 else ''} (one per steering coordinate)",
+                  [float(q) for q in values["task"]["nest"]])
+    auto = values["automaton"]
+    if auto["align_leave"] >= auto["align_enter"]:
+        raise err("automaton", "align_leave", f"must be < align_enter = {float(auto['align_enter'])} "
+                  "(hysteresis; a single threshold chatters)", float(auto["align_leave"]))
+
+    sphere = None
+    if "body.sphere_world" in flat:
+        sphere = _sphere_world(flat["body.sphere_world"], body, err)
+        if body["obstacles"] is not None:
+            raise err("body", "obstacles", "give either obstacles or [body.sphere_world], not both")
+    elif body["obstacles"] is None:
+        raise err("body", "obstacles", "missing: give obstacles or a [body.sphere_world] table")
+    elif not body["obstacles"]:
+        raise err("body", "obstacles", "needs at least one entry")
+    if sphere is not None and values["navigation"]["euler_characteristic"] is None:
+        values["navigation"]["euler_characteristic"] = 1 - len(sphere.disks)
+
+    return Spec(path=path, text=text, sha256=sha, values=values, constants=constants, functions=functions,
+                sphere_world=sphere, present=frozenset(flat))
+
+
+def _free_table(table: dict, name: str, taken: set, err) -> dict:
+    out = {}
+    for key, value in table.items():
+        if not NAME.match(key):
+            raise err(name, key, "is not a valid name")
+        if key in RESERVED or key in BUILTINS or key in taken:
+            raise err(name, key, f"{key!r} is reserved or already a coordinate/input/constant name")
+        if name == "constants":
+            try:
+                out[key] = exact(value)
+            except FieldError as exc:
+                raise err(name, key, str(exc), value) from None
+        else:
+            out[key] = value
+    return out
+
+
+def _sphere_world(table: dict, body: dict, err) -> SphereWorld:
+    t = "body.sphere_world"
+    for key in table:
+        if key not in SPHERE_WORLD_KEYS:
+            raise err(t, key, f"unknown key{_suggest(key, SPHERE_WORLD_KEYS)}")
+    if body["space"] != "plane":
+        raise err("body", "space", "a sphere world needs space = \"plane\"", body["space"])
+    n = len(body["coords"])
+
+    def disk(value, key) -> Disk:
+        if not isinstance(value, dict) or set(value) != {"center", "radius"}:
+            raise err(t, key, "expected { center = [..], radius = r }", value)
+        try:
+            center = tuple(exact(v) for v in value["center"]) if isinstance(value["center"], list) else None
+            radius = number(0, lo_open=True)(value["radius"])
+        except FieldError as exc:
+            raise err(t, key, str(exc), value) from None
+        if center is None or len(center) != n:
+            raise err(t, key, f"center needs {n} numbers", value.get("center"))
+        return Disk(center, radius)
+
+    if "workspace" not in table:
+        raise err(t, "workspace", "missing required key")
+    ws = disk(table["workspace"], "workspace")
+    disks_raw = table.get("disks", [])
+    if not isinstance(disks_raw, list) or len(disks_raw) > 32:
+        raise err(t, "disks", "expected a list of at most 32 { center, radius } tables")
+    disks = tuple(disk(d, f"disks[{i}]") for i, d in enumerate(disks_raw))
+    try:
+        rho = number(0)(table.get("robot_radius", 0))
+    except FieldError as exc:
+        raise err(t, "robot_radius", str(exc), table.get("robot_radius")) from None
+    if rho >= ws.radius:
+        raise err(t, "robot_radius", f"must be smaller than the workspace radius {float(ws.radius)}", float(rho))
+
+    def dist2(a, b):
+        return sum((x - y) ** 2 for x, y in zip(a, b))
+
+    for i, d in enumerate(disks):
+        # the dilated disk must stay strictly inside the shrunk workspace
+        if dist2(d.center, ws.center) >= (ws.radius - d.radius - 2 * rho) ** 2 or d.radius + 2 * rho >= ws.radius:
+            raise err(t, f"disks[{i}]", "leaves the workspace (after dilation by robot_radius)",
+                      {"center": [float(c) for c in d.center], "radius": float(d.radius)})
+        for j in range(i):
+            e = disks[j]
+            if dist2(d.center, e.center) <= (d.radius + e.radius + 2 * rho) ** 2:
+                raise err(t, f"disks[{i}]", f"overlaps disks[{j}] (after dilation by robot_radius)",
+                          {"center": [float(c) for c in d.center], "radius": float(d.radius)})
+    return SphereWorld(ws, disks, rho)

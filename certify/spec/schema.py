@@ -1,0 +1,168 @@
+"""The tables and keys of a spec: type, default and range of each (SPEC_FORMAT.md).
+
+A `Field` checks one value and returns it normalised (numbers as exact Fractions of
+their decimal text); `TABLES` lists every allowed key, so anything else is an error.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import Any, Callable
+
+NAME = re.compile(r"^[A-Za-z_][A-Za-z_0-9]*$")
+SYSTEM_NAME = re.compile(r"^[a-z0-9_-]+$")
+
+
+class FieldError(ValueError):
+    """A value of the wrong type or range; the loader adds file, key and line."""
+
+
+def exact(value) -> Fraction:
+    """The exact rational a TOML number stands for: its shortest decimal text."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise FieldError(f"expected a number, got {type(value).__name__}")
+    if isinstance(value, float) and not math.isfinite(value):
+        raise FieldError("numbers must be finite")
+    if isinstance(value, int) and abs(value) > 10**300:
+        raise FieldError("number is out of range")
+    return Fraction(repr(value)) if isinstance(value, float) else Fraction(value)
+
+
+def number(lo=None, hi=None, lo_open=False, hi_open=False) -> Callable[[Any], Fraction]:
+    def check(value):
+        q = exact(value)
+        if lo is not None and (q < lo or (lo_open and q == lo)):
+            raise FieldError(f"must be {'>' if lo_open else '>='} {lo}")
+        if hi is not None and (q > hi or (hi_open and q == hi)):
+            raise FieldError(f"must be {'<' if hi_open else '<='} {hi}")
+        return q
+    return check
+
+
+def integer(lo=None) -> Callable[[Any], int]:
+    def check(value):
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise FieldError(f"must be an integer{'' if lo is None else f' >= {lo}'}, got {type(value).__name__}")
+        if lo is not None and value < lo:
+            raise FieldError(f"must be an integer >= {lo}")
+        if abs(value) > 10**9:
+            raise FieldError("integer is out of range")
+        return value
+    return check
+
+
+def string(value) -> str:
+    if not isinstance(value, str):
+        raise FieldError(f"expected a string, got {type(value).__name__}")
+    return value
+
+
+def choice(*options: str) -> Callable[[Any], str]:
+    def check(value):
+        if value not in options:
+            raise FieldError("must be one of " + ", ".join(repr(o) for o in options))
+        return value
+    return check
+
+
+def names(value) -> tuple[str, ...]:
+    if not isinstance(value, list) or not value:
+        raise FieldError("expected a non-empty list of names")
+    for v in value:
+        if not isinstance(v, str) or not NAME.match(v):
+            raise FieldError(f"{v!r} is not a valid name (letters, digits, underscore)")
+    if len(set(value)) != len(value):
+        raise FieldError("names must be distinct")
+    if len(value) > 8:
+        raise FieldError("at most 8 coordinates are supported")
+    return tuple(value)
+
+
+def strings(value) -> tuple[str, ...]:
+    if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+        raise FieldError("expected a list of expression strings")
+    if len(value) > 64:
+        raise FieldError("at most 64 entries are supported")
+    return tuple(value)
+
+
+def numbers(value) -> tuple[Fraction, ...]:
+    if not isinstance(value, list) or not value:
+        raise FieldError("expected a non-empty list of numbers")
+    return tuple(exact(v) for v in value)
+
+
+def interval(value) -> tuple[Fraction, Fraction]:
+    if not isinstance(value, list) or len(value) != 2:
+        raise FieldError("expected [lo, hi]")
+    lo, hi = exact(value[0]), exact(value[1])
+    if lo > hi:
+        raise FieldError(f"empty interval: lo={value[0]} > hi={value[1]}")
+    return lo, hi
+
+
+def intervals(value) -> tuple[tuple[Fraction, Fraction], ...]:
+    if not isinstance(value, list) or not value:
+        raise FieldError("expected a list of [lo, hi] pairs")
+    out = tuple(interval(v) for v in value)
+    for lo, hi in out:
+        if lo == hi:
+            raise FieldError("every bound [lo, hi] needs lo < hi")
+    return out
+
+
+@dataclass(frozen=True)
+class Field:
+    check: Callable[[Any], Any]
+    required: bool = False
+    default: Any = None
+
+
+TABLES: dict[str, dict[str, Field]] = {
+    "system": {"name": Field(string, True), "description": Field(string, False, "")},
+    "steering": {
+        "coords": Field(names, True),
+        "space": Field(choice("circle", "interval"), True),
+        "bounds": Field(intervals),
+    },
+    "body": {
+        "coords": Field(names, True),
+        "space": Field(choice("plane", "torus"), True),
+        "obstacles": Field(strings),
+        "bounds": Field(intervals),
+    },
+    "inputs": {"u0": Field(interval, True), "u1": Field(interval, True)},
+    "dynamics": {"c": Field(strings, True), "delta": Field(string, True)},
+    "task": {"destination": Field(numbers, True), "nest": Field(numbers, True)},
+    "navigation": {
+        "k": Field(integer(1), True),
+        "gamma": Field(string),
+        "euler_characteristic": Field(integer()),
+    },
+    "contact": {"branches": Field(strings)},
+    "plans": {
+        "drive_gain": Field(number(0, lo_open=True), False, Fraction(1)),
+        "projection": Field(choice("log", "phi"), False, "log"),
+        "steer_gain": Field(number(0, lo_open=True), False, Fraction(1)),
+        "nest_gain": Field(number(0, lo_open=True), False, Fraction(1)),
+    },
+    "plans.drive": {"u0": Field(string, True), "u1": Field(string, True)},
+    "automaton": {
+        "align_enter": Field(number(0, 1, lo_open=True), False, Fraction(99, 100)),
+        "align_leave": Field(number(0, 1, lo_open=True, hi_open=True), False, Fraction(9, 10)),
+        "done_phi": Field(number(0, 1, lo_open=True, hi_open=True), False, Fraction(1, 1000)),
+        "nest_tol": Field(number(0, lo_open=True), False, Fraction(1, 10000)),
+    },
+    "simulation": {
+        "runs": Field(integer(1), False, 1000),
+        "horizon": Field(number(0, lo_open=True), False, Fraction(400)),
+        "seed": Field(integer(0), False, 0),
+    },
+}
+
+REQUIRED_TABLES = ("system", "steering", "body", "inputs", "dynamics", "task", "navigation", "plans.drive")
+FREE_TABLES = ("constants", "functions")  # name = value tables, checked by the loader
+SPHERE_WORLD_KEYS = ("workspace", "disks", "robot_radius")
