@@ -12,14 +12,17 @@ Nothing is ever passed to eval, exec, sympify or parse_expr: the tokenizer accep
 only numbers, names, the operators above, parentheses and commas, and every name
 must resolve in the `Scope` given by the caller.  Numbers stay exact (decimal text
 becomes a sympy Rational).  Resources are bounded: text length, nesting depth,
-constant exponents and the size of the built tree (user functions are inlined, so
-their growth is tracked) are all capped.
+constant exponents, the bits of every exact number built, and the size of the built
+tree (user functions are inlined, so an argument counts once per use of the parameter)
+are all capped.  Constant subexpressions must be real: sqrt(-1) is refused.
 """
 
 from __future__ import annotations
 
+import difflib
 import re
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Callable, Mapping
 
 import sympy
@@ -32,6 +35,8 @@ MAX_EXPONENT = 100
 MAX_SIZE = 20000
 MAX_NUMBER_DIGITS = 60
 MAX_DECIMAL_EXPONENT = 300
+MAX_NUMBER_BITS = 4096
+MAX_EXPONENT_BITS = 256
 
 
 class ExprError(ValueError):
@@ -71,6 +76,7 @@ class UserFunction:
     param: sympy.Symbol
     body: sympy.Expr
     size: int
+    uses: int = 1  # occurrences of the parameter in the body's text: each copies the argument
 
 
 @dataclass(frozen=True)
@@ -160,6 +166,7 @@ class _Parser:
             op = self.take()[1]
             rhs, rsize = self.term()
             value = value + rhs if op == "+" else value - rhs
+            _check_bits(value, self.text)
             size = _grow(size + rsize + 1, self.text)
         self.depth -= 1
         return value, size
@@ -171,7 +178,10 @@ class _Parser:
             rhs, rsize = self.unary()
             if op == "/" and rhs == 0:
                 raise ExprError("division by zero", self.text)
+            _check_bits(value, self.text)
+            _check_bits(rhs, self.text)
             value = value * rhs if op == "*" else value / rhs
+            _check_bits(value, self.text)
             size = _grow(size + rsize + 1, self.text)
         return value, size
 
@@ -194,14 +204,24 @@ class _Parser:
             exponent, esize = self.unary()
             self.depth -= 1
             if exponent.is_number:
-                if not exponent.is_real or abs(float(exponent)) > MAX_EXPONENT:
+                if not exponent.is_real:
+                    raise ExprError("a constant exponent must be real", self.text[pos:pos + 20])
+                if _bits(exponent) > MAX_EXPONENT_BITS:
+                    raise ExprError(f"a constant exponent may have at most {MAX_EXPONENT_BITS} bits",
+                                    self.text[pos:pos + 20])
+                if abs(float(exponent)) > MAX_EXPONENT:
                     raise ExprError(f"exponent {exponent} is outside [-{MAX_EXPONENT}, {MAX_EXPONENT}]",
                                     self.text[pos:pos + 20])
-            elif not exponent.free_symbols.isdisjoint(()):
-                pass
+                # estimate before computing: an exact power of a big number is computed eagerly
+                if _bits(base) * max(1, abs(int(exponent))) > MAX_NUMBER_BITS:
+                    raise ExprError(f"a number in this power would exceed {MAX_NUMBER_BITS} bits",
+                                    self.text[pos:pos + 20])
             if base == 0 and exponent.is_number and exponent <= 0:
                 raise ExprError("0 raised to a non-positive power", self.text[pos:pos + 20])
-            return sympy.Pow(base, exponent), _grow(bsize + esize + 1, self.text)
+            value = sympy.Pow(base, exponent)
+            _check_bits(value, self.text)
+            _check_real(value, self.text[pos:pos + 20])
+            return value, _grow(bsize + esize + 1, self.text)
         return base, bsize
 
     def atom(self):
@@ -250,13 +270,19 @@ class _Parser:
             fn = self.scope.functions[name]
             if len(args) != 1:
                 raise ExprError(f"function {name!r} takes 1 argument, given {len(args)}", name)
-            return fn.body.xreplace({fn.param: args[0]}), _grow(size + fn.size, self.text)
+            grown = _grow(fn.size + fn.uses * size, self.text)
+            value = fn.body.xreplace({fn.param: args[0]})
+            _check_bits(value, self.text)
+            _check_real(value, name)
+            return value, grown
         if name in BUILTINS:
             arity, make = BUILTINS[name]
             if len(args) != arity:
                 raise ExprError(f"function {name!r} takes {arity} argument{'s' if arity > 1 else ''},"
                                 f" given {len(args)}", name)
-            return make(*args), _grow(size, self.text)
+            value = make(*args)
+            _check_real(value, name)
+            return value, _grow(size, self.text)
         raise ExprError(f"unknown function {name!r}{_suggest(name, sorted(set(BUILTINS) | set(self.scope.functions)))}",
                         name)
 
@@ -267,9 +293,32 @@ def _grow(size: int, text: str) -> int:
     return size
 
 
-def _suggest(name: str, candidates: list[str]) -> str:
-    import difflib
+@lru_cache(maxsize=1 << 16)
+def _bits(value) -> int:
+    """The largest bit length of a rational inside `value` (0 if there is none)."""
+    if value.is_Rational:
+        return max(abs(int(value.p)).bit_length(), int(value.q).bit_length())
+    if not value.args:
+        return 0
+    return max((_bits(a) for a in value.args), default=0)
 
+
+def _check_bits(value, text: str) -> None:
+    if _bits(value) > MAX_NUMBER_BITS:
+        raise ExprError(f"a number in this expression exceeds {MAX_NUMBER_BITS} bits", text[:40])
+
+
+def _check_real(value, text: str) -> None:
+    # only constant subexpressions can leave the reals: every symbol is real
+    if not value.is_number:
+        return
+    if value.has(sympy.zoo, sympy.nan, sympy.oo, -sympy.oo):
+        raise ExprError("a constant subexpression is not finite (a pole or division by zero)", text[:40])
+    if value.has(sympy.I) or value.is_extended_real is False:
+        raise ExprError("a constant subexpression is not real (a root or log of a negative number)", text[:40])
+
+
+def _suggest(name: str, candidates: list[str]) -> str:
     close = difflib.get_close_matches(name, candidates, n=1)
     return f" (did you mean {close[0]!r}?)" if close else ""
 
@@ -298,4 +347,5 @@ def make_function(name: str, text: str, scope: Scope) -> UserFunction:
     x = sympy.Symbol("x", real=True)
     inner = Scope(symbols={"x": x}, constants=scope.constants, functions=scope.functions)
     body, size = parse_sized(text, inner)
-    return UserFunction(name=name, param=x, body=body, size=size)
+    uses = sum(1 for kind, val, _ in _tokenize(text) if kind == "name" and val == "x")
+    return UserFunction(name=name, param=x, body=body, size=size, uses=max(uses, 1))

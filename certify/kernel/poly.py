@@ -281,9 +281,11 @@ def relation(text: str) -> tuple[str, str, str]:
     if not isinstance(text, str):
         raise PolyError("a constraint must be a string")
     found = [(m.start(), m.group()) for m in re.finditer(r">=|<=|==", text)]
-    if len(found) != 1 or re.search(r"[<>]|(?<![=<>])=(?!=)", text.replace(found[0][1], "", 1) if found else text):
+    if len(found) != 1:
         raise PolyError(f"constraint {text[:60]!r} must contain exactly one of >=, <=, ==")
     pos, op = found[0]
+    if any(ch in "<>=" for ch in text[:pos] + text[pos + 2:]):
+        raise PolyError(f"constraint {text[:60]!r} must contain exactly one of >=, <=, ==")
     return text[:pos], op, text[pos + 2:]
 
 

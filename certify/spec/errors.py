@@ -42,6 +42,13 @@ def locate(text: str, table: str, key: str | None) -> int | None:
         if table and "." in table:
             parent, _, child = table.rpartition(".")
             return locate(text, parent, child)
+        # a top-level `table = value` line before the first header
+        top = re.compile(r"^\s*(" + re.escape(table) + r'|"' + re.escape(table) + r'")\s*=')
+        for i, line in enumerate(lines):
+            if any_header.match(line):
+                break
+            if top.match(line):
+                return i + 1
         return None
     if key is None:
         return start + 1

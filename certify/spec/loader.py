@@ -78,21 +78,26 @@ def load_spec(path: str | Path) -> Spec:
         raise SpecError(shown, "", f"file is larger than {MAX_SPEC_BYTES} bytes")
     try:
         text = data.decode("utf-8")
-    except UnicodeDecodeError:
-        raise SpecError(shown, "", "file is not UTF-8 text") from None
+    except UnicodeDecodeError as exc:
+        line = data[:exc.start].count(b"\n") + 1
+        raise SpecError(shown, "", f"file is not UTF-8 text (byte {data[exc.start]:#04x} at offset {exc.start})",
+                        line=line) from None
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         msg = str(exc)
         m = re.search(r"line (\d+)", msg)
         raise SpecError(shown, "", f"not valid TOML: {msg}", line=int(m.group(1)) if m else None) from None
+    except RecursionError:
+        # tomllib recurses once per nested array or inline table
+        raise SpecError(shown, "", "not valid TOML for a spec: values nest too deeply") from None
     return _validate(shown, text, hashlib.sha256(data).hexdigest(), raw)
 
 
 def _validate(path: str, text: str, sha: str, raw: dict) -> Spec:
     def err(table, key, message, value=None):
         shown = f"[{table}] {key}" if key else f"[{table}]"
-        return SpecError(path, shown, message, value, locate(text, table, key))
+        return SpecError(path, shown, message, value, locate(text, table, key.split("[")[0] if key else None))
 
     known = set(TABLES) | set(FREE_TABLES) | {"body.sphere_world"}
     flat: dict[str, Any] = {}
@@ -121,7 +126,7 @@ def _validate(path: str, text: str, sha: str, raw: dict) -> Spec:
         out: dict[str, Any] = {}
         for key, value in given.items():
             if key not in fields:
-                raise err(table, key, f"unknown key{_suggest(key, fields)}", None)
+                raise err(table, key, f"unknown key{_suggest(key, fields)}", value)
             try:
                 out[key] = fields[key].check(value)
             except FieldError as exc:
@@ -199,9 +204,9 @@ def _free_table(table: dict, name: str, taken: set, err) -> dict:
     out = {}
     for key, value in table.items():
         if not NAME.match(key):
-            raise err(name, key, "is not a valid name")
+            raise err(name, key, "is not a valid name", value)
         if key in RESERVED or key in BUILTINS or key in taken:
-            raise err(name, key, f"{key!r} is reserved or already a coordinate/input/constant name")
+            raise err(name, key, f"{key!r} is reserved or already a coordinate/input/constant name", value)
         if name == "constants":
             try:
                 out[key] = exact(value)
@@ -216,7 +221,7 @@ def _sphere_world(table: dict, body: dict, err) -> SphereWorld:
     t = "body.sphere_world"
     for key in table:
         if key not in SPHERE_WORLD_KEYS:
-            raise err(t, key, f"unknown key{_suggest(key, SPHERE_WORLD_KEYS)}")
+            raise err(t, key, f"unknown key{_suggest(key, SPHERE_WORLD_KEYS)}", table[key])
     if body["space"] != "plane":
         raise err("body", "space", "a sphere world needs space = \"plane\"", body["space"])
     n = len(body["coords"])

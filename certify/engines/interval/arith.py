@@ -7,9 +7,8 @@ of every operation f here: for all x_i in X_i, f(x_1, ...) lies in f(X_1, ...).
 Rounding.  + - * / and sqrt are correctly rounded in IEEE 754 (round to nearest), so
 the exact result lies within one ulp of the computed float; one `np.nextafter` step
 outward after every such operation encloses it.  The rounding mode is never changed.
-A sum that rounds to 0 is exact (with gradual underflow a nonzero sum of floats is at
-least the smallest subnormal), so zero sums are not widened: 1 - 1 stays [0, 0], and
-sums of squares keep the lower bound 0 that the "gamma >= 0" tags rely on.
+A sum whose TwoSum error is 0 is exact and is not widened: 1 - 1/2 - 1/2 stays [0, 0],
+and sums of squares keep the lower bound 0 that the "gamma >= 0" tags rely on.
 
 NaN means "no information": a domain error (sqrt or log of an interval entirely < 0)
 gives [NaN, NaN], and every operation keeps NaN in both endpoints once it appears.
@@ -27,6 +26,8 @@ import numpy as np
 NINF = -np.inf
 PINF = np.inf
 MAX_FLOAT = float(np.finfo(float).max)
+# products of this size or more with a power of two are exact (no subnormal result)
+_MIN_EXACT = 2.0 ** -1020
 
 
 def down(x):
@@ -39,13 +40,19 @@ def up(x):
     return np.nextafter(x, PINF)
 
 
-def _down_sum(s):
-    # a floating-point sum that came out 0 was exact: keep it
-    return np.where(s == 0, 0.0, np.nextafter(s, NINF))
+def _sum_down(a, b):
+    """A lower bound of a + b: the float sum when it is exact (TwoSum error 0), else one
+    step down.  Exact sums are common (1 - 1/2 - 1/2, integers, sums with 0) and keeping
+    them exact is what lets gamma >= 0 be shown on boxes that contain d."""
+    s = a + b
+    exact = (s - a == b) & (s - b == a)
+    return np.where(exact, s, np.nextafter(s, NINF))
 
 
-def _up_sum(s):
-    return np.where(s == 0, 0.0, np.nextafter(s, PINF))
+def _sum_up(a, b):
+    s = a + b
+    exact = (s - a == b) & (s - b == a)
+    return np.where(exact, s, np.nextafter(s, PINF))
 
 
 # ---------------------------------------------------------------------------------
@@ -93,11 +100,11 @@ def neg(a):
 
 
 def add(a, b):
-    return _down_sum(a[0] + b[0]), _up_sum(a[1] + b[1])
+    return _sum_down(a[0], b[0]), _sum_up(a[1], b[1])
 
 
 def sub(a, b):
-    return _down_sum(a[0] - b[1]), _up_sum(a[1] - b[0])
+    return _sum_down(a[0], -b[1]), _sum_up(a[1], -b[0])
 
 
 def add_many(items):
@@ -108,24 +115,64 @@ def add_many(items):
     return out
 
 
+def _is_const(a) -> bool:
+    return np.ndim(a[0]) == 0 and np.ndim(a[1]) == 0 and a[0] == a[1] and math.isfinite(float(a[0]))
+
+
+def _scale(c: float, b):
+    """c * B for an exact finite float c."""
+    bl, bh = b
+    if c == 0:
+        z = np.zeros(np.broadcast(bl, bh).shape)
+        nan = np.isnan(bl) | np.isnan(bh)
+        return np.where(nan, np.nan, z), np.where(nan, np.nan, z)
+    if c > 0:
+        pl, ph = c * bl, c * bh
+        lo_zero_ok, hi_zero_ok = bl >= 0, bh <= 0
+    else:
+        pl, ph = c * bh, c * bl
+        lo_zero_ok, hi_zero_ok = bh <= 0, bl >= 0
+    lo, hi = down(pl), up(ph)
+    if math.frexp(c)[0] in (0.5, -0.5):
+        # scaling by a power of two is exact unless the result leaves the normal range
+        lo = np.where(np.isfinite(pl) & (np.abs(pl) >= _MIN_EXACT), pl, lo)
+        hi = np.where(np.isfinite(ph) & (np.abs(ph) >= _MIN_EXACT), ph, hi)
+    # a product that underflowed to 0 keeps the sign of its factors: exact sign, not -tiny
+    zl = pl == 0
+    if np.any(zl):
+        lo = np.where(zl & lo_zero_ok, 0.0, lo)
+    zh = ph == 0
+    if np.any(zh):
+        hi = np.where(zh & hi_zero_ok, 0.0, hi)
+    return lo, hi
+
+
 def mul(a, b):
     """All four endpoint products; rounding is monotone, so one outward step on the
     extreme rounded product bounds the extreme exact product.  fmin/fmax skip the NaN
-    of 0 * inf (the product of 0 with any real is 0) but keep NaN when every product is
-    NaN (an operand without information)."""
+    of 0 * inf (the product of 0 with any real is 0); when an operand is NaN every
+    product is NaN and so are both endpoints."""
+    if _is_const(a):
+        return _scale(float(a[0]), b)
+    if _is_const(b):
+        return _scale(float(b[0]), a)
     al, ah = a
     bl, bh = b
     p1, p2, p3, p4 = al * bl, al * bh, ah * bl, ah * bh
-    lo = down(np.fmin(np.fmin(p1, p2), np.fmin(p3, p4)))
-    hi = up(np.fmax(np.fmax(p1, p2), np.fmax(p3, p4)))
-    # the sign of a product of sign-definite factors is exact: do not let rounding or
-    # underflow push a nonnegative product below 0
-    nonneg = ((al >= 0) & (bl >= 0)) | ((ah <= 0) & (bh <= 0))
-    nonpos = ((al >= 0) & (bh <= 0)) | ((ah <= 0) & (bl >= 0))
-    lo = np.where(nonneg & (lo < 0), 0.0, lo)
-    hi = np.where(nonpos & (hi > 0), 0.0, hi)
-    nan = np.isnan(lo) | np.isnan(hi)
-    return np.where(nan, np.nan, lo), np.where(nan, np.nan, hi)
+    raw_lo = np.fmin(np.fmin(p1, p2), np.fmin(p3, p4))
+    raw_hi = np.fmax(np.fmax(p1, p2), np.fmax(p3, p4))
+    lo, hi = down(raw_lo), up(raw_hi)
+    # the sign of a product of sign-definite factors is exact: where the extreme product
+    # is 0 (an exact zero factor, or underflow) do not step past 0 if the sign is known
+    zl = raw_lo == 0
+    if np.any(zl):
+        nonneg = ((al >= 0) & (bl >= 0)) | ((ah <= 0) & (bh <= 0))
+        lo = np.where(zl & nonneg, 0.0, lo)
+    zh = raw_hi == 0
+    if np.any(zh):
+        nonpos = ((al >= 0) & (bh <= 0)) | ((ah <= 0) & (bl >= 0))
+        hi = np.where(zh & nonpos, 0.0, hi)
+    return lo, hi
 
 
 def mul_many(items):

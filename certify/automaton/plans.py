@@ -1,0 +1,292 @@
+"""The paper's three low-level plans (4.1) on a System, vectorised in floats for simulation.
+
+Notation as in the paper: q = (s, b) in Q = S x B, phi the navigation function,
+pi(s, b) = dphi(b) c(s, b) (10), C_phi(b) = argmax over s of |pi(s, b)| (11).
+
+- DRIVE (4.1.3): delta(u) = v = -drive_gain p / (1 + |p|), realised by the spec's
+  `[plans.drive]` inputs u0(v), u1(v); p = pi_log = g . c ("log", a positive multiple of
+  pi) or p = pi = dphi . c ("phi").  Then s' = u1(v), b' = c(s, b) delta(u0(v), u1(v)).
+- STEER (4.1.2): u0 = 0, so b' = 0 (Decoupled Inputs), and s' = -steer_gain sin(s - z) / 2
+  towards a branch z = z_mu(b) of C_phi(b).
+- DONE (4.1.1): u0 = 0 and s' = -nest_gain sin(s - n) / 2.
+
+With b fixed, STEER and DONE are the scalar flow w' = -(gain / 2) sin w, w = s - target,
+whose exact solution is tan(w(t) / 2) = tan(w(0) / 2) exp(-gain t / 2); the simulator
+uses it instead of a numerical integrator.  Alignment ratios |pi(s, b)| / max_s |pi(., b)|
+are invariant under positive rescaling of pi, so they are computed from pi_log.
+Floats prove nothing: this module serves simulation only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from certify.expr.numeric import Compiled
+from certify.expr.program import Program
+
+TWO_PI = 2.0 * np.pi
+# Newton steps from a grid point at most one grid spacing from a maximiser: quadratic
+# convergence makes four enough for the value to round-off.
+NEWTON_STEPS = 4
+
+
+@dataclass(frozen=True)
+class BodyValues:
+    """Values at body points b (arrays of shape (N,) or (n, N)).
+
+    inside: every obstacle entry e_j(b) > 0; g = grad log(gamma^k / beta);
+    log_phi = log phi(b) in the log form; one_minus_F = 1 - phi^k.
+    """
+
+    e: np.ndarray
+    inside: np.ndarray
+    g: np.ndarray
+    log_phi: np.ndarray
+    one_minus_F: np.ndarray
+
+
+@dataclass(frozen=True)
+class Branches:
+    """Candidate branches z_i(b) of C_phi(b) with |pi_log(z_i(b), b)|: arrays (K, N).
+
+    `peak` is max over s of |pi_log(s, b)| as far as it is known (at least the best
+    branch value); missing candidates have value -inf.
+    """
+
+    z: np.ndarray
+    value: np.ndarray
+    peak: np.ndarray
+
+
+def wrap_angle(w: np.ndarray) -> np.ndarray:
+    """The representative of w modulo 2 pi in [-pi, pi)."""
+    return np.mod(np.asarray(w, dtype=float) + np.pi, TWO_PI) - np.pi
+
+
+def rotate(w0: np.ndarray, gain: float, t: np.ndarray) -> np.ndarray:
+    """Exact flow of w' = -(gain / 2) sin w for time t, for |w0| <= pi."""
+    with np.errstate(over="ignore"):
+        return 2.0 * np.arctan(np.tan(np.asarray(w0) / 2.0) * np.exp(-gain * np.asarray(t) / 2.0))
+
+
+def rotation_time(w0: np.ndarray, w1: np.ndarray, gain: float) -> np.ndarray:
+    """Time the flow w' = -(gain / 2) sin w takes from w0 to w1 (w1 between 0 and w0).
+
+    t = (2 / gain) log(tan(|w0| / 2) / tan(|w1| / 2)); +inf when w1 = 0 and w0 != 0
+    (the target is approached, never reached); 0 when |w1| >= |w0|.
+    """
+    a0 = np.abs(np.asarray(w0, dtype=float))
+    a1 = np.abs(np.asarray(w1, dtype=float))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (2.0 / gain) * (np.log(np.tan(a0 / 2.0)) - np.log(np.tan(a1 / 2.0)))
+    return np.where(a1 >= a0, 0.0, np.where(a1 == 0.0, np.inf, t))
+
+
+def nest_angle(nest_tol: float) -> float:
+    """The |w| at which DIST(w) = sin(w / 2)^2 equals nest_tol (nest_tol < 1)."""
+    return 2.0 * float(np.arcsin(np.sqrt(min(nest_tol, 1.0))))
+
+
+@dataclass(frozen=True, eq=False)
+class Plans:
+    """The compiled float functions of the three plans for one System (one steering coordinate)."""
+
+    system: object
+    n: int
+    k: int
+    periodic_s: bool
+    s_range: tuple[float, float]
+    drive_gain: float
+    steer_gain: float
+    nest_gain: float
+    projection: str
+    nest: float
+    body_program: Compiled
+    c_program: Compiled
+    c_derivatives: Compiled
+    drive_inputs: Compiled
+    delta_program: Compiled
+    branch_program: Compiled | None
+    grid: int
+
+    @classmethod
+    def from_system(cls, system, grid: int = 64) -> "Plans":
+        if len(system.steer_syms) != 1:
+            raise ValueError(f"the simulator handles one steering coordinate (the paper's dim S = 1); "
+                             f"{system.name} has {len(system.steer_syms)}")
+        import sympy
+
+        s = system.steer_syms[0]
+        body_exprs = [*system.obstacles, *[d for row in system.grad_obstacles for d in row], system.gamma,
+                      *system.grad_gamma]
+        body_inputs = system.body_syms + system.steer_syms
+        q_inputs = system.steer_syms + system.body_syms
+        dc = [sympy.diff(ci, s) for ci in system.c] + [sympy.diff(ci, s, 2) for ci in system.c]
+        branch = None
+        if system.branches is not None:
+            branch = Compiled(Program.from_sympy(list(system.branches), system.body_syms))
+        lo, hi = (float(x) for x in system.steer_box[0])
+        periodic = system.steering_space == "circle"
+        if periodic:
+            lo, hi = 0.0, TWO_PI
+        return cls(
+            system=system, n=len(system.body_syms), k=system.k, periodic_s=periodic, s_range=(lo, hi),
+            drive_gain=float(system.plans.drive_gain), steer_gain=float(system.plans.steer_gain),
+            nest_gain=float(system.plans.nest_gain), projection=system.plans.projection,
+            nest=float(system.nest[0]),
+            body_program=Compiled(Program.from_sympy(body_exprs, body_inputs)),
+            c_program=Compiled(Program.from_sympy(list(system.c), q_inputs)),
+            c_derivatives=Compiled(Program.from_sympy(dc, q_inputs)),
+            drive_inputs=Compiled(Program.from_sympy([system.plans.drive_u0, system.plans.drive_u1],
+                                                     (system.v,))),
+            delta_program=Compiled(Program.from_sympy([system.delta], (system.u0, system.u1))),
+            branch_program=branch, grid=grid,
+        )
+
+    # body -------------------------------------------------------------------------
+    def body(self, B: np.ndarray) -> BodyValues:
+        """e, g and log phi at body points B of shape (n, N), in the log form of NUMERICS.md."""
+        B = np.asarray(B, dtype=float)
+        N = B.shape[1]
+        out = self.body_program(*B, np.zeros(N))
+        m, n = len(self.system.obstacles), self.n
+        e = out[:m]
+        de = out[m:m + m * n].reshape(m, n, N)
+        gamma = out[m + m * n]
+        dgamma = out[m + m * n + 1:]
+        inside = np.all(e > 0, axis=0)
+        with np.errstate(all="ignore"):
+            safe_e = np.where(e > 0, e, 1.0)
+            log_beta = np.sum(np.log(safe_e), axis=0)
+            log_gamma = np.log(np.maximum(gamma, 0.0))
+            lse = np.logaddexp(self.k * log_gamma, log_beta)
+            log_phi = np.where(inside, log_gamma - lse / self.k, np.nan)
+            one_minus_F = np.where(inside, np.exp(log_beta - lse), np.nan)
+            g = self.k * dgamma / gamma - np.sum(de / safe_e[:, None, :], axis=0)
+        g = np.where(inside[None, :], g, np.nan)
+        return BodyValues(e=e, inside=inside, g=g, log_phi=log_phi, one_minus_F=one_minus_F)
+
+    # contact ----------------------------------------------------------------------
+    def c(self, S: np.ndarray, B: np.ndarray) -> np.ndarray:
+        return self.c_program(np.asarray(S, dtype=float), *np.asarray(B, dtype=float))
+
+    def contact(self, S: np.ndarray, B: np.ndarray, g: np.ndarray) -> np.ndarray:
+        """pi_log(s, b) = g(b) . c(s, b); S of shape (N,), B and g of shape (n, N)."""
+        return np.sum(g * self.c(S, B), axis=0)
+
+    def contact_grid(self, S: np.ndarray, B: np.ndarray, g: np.ndarray) -> np.ndarray:
+        """pi_log at many steering values per body point: S of shape (N, G) -> (N, G)."""
+        N, G = S.shape
+        Bg = np.repeat(B, G, axis=1)
+        gg = np.repeat(g, G, axis=1)
+        return self.contact(S.reshape(-1), Bg, gg).reshape(N, G)
+
+    def branches(self, B: np.ndarray, g: np.ndarray) -> Branches:
+        """The branches z_i(b): the spec's `[contact] branches`, else numeric maximisers of |pi_log(., b)|."""
+        if self.branch_program is not None:
+            z = np.atleast_2d(self.branch_program(*B))
+            if self.periodic_s:
+                z = np.mod(z, TWO_PI)
+            value = np.stack([np.abs(self.contact(zi, B, g)) for zi in z])
+            value = np.where(np.isfinite(value), value, -np.inf)
+            return Branches(z=z, value=value, peak=np.max(value, axis=0))
+        return self._numeric_branches(B, g)
+
+    def peak(self, B: np.ndarray, g: np.ndarray) -> np.ndarray:
+        """max over s of |pi_log(s, b)| (the hints' best value, else the refined best grid point)."""
+        if self.branch_program is not None:
+            return self.branches(B, g).peak
+        return self._numeric_branches(B, g, keep=1).peak
+
+    def _numeric_branches(self, B, g, keep: int = 4) -> Branches:
+        """Local maximisers of |pi_log(., b)| on a grid, refined by Newton steps on D_s pi_log = 0."""
+        N = B.shape[1]
+        lo, hi = self.s_range
+        G = self.grid
+        ss = np.linspace(lo, hi, G, endpoint=not self.periodic_s)
+        vals = np.abs(self.contact_grid(np.broadcast_to(ss, (N, G)), B, g))
+        if self.periodic_s:
+            left, right = np.roll(vals, 1, axis=1), np.roll(vals, -1, axis=1)
+        else:
+            pad = np.full((N, 1), -np.inf)
+            left = np.concatenate([pad, vals[:, :-1]], axis=1)
+            right = np.concatenate([vals[:, 1:], pad], axis=1)
+        local = (vals >= left) & (vals > right) & (vals > 0)
+        score = np.where(local, vals, -np.inf)
+        keep = min(keep, G)
+        if keep == 1:
+            order = np.argmax(score, axis=1)[:, None]
+        else:
+            order = np.argsort(-score, axis=1, kind="stable")[:, :keep]
+        grid_z = ss[order].T  # (keep, N)
+        start = np.take_along_axis(score, order, axis=1).T
+        # all candidates in one flat batch: (keep * N,)
+        Bk = np.tile(B, (1, keep))
+        gk = np.tile(g, (1, keep))
+        z = grid_z.reshape(-1).copy()
+        step_cap = ss[1] - ss[0]
+        n = self.n
+        for _ in range(NEWTON_STEPS):
+            d = self.c_derivatives(z, *Bk)
+            dpi = np.sum(gk * d[:n], axis=0)
+            d2pi = np.sum(gk * d[n:], axis=0)
+            with np.errstate(all="ignore"):
+                step = np.where(np.abs(d2pi) > 0, dpi / d2pi, 0.0)
+            z = z - np.clip(np.nan_to_num(step), -step_cap, step_cap)
+            if not self.periodic_s:
+                z = np.clip(z, lo, hi)
+        value = np.abs(self.contact(z, Bk, gk)).reshape(keep, N)
+        z = z.reshape(keep, N)
+        # a refinement that lost ground keeps the grid point: the grid value is a true |pi_log|
+        worse = ~(value >= start)
+        z = np.where(worse, grid_z, z)
+        value = np.where(worse, start, value)
+        if self.periodic_s:
+            z = np.mod(z, TWO_PI)
+        value = np.where(np.isfinite(value), value, -np.inf)
+        peak = np.maximum(np.max(value, axis=0), np.max(vals, axis=1))
+        return Branches(z=z, value=value, peak=peak)
+
+    @staticmethod
+    def alignment(pi: np.ndarray, peak: np.ndarray) -> np.ndarray:
+        """|pi(s, b)| / max_s |pi(., b)|, and 0 where there is no contact information (peak 0)."""
+        with np.errstate(all="ignore"):
+            r = np.abs(pi) / peak
+        return np.where((peak > 0) & np.isfinite(r), np.minimum(r, 1.0), 0.0)
+
+    # DRIVE ------------------------------------------------------------------------
+    def drive_field(self, Y: np.ndarray):
+        """The DRIVE vector field at Y = (s, b) of shape (1 + n, N).
+
+        Returns (dY, body values at b, pi_log at (s, b)); dY is NaN where b is not in
+        the interior of B, so an integrator rejects a step whose stages leave it.
+        """
+        S, B = Y[0], Y[1:]
+        body = self.body(B)
+        c = self.c(S, B)
+        pi_log = np.sum(body.g * c, axis=0)
+        if self.projection == "log":
+            p = pi_log
+        else:
+            # grad phi = phi (1 - phi^k) / k * g (NUMERICS.md), so pi = that scale times pi_log
+            p = np.exp(body.log_phi) * body.one_minus_F / self.k * pi_log
+        v = -self.drive_gain * p / (1.0 + np.abs(p))
+        u = self.drive_inputs(v)
+        u0, u1 = np.broadcast_to(u[0], v.shape), np.broadcast_to(u[1], v.shape)
+        d = self.delta_program(u0, u1)[0]
+        dY = np.empty_like(Y)
+        dY[0] = u1
+        dY[1:] = c * d
+        dY[:, ~body.inside] = np.nan
+        return dY, body, pi_log
+
+    def steering_moves_body(self, samples: int = 33) -> float:
+        """max |delta(0, u1)| over a grid of U1: nonzero means STEER/DONE would move b."""
+        lo, hi = (float(x) for x in self.system.U1)
+        u1 = np.linspace(lo, hi, samples)
+        with np.errstate(all="ignore"):
+            d = self.delta_program(np.zeros_like(u1), u1)[0]
+        d = np.where(np.isfinite(d), np.abs(d), np.inf)
+        return float(np.max(d))

@@ -1,0 +1,393 @@
+"""Monte Carlo simulation of the hierarchical controller: many starts on Q = S x B at once.
+
+The paper's claim (4.2): the automaton brings almost every initial state (s, b) to the
+goal (n, d).  A run succeeds when it reaches DONE (phi(b) <= done_phi) and then
+DIST(s - n) <= nest_tol before the horizon.  DRIVE is integrated by vectorised
+Dormand-Prince steps with guards located by bisection inside the step (the state after
+a switch lies on the far side of the guard, so hysteresis is never bypassed); STEER
+and DONE keep b fixed and use the exact flow of s' = -gain sin(s - target) / 2, their
+guards located by bisection along that flow.  Every accepted DRIVE step checks that b
+stays in the free space and that phi did not rise.  Floats prove nothing: a simulation
+is evidence about behaviour, never a certificate.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import IntEnum
+from typing import Callable
+
+import numpy as np
+
+from certify.automaton.integrator import Tolerances, dp_step, next_step_size
+from certify.automaton.plans import TWO_PI, Plans, rotate, rotation_time, wrap_angle
+from certify.automaton.switching import (Mode, Thresholds, choose_branch, enters_drive, initial_mode, is_done,
+                                         leaves_drive)
+
+
+class Outcome(IntEnum):
+    RUNNING = 0
+    REACHED = 1
+    HORIZON = 2
+    SADDLE = 3
+    LEFT_B = 4
+
+
+REASONS = {Outcome.HORIZON: "horizon reached", Outcome.SADDLE: "stalled near a saddle",
+           Outcome.LEFT_B: "left B"}
+
+# A rise of log phi by more than this (times 1 + |log phi|) over one DRIVE step is not round-off.
+RISE_TOL = 1e-12
+# |g| = |grad log(gamma^k / beta)| below this at the horizon: the run sits at a critical point of phi.
+SADDLE_TOL = 1e-3
+BISECTIONS = 48
+# A mode that lasts at most this (relative to 1 + t) counts as zero-length.
+ZERO_LENGTH = 1e-12
+STEER_SAMPLES = 257
+
+
+@dataclass(frozen=True)
+class Options:
+    horizon: float = 400.0
+    tolerances: Tolerances = Tolerances()
+    record: int = 16           # runs whose trajectories are kept for the pictures
+    max_rounds: int = 2_000_000
+
+
+@dataclass(frozen=True)
+class Runs:
+    """Per-run results of one simulation (arrays over runs, in start order)."""
+
+    coords: tuple[str, ...]
+    starts: np.ndarray          # (N, 1 + n): s then b
+    finals: np.ndarray          # (N, 1 + n)
+    outcome: np.ndarray         # Outcome codes
+    time: np.ndarray            # time of success, or of the end of the run
+    switches: np.ndarray        # mode transitions per run
+    phi_rises: np.ndarray       # accepted DRIVE steps per run where phi rose beyond round-off
+    zero_length: dict           # mode name -> count of modes left at the instant they were entered
+    drive_steps: int
+    rejected_steps: int
+    guard_residual: float       # worst |a - align_leave| at a located DRIVE -> STEER switch
+    trajectories: tuple = field(default=())  # per recorded run: arrays t, mode, s, b (n rows), log_phi
+
+
+def sample_starts(system, runs: int, seed: int) -> np.ndarray:
+    """Starts uniform on Q = S x B: s uniform on S, b uniform in B by rejection in B's root box."""
+    if system.body_box is None:
+        raise ValueError(f"{system.name}: B has no root box to sample from (declare [body] bounds)")
+    rng = np.random.default_rng(seed)
+    plans_box = [(0.0, TWO_PI)] * len(system.body_syms) if system.body_space == "torus" else \
+        [(float(lo), float(hi)) for lo, hi in system.body_box]
+    if system.steering_space == "circle":
+        s_lo, s_hi = 0.0, TWO_PI
+    else:
+        s_lo, s_hi = (float(x) for x in system.steer_box[0])
+    numeric = system.numeric
+    kept: list[np.ndarray] = []
+    count = 0
+    lo = np.array([a for a, _ in plans_box])
+    hi = np.array([b for _, b in plans_box])
+    for _ in range(10_000):
+        batch = max(64, 2 * (runs - count))
+        B = lo[:, None] + (hi - lo)[:, None] * rng.random((len(lo), batch))
+        B = B[:, numeric.inside(B)]
+        kept.append(B)
+        count += B.shape[1]
+        if count >= runs:
+            break
+    else:
+        raise ValueError(f"{system.name}: rejection sampling found too few points of B in its root box")
+    B = np.concatenate(kept, axis=1)[:, :runs]
+    S = s_lo + (s_hi - s_lo) * rng.random(runs)
+    return np.vstack([S[None, :], B]).T.copy()
+
+
+class _Recorder:
+    """Keeps the trajectories of the first few runs (for the pictures)."""
+
+    def __init__(self, count: int, n: int):
+        self.rows: list[list] = [[] for _ in range(count)]
+        self.count = count
+
+    def add(self, idx: np.ndarray, t: np.ndarray, mode, Y: np.ndarray, lp: np.ndarray) -> None:
+        sel = idx < self.count
+        if not np.any(sel):
+            return
+        mode = np.broadcast_to(mode, idx.shape)
+        for j in np.flatnonzero(sel):
+            self.rows[idx[j]].append((float(t[j]), int(mode[j]), *map(float, Y[:, j]), float(lp[j])))
+
+    def arrays(self) -> tuple:
+        out = []
+        for rows in self.rows:
+            a = np.array(rows, dtype=float).reshape(-1, len(rows[0]) if rows else 3)
+            out.append(a)
+        return tuple(out)
+
+
+def simulate(system, starts: np.ndarray, options: Options = Options(),
+             progress: Callable[[int, int], None] | None = None, plans: Plans | None = None) -> Runs:
+    """Run the automaton from every start (rows of `starts`: s then b) up to the horizon."""
+    plans = plans or Plans.from_system(system)
+    th = Thresholds.from_system(system)
+    if plans.steering_moves_body() > 0:
+        raise ValueError(f"{system.name}: delta(0, u1) is not 0 on U1, so STEER and DONE would move b "
+                         f"(inputs.decoupled fails); the automaton cannot be simulated")
+    tol = options.tolerances
+    horizon = float(options.horizon)
+    N, d = starts.shape
+    n = d - 1
+    Y = starts.T.astype(float).copy()
+    t = np.zeros(N)
+    h = np.full(N, tol.h_initial)
+    outcome = np.full(N, Outcome.RUNNING, dtype=np.int8)
+    end_time = np.zeros(N)
+    switches = np.zeros(N, dtype=np.int64)
+    rises = np.zeros(N, dtype=np.int64)
+    zero_length = {m.name: 0 for m in Mode}
+    fsal = np.zeros_like(Y)
+    fsal_ok = np.zeros(N, dtype=bool)
+    mode_start = np.zeros(N)
+    counters = {"drive_steps": 0, "rejected": 0, "residual": 0.0}
+    rec = _Recorder(min(options.record, N), n)
+
+    body = plans.body(Y[1:])
+    lp = body.log_phi.copy()
+    outside = ~body.inside
+    outcome[outside] = Outcome.LEFT_B
+    br = plans.branches(Y[1:], body.g)
+    ratio = plans.alignment(plans.contact(Y[0], Y[1:], body.g), br.peak)
+    mode = initial_mode(lp, ratio, th)
+    everyone = np.arange(N)
+    rec.add(everyone, t, mode, Y, lp)
+
+    def switch(idx, new_mode):
+        # a mode left at the instant it was entered is the chattering that hysteresis prevents
+        short = idx[t[idx] - mode_start[idx] <= ZERO_LENGTH * (1.0 + t[idx])]
+        for m in Mode:
+            zero_length[m.name] += int(np.sum(mode[short] == m))
+        mode_start[idx] = t[idx]
+        switches[idx] += 1
+        mode[idx] = new_mode
+        fsal_ok[idx] = False
+
+    def finish(idx, code, when):
+        outcome[idx] = code
+        end_time[idx] = when
+
+    def resolve_done(idx):
+        """DONE: the exact flow towards n; success when DIST(s - n) <= nest_tol in time."""
+        w0 = wrap_angle(Y[0, idx] - plans.nest) if plans.periodic_s else Y[0, idx] - plans.nest
+        a = th.nest_angle
+        w1 = np.sign(w0) * np.minimum(np.abs(w0), a)
+        dt = rotation_time(w0, w1, plans.nest_gain)
+        ok = t[idx] + dt <= horizon
+        dt = np.where(ok, dt, horizon - t[idx])
+        w_end = np.where(ok, w1, rotate(w0, plans.nest_gain, dt))
+        _record_rotation(rec, idx, t, w0, w_end, plans.nest, plans.nest_gain, Mode.DONE, Y, lp)
+        Y[0, idx] = np.mod(plans.nest + w_end, TWO_PI) if plans.periodic_s else plans.nest + w_end
+        t[idx] += dt
+        finish(idx[ok], Outcome.REACHED, t[idx[ok]])
+        finish(idx[~ok], Outcome.HORIZON, t[idx[~ok]])
+
+    def resolve_steer(idx):
+        """STEER: b fixed; the exact flow towards z_mu(b) until the alignment reaches align_enter."""
+        B, S = Y[1:, idx], Y[0, idx]
+        bv = plans.body(B)
+        branches = plans.branches(B, bv.g)
+        z = choose_branch(S, branches, plans.periodic_s)
+        peak = branches.peak
+        w0 = wrap_angle(S - z) if plans.periodic_s else S - z
+        frac = 1.0 - np.linspace(0.0, 1.0, STEER_SAMPLES)
+        W = w0[:, None] * frac[None, :]
+        r = plans.alignment(plans.contact_grid(z[:, None] + W, B, bv.g), peak[:, None])
+        ok = enters_drive(r, th)
+        found = ok.any(axis=1)
+        first = np.argmax(ok, axis=1)
+        lo = W[np.arange(len(idx)), np.maximum(first - 1, 0)]
+        hi = W[np.arange(len(idx)), first]
+        for _ in range(BISECTIONS):
+            mid = 0.5 * (lo + hi)
+            passed = enters_drive(plans.alignment(plans.contact(z + mid, B, bv.g), peak), th)
+            hi = np.where(passed, mid, hi)
+            lo = np.where(passed, lo, mid)
+        w1 = np.where(found & (first > 0), hi, np.where(found, w0, 0.0))
+        dt = rotation_time(w0, w1, plans.steer_gain)
+        ok_t = found & (t[idx] + dt <= horizon)
+        dt_run = np.where(ok_t, dt, horizon - t[idx])
+        w_end = np.where(ok_t, w1, rotate(w0, plans.steer_gain, dt_run))
+        _record_rotation(rec, idx, t, w0, w_end, z, plans.steer_gain, Mode.STEER, Y, lp)
+        Y[0, idx] = np.mod(z + w_end, TWO_PI) if plans.periodic_s else z + w_end
+        t[idx] += dt_run
+        go = idx[ok_t]
+        switch(go, Mode.DRIVE)
+        rec.add(go, t[go], Mode.DRIVE, Y[:, go], lp[go])
+        stop = idx[~ok_t]
+        finish(stop, Outcome.HORIZON, t[stop])
+
+    def drive_field(Yx):
+        dY, bv, pi = plans.drive_field(Yx)
+        return dY, bv, pi
+
+    def guards(Yx, bv, pi):
+        ratio = plans.alignment(pi, plans.peak(Yx[1:], bv.g))
+        done = is_done(bv.log_phi, th)
+        leave = leaves_drive(ratio, th)
+        return done, leave, ~bv.inside, ratio
+
+    def guard_value(Yx):
+        """min of the DRIVE guards' margins: > 0 while DRIVE goes on, <= 0 once a guard holds."""
+        bv = plans.body(Yx[1:])
+        ratio = plans.alignment(plans.contact(Yx[0], Yx[1:], bv.g), plans.peak(Yx[1:], bv.g))
+        value = np.minimum(ratio - th.align_leave, bv.log_phi - th.log_done_phi)
+        # the leave guard is strict (a < align_leave), the DONE guard is not (phi <= done_phi)
+        value = np.where((ratio - th.align_leave == 0) & ~(bv.log_phi <= th.log_done_phi), 1e-300, value)
+        return np.where(bv.inside & np.isfinite(value), value, -1.0)
+
+    def step_drive(idx):
+        Y0 = Y[:, idx]
+        need = ~fsal_ok[idx]
+        if np.any(need):
+            fsal[:, idx[need]] = drive_field(Y0[:, need])[0]
+            fsal_ok[idx[need]] = True
+        K1 = fsal[:, idx]
+        hh = np.minimum(h[idx], horizon - t[idx])
+        st = dp_step(drive_field, Y0, K1, hh, tol)
+        accept = st.error <= 1.0
+        bv, pi = st.extra
+        # a step that cannot shrink further while its stages leave B: the run has left B
+        stuck = ~accept & (hh <= tol.h_min)
+        counters["drive_steps"] += int(np.sum(accept))
+        counters["rejected"] += int(np.sum(~accept))
+        h[idx] = np.maximum(next_step_size(hh, st.error, tol), tol.h_min)
+        if np.any(stuck):
+            bad = idx[stuck]
+            finish(bad, Outcome.LEFT_B, t[bad])
+        if not np.any(accept):
+            return
+        a_idx = idx[accept]
+        Ya, Y0a, K1a, ha = st.Y[:, accept], Y0[:, accept], K1[:, accept], hh[accept]
+        done, leave, out, _ = guards(Ya, _take(bv, accept), pi[accept])
+        fired = done | leave | out
+        lp_new = bv.log_phi[accept].copy()
+        Y_new = Ya.copy()
+        K_new = st.K_end[:, accept].copy()
+        if np.any(fired):
+            f = np.flatnonzero(fired)
+            sub = st.take(np.flatnonzero(accept)[f])
+            theta = _locate(guard_value, sub)
+            Yf = sub.dense(theta)
+            bf = plans.body(Yf[1:])
+            df, lf, of, rf = guards(Yf, bf, plans.contact(Yf[0], Yf[1:], bf.g))
+            Y_new[:, f] = Yf
+            lp_new[f] = bf.log_phi
+            ha = ha.copy()
+            ha[f] = ha[f] * theta
+            done[f], leave[f], out[f] = df, lf, of
+            if np.any(lf & ~df):
+                counters["residual"] = max(counters["residual"],
+                                           float(np.max(np.abs(rf[lf & ~df] - th.align_leave))))
+        rise = lp_new - lp[a_idx] > RISE_TOL * (1.0 + np.abs(lp[a_idx]))
+        rises[a_idx] += rise
+        Y[:, a_idx] = Y_new
+        if plans.periodic_s:
+            Y[0, a_idx] = np.mod(Y[0, a_idx], TWO_PI)
+        t[a_idx] += ha
+        lp[a_idx] = lp_new
+        fsal[:, a_idx] = K_new
+        rec.add(a_idx, t[a_idx], Mode.DRIVE, Y[:, a_idx], lp[a_idx])
+        left = a_idx[out]
+        finish(left, Outcome.LEFT_B, t[left])
+        to_done = a_idx[done & ~out]
+        switch(to_done, Mode.DONE)
+        to_steer = a_idx[leave & ~done & ~out]
+        switch(to_steer, Mode.STEER)
+        # a DRIVE that reached its end before the horizon keeps running; one at the horizon stops
+        at_end = a_idx[(mode[a_idx] == Mode.DRIVE) & (t[a_idx] >= horizon) & (outcome[a_idx] == Outcome.RUNNING)]
+        finish(at_end, Outcome.HORIZON, t[at_end])
+
+    for _ in range(options.max_rounds):
+        running = outcome == Outcome.RUNNING
+        if not np.any(running):
+            break
+        for m, action in ((Mode.DONE, resolve_done), (Mode.STEER, resolve_steer)):
+            idx = np.flatnonzero(running & (mode == m))
+            if idx.size:
+                action(idx)
+            running = outcome == Outcome.RUNNING
+        idx = np.flatnonzero(running & (mode == Mode.DRIVE))
+        if idx.size:
+            step_drive(idx)
+        if progress is not None:
+            progress(int(np.sum(outcome != Outcome.RUNNING)), N)
+    else:
+        still = np.flatnonzero(outcome == Outcome.RUNNING)
+        finish(still, Outcome.HORIZON, t[still])
+
+    # a run that ran out of time where phi has no gradient sits at a saddle (or another critical point)
+    hz = np.flatnonzero(outcome == Outcome.HORIZON)
+    if hz.size:
+        gnorm = np.linalg.norm(plans.body(Y[1:, hz]).g, axis=0)
+        outcome[hz[gnorm < SADDLE_TOL]] = Outcome.SADDLE
+    return Runs(coords=tuple(system.steer_coords) + tuple(system.body_coords), starts=starts.copy(),
+                finals=Y.T.copy(), outcome=outcome, time=end_time, switches=switches, phi_rises=rises,
+                zero_length=zero_length, drive_steps=counters["drive_steps"], rejected_steps=counters["rejected"],
+                guard_residual=counters["residual"], trajectories=rec.arrays())
+
+
+def _take(bv, mask):
+    from certify.automaton.plans import BodyValues
+
+    return BodyValues(e=bv.e[:, mask], inside=bv.inside[mask], g=bv.g[:, mask], log_phi=bv.log_phi[mask],
+                      one_minus_F=bv.one_minus_F[mask])
+
+
+def _locate(guard_value, step, tol_value: float = 1e-13, tol_theta: float = 1e-15, iterations: int = 80):
+    """The first guard crossing inside a DRIVE step, on the step's continuous extension.
+
+    guard_value(Y) is positive while no guard holds and <= 0 once one does (a minimum of
+    the guards' margins, so continuous); it is > 0 at the step's start (theta = 0) and
+    <= 0 at its end (theta = 1).  Illinois regula falsi with a bisection fallback keeps
+    a bracket [lo, hi]; the returned fraction is hi, on the far side of the guard, within
+    tol_value of it (or the bracket is narrower than tol_theta).
+    """
+    N = step.h.shape[0]
+    lo, hi = np.zeros(N), np.ones(N)
+    g_lo = guard_value(step.Y0)
+    g_hi = guard_value(step.Y)
+    side = np.zeros(N, dtype=np.int8)
+    for _ in range(iterations):
+        open_ = ((hi - lo) > tol_theta) & (g_hi < -tol_value)
+        if not np.any(open_):
+            break
+        with np.errstate(all="ignore"):
+            c = hi - g_hi * (hi - lo) / (g_hi - g_lo)
+        bad = ~np.isfinite(c) | (c <= lo) | (c >= hi)
+        c = np.where(bad, 0.5 * (lo + hi), c)
+        c = np.where(open_, c, hi)
+        g_c = guard_value(step.dense(c))
+        fired = g_c <= 0
+        # Illinois: halve the stale end's value when the same end is kept twice
+        g_lo = np.where(fired & (side == 1), 0.5 * g_lo, g_lo)
+        g_hi = np.where(~fired & (side == -1), 0.5 * g_hi, g_hi)
+        hi, g_hi = np.where(open_ & fired, c, hi), np.where(open_ & fired, g_c, g_hi)
+        lo, g_lo = np.where(open_ & ~fired, c, lo), np.where(open_ & ~fired, g_c, g_lo)
+        side = np.where(fired, 1, -1).astype(np.int8)
+    return hi
+
+
+def _record_rotation(rec, idx, t, w0, w_end, target, gain, mode, Y, lp, points: int = 12):
+    """Record a STEER or DONE segment (b fixed) as samples of the exact flow."""
+    sel = np.flatnonzero(idx < rec.count)
+    if not sel.size:
+        return
+    target = np.broadcast_to(target, idx.shape)
+    for j in sel:
+        total = float(rotation_time(w0[j], w_end[j], gain))
+        total = total if np.isfinite(total) else 0.0
+        for tau in np.linspace(0.0, total, points)[1:] if total > 0 else ():
+            w = rotate(w0[j], gain, tau)
+            yy = Y[:, idx[j]].copy()
+            yy[0] = target[j] + w
+            rec.rows[idx[j]].append((float(t[idx[j]] + tau), int(mode), *map(float, yy), float(lp[idx[j]])))

@@ -1,0 +1,1 @@
+"""Rigorous interval engine: outward-rounded numpy arithmetic, branch and bound, Krawczyk."""

@@ -1,0 +1,359 @@
+"""Isolating the zeros of the critical map N = k beta grad(gamma) - gamma grad(beta) in B.
+
+The zeros of N in int B are the destination d and the critical points of
+phi = gamma / (gamma^k + beta)^(1/k) (paper, section 3); N never forms gamma^k, so
+this works for large k.  A zero is found in floats (Newton from the centres of boxes
+that branch and bound could not exclude) and then certified by Krawczyk on a box X
+about it: K(X) inside int X gives exactly one zero in X and every member of DN(X)
+nonsingular.  Its Morse index is the inertia of a symmetric member of DN(X) (computed
+in floats here, for the search; the kernel recomputes it exactly).  A zero that no box
+certifies (a degenerate critical point, for instance) is remembered as a failed
+candidate: the boxes near it are left undecided, so nothing is claimed there.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from fractions import Fraction
+
+import numpy as np
+import sympy
+
+from certify.engines.interval import arith as A
+from certify.engines.interval.backend import IntervalFunction
+from certify.engines.interval.bnb import STUCK, UNDECIDED
+from certify.engines.interval.krawczyk import float_inverse, krawczyk, morse_index
+from certify.expr.numeric import run as run_float
+from certify.expr.program import Program
+
+TWO_PI = 2 * math.pi
+# radii tried for a Krawczyk box, as fractions of the domain's scale (largest first)
+RADII = tuple(2.0 ** -k for k in range(5, 34))
+# K(X) must lie in X shrunk about m by this factor: room for the kernel's enclosures
+SHRINK = 0.75
+
+
+@dataclass(frozen=True)
+class Zero:
+    """A certified zero of N: exactly one zero in [lo, hi], DN nonsingular on it."""
+
+    lo: tuple[float, ...]
+    hi: tuple[float, ...]
+    m: tuple[Fraction, ...]
+    Y: tuple[tuple[Fraction, ...], ...]
+    index: int
+    is_destination: bool
+    radius: float
+
+    @property
+    def centre(self) -> tuple[float, ...]:
+        return tuple(float(v) for v in self.m)
+
+
+class CriticalMaps:
+    """The expressions of one system compiled for intervals and floats.
+
+    main: [e_1..e_M, N_1..N_n, gamma]; jet: [N_1..N_n, DN (row-major)].
+    """
+
+    def __init__(self, system):
+        syms = tuple(system.body_syms)
+        self.syms = syms
+        self.n = len(syms)
+        self.M = len(system.obstacles)
+        N = list(system.critical_map)
+        DN = [sympy.diff(e, b) for e in N for b in syms]
+        self.main = IntervalFunction([*system.obstacles, *N, system.gamma], syms)
+        self.jet = IntervalFunction([*N, *DN], syms)
+        self._float_newton = Program.from_sympy([*N, *DN], syms)
+        self._float_obstacles = Program.from_sympy(list(system.obstacles) or [sympy.Integer(1)], syms)
+
+    # floats (search only) -----------------------------------------------------
+    def float_N_DN(self, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """N (c, n) and DN (c, n, n) at points P (c, n), in floats."""
+        n = self.n
+        with np.errstate(all="ignore"):
+            out = np.stack(run_float(self._float_newton, list(P.T)), axis=1)
+        return out[:, :n], out[:, n:].reshape(-1, n, n)
+
+    def float_inside(self, P: np.ndarray) -> np.ndarray:
+        with np.errstate(all="ignore"):
+            e = np.stack(run_float(self._float_obstacles, list(P.T)), axis=1)
+        return np.all(e > 0, axis=1)
+
+    def newton(self, P: np.ndarray, iters: int = 40) -> tuple[np.ndarray, np.ndarray]:
+        """Newton's method on N from the rows of P; returns the points and a mask of those
+        that converged (last step tiny relative to the point)."""
+        P = np.array(P, dtype=float)
+        ok = np.ones(P.shape[0], dtype=bool)
+        step_norm = np.full(P.shape[0], np.inf)
+        for _ in range(iters):
+            if not np.any(ok):
+                break
+            Nv, J = self.float_N_DN(P[ok])
+            good = np.all(np.isfinite(J), axis=(1, 2)) & np.all(np.isfinite(Nv), axis=1)
+            good &= np.abs(np.linalg.det(np.where(np.isfinite(J), J, 0.0))) > 0
+            step = np.zeros_like(Nv)
+            if np.any(good):
+                with np.errstate(all="ignore"):
+                    step[good] = np.linalg.solve(J[good], Nv[good][..., None])[..., 0]
+            idx = np.flatnonzero(ok)
+            P[idx] -= step
+            sn = np.max(np.abs(step), axis=1)
+            step_norm[idx] = np.where(good, sn, np.inf)
+            ok[idx[~good]] = False
+            ok[idx[good & (sn <= 1e-15 * (1 + np.max(np.abs(P[idx]), axis=1)))]] = False
+        conv = np.isfinite(step_norm) & (step_norm <= 1e-11 * (1 + np.max(np.abs(P), axis=1)))
+        conv &= np.all(np.isfinite(P), axis=1)
+        return P, conv
+
+
+def _box_about(m_lo: np.ndarray, m_hi: np.ndarray, r: float) -> tuple[np.ndarray, np.ndarray]:
+    return A.down(m_lo - r), A.up(m_hi + r)
+
+
+def _periodic_shifts(periodic: tuple[bool, ...]) -> list[np.ndarray]:
+    """Translations by -2pi, 0, 2pi in the periodic coordinates (an over-approximation of
+    2pi with a margin: boxes this close are treated as overlapping)."""
+    shifts = [np.zeros(len(periodic))]
+    for i, p in enumerate(periodic):
+        if p:
+            more = []
+            for s in shifts:
+                for k in (-1, 1):
+                    t = s.copy()
+                    t[i] = k * TWO_PI
+                    more.append(t)
+            shifts = shifts + more
+    return shifts
+
+
+class MorseSearch:
+    """Stateful classifier for branch and bound on navigation.morse.
+
+    Leaf tags: "o:j" (e_j < 0 on the box), "x:i" (N_i excludes 0), "z:q" (the box lies
+    inside the q-th certified zero box).  Boxes that stay undecided once they are small
+    trigger a zero search (Newton, then Krawczyk) from their centres.
+    """
+
+    def __init__(self, maps: CriticalMaps, domain_lo, domain_hi, periodic: tuple[bool, ...],
+                 canonical_lo, canonical_hi, destination: tuple[Fraction, ...], scale: float):
+        self.maps = maps
+        self.domain_lo = np.asarray(domain_lo, dtype=float)
+        self.domain_hi = np.asarray(domain_hi, dtype=float)
+        self.periodic = periodic
+        self.can_lo = np.asarray(canonical_lo, dtype=float)
+        self.can_hi = np.asarray(canonical_hi, dtype=float)
+        self.destination = destination
+        self.scale = scale
+        self.zeros: list[Zero] = []
+        self.failed: list[tuple[float, ...]] = []
+        self.seam_conflicts: list[tuple[float, ...]] = []
+        self._z_lo = np.zeros((0, maps.n))
+        self._z_hi = np.zeros((0, maps.n))
+        self._shifts = _periodic_shifts(periodic)
+        self.thresholds = [scale * 2.0 ** -k for k in (6, 9, 12, 15)]
+        self.stuck_width = scale * 2.0 ** -16
+        self.stuck_reach = scale * 2.0 ** -7
+
+    # certification of one zero -----------------------------------------------
+    def certify(self, m: tuple[Fraction, ...] | np.ndarray, is_destination: bool) -> Zero | None:
+        """Try Krawczyk boxes of decreasing radius about m; return the largest that works."""
+        n = self.maps.n
+        if is_destination:
+            ml = np.array([float(A.rational(q)[0]) for q in m])
+            mh = np.array([float(A.rational(q)[1]) for q in m])
+            m_exact = tuple(Fraction(q) for q in m)
+        else:
+            ml = mh = np.asarray(m, dtype=float)
+            m_exact = tuple(Fraction(float(v)) for v in ml)
+        radii = np.array(RADII) * self.scale
+        c = radii.size
+        m_lo = np.repeat(ml[None, :], c, axis=0)
+        m_hi = np.repeat(mh[None, :], c, axis=0)
+        x_lo, x_hi = _box_about(m_lo, m_hi, radii[:, None])
+        _, J = self.maps.float_N_DN(0.5 * (ml + mh)[None, :])
+        Y1 = float_inverse(J)[0]
+        if not np.all(np.isfinite(Y1)):
+            return None
+        Y = np.repeat(Y1[None], c, axis=0)
+        fm_lo, fm_hi = self.maps.jet(m_lo[:1], m_hi[:1])
+        fm = (np.repeat(fm_lo[:, :n], c, axis=0), np.repeat(fm_hi[:, :n], c, axis=0))
+        jx_lo, jx_hi = self.maps.jet(x_lo, x_hi)
+        jac = (jx_lo[:, n:].reshape(c, n, n), jx_hi[:, n:].reshape(c, n, n))
+        kr = krawczyk(fm, jac, (m_lo, m_hi), (x_lo, x_hi), Y, shrink=SHRINK)
+        e_lo, e_hi = self.maps.main(x_lo, x_hi)
+        M = self.maps.M
+        ok = kr.unique & np.all(e_lo[:, :M] > 0, axis=1) & np.all(e_hi[:, :M] >= e_lo[:, :M], axis=1)
+        if not is_destination:
+            g_lo, g_hi = e_lo[:, M + n], e_hi[:, M + n]
+            ok &= (g_lo > 0) & (g_hi >= g_lo)
+        inside = np.all((x_lo > self.can_lo) & (x_hi < self.can_hi), axis=1)
+        for k in np.flatnonzero(ok):
+            if not inside[k]:
+                continue
+            if self._overlaps(x_lo[k], x_hi[k]):
+                continue
+            idx = int(morse_index(jac[0][k:k + 1], jac[1][k:k + 1])[0])
+            if idx < 0:
+                continue
+            Yq = tuple(tuple(Fraction(float(v)) for v in row) for row in Y[k])
+            return Zero(tuple(x_lo[k].tolist()), tuple(x_hi[k].tolist()), m_exact, Yq, idx, is_destination,
+                        float(radii[k]))
+        if np.any(ok & ~inside):
+            self.seam_conflicts.append(tuple(float(v) for v in 0.5 * (ml + mh)))
+        return None
+
+    def _overlaps(self, lo: np.ndarray, hi: np.ndarray) -> bool:
+        if not self.zeros:
+            return False
+        for s in self._shifts:
+            if np.any(np.all((self._z_lo + s <= hi) & (lo <= self._z_hi + s), axis=1)):
+                return True
+        return False
+
+    def add(self, z: Zero) -> None:
+        self.zeros.append(z)
+        self._z_lo = np.vstack([self._z_lo, np.array(z.lo)[None]])
+        self._z_hi = np.vstack([self._z_hi, np.array(z.hi)[None]])
+
+    def _known(self, p: np.ndarray, tol: float) -> bool:
+        pts = [z.centre for z in self.zeros] + list(self.failed)
+        if not pts:
+            return False
+        d = np.abs(np.asarray(pts) - p[None, :])
+        for i, per in enumerate(self.periodic):
+            if per:
+                d[:, i] = np.minimum(d[:, i] % TWO_PI, TWO_PI - d[:, i] % TWO_PI)
+        return bool(np.any(np.max(d, axis=1) <= tol))
+
+    def _canonical(self, p: np.ndarray) -> np.ndarray:
+        q = p.copy()
+        for i, per in enumerate(self.periodic):
+            if per:
+                q[i] = self.can_lo[i] + (q[i] - self.can_lo[i]) % TWO_PI
+        return q
+
+    def discover(self, starts: np.ndarray) -> None:
+        """Newton from `starts`; certify every new zero found inside B."""
+        P, conv = self.maps.newton(starts)
+        P = P[conv]
+        if P.shape[0] == 0:
+            return
+        P = np.array([self._canonical(p) for p in P])
+        P = P[self.maps.float_inside(P)]
+        tol = 1e-7 * self.scale
+        for p in P:
+            if self._known(p, tol):
+                continue
+            if not np.all((p >= self.domain_lo) & (p <= self.domain_hi)):
+                continue
+            z = self.certify(p, is_destination=False)
+            if z is None:
+                self.failed.append(tuple(p.tolist()))
+            else:
+                self.add(z)
+
+    # the classifier ---------------------------------------------------------------
+    def classify(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        maps = self.maps
+        M, n = maps.M, maps.n
+        e_lo, e_hi = maps.main(lo, hi)
+        b = lo.shape[0]
+        tags = np.full(b, UNDECIDED, dtype=object)
+        for j in reversed(range(M)):
+            tags[A.negative((e_lo[:, j], e_hi[:, j]))] = f"o:{j}"
+        und = tags == UNDECIDED
+        for i in reversed(range(n)):
+            ex = A.excludes_zero((e_lo[:, M + i], e_hi[:, M + i])) & und
+            tags[ex] = f"x:{i}"
+        und = tags == UNDECIDED
+        if not np.any(und):
+            return tags
+        width = np.max(hi - lo, axis=1)
+        trigger = np.zeros(b, dtype=bool)
+        for t in self.thresholds:
+            trigger |= (width <= t) & (width > t / 2)
+        trigger &= und & ~self._inside_zero(lo, hi, tags)
+        if np.any(trigger):
+            self.discover(0.5 * (lo[trigger] + hi[trigger]))
+        self._tag_zero_boxes(lo, hi, tags)
+        if self.failed:
+            und = tags == UNDECIDED
+            near = self._near_failed(lo, hi) & und & (width <= self.stuck_width)
+            tags[near] = STUCK
+        return tags
+
+    def _inside_zero(self, lo, hi, tags) -> np.ndarray:
+        if not self.zeros:
+            return np.zeros(lo.shape[0], dtype=bool)
+        inside = np.all((lo[:, None, :] >= self._z_lo[None]) & (hi[:, None, :] <= self._z_hi[None]), axis=2)
+        return np.any(inside, axis=1)
+
+    def _tag_zero_boxes(self, lo, hi, tags) -> None:
+        if not self.zeros:
+            return
+        und = tags == UNDECIDED
+        inside = np.all((lo[:, None, :] >= self._z_lo[None]) & (hi[:, None, :] <= self._z_hi[None]), axis=2)
+        for q in reversed(range(len(self.zeros))):
+            tags[und & inside[:, q]] = f"z:{q}"
+
+    def _near_failed(self, lo, hi) -> np.ndarray:
+        f = np.asarray(self.failed)
+        c = 0.5 * (lo + hi)
+        d = np.abs(c[:, None, :] - f[None])
+        for i, per in enumerate(self.periodic):
+            if per:
+                d[..., i] = np.minimum(d[..., i] % TWO_PI, TWO_PI - d[..., i] % TWO_PI)
+        return np.any(np.max(d, axis=2) <= self.stuck_reach, axis=1)
+
+
+def float_zeros(maps: CriticalMaps, lo, hi, periodic, per_axis: int | None = None) -> list[tuple[float, ...]]:
+    """Zeros of N inside B found by Newton from a grid (floats, for planning only)."""
+    n = maps.n
+    per_axis = per_axis or max(4, int(round(4096 ** (1.0 / n))))
+    axes = [np.linspace(a, b, per_axis + 2)[1:-1] for a, b in zip(lo, hi)]
+    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, n)
+    P, conv = maps.newton(grid)
+    P = P[conv]
+    P = P[maps.float_inside(P)] if P.size else P
+    out: list[np.ndarray] = []
+    for p in P:
+        q = p.copy()
+        for i, per in enumerate(periodic):
+            if per:
+                q[i] = q[i] % TWO_PI
+        if all(np.max(_circ(q - r, periodic)) > 1e-6 for r in out):
+            out.append(q)
+    return [tuple(p.tolist()) for p in out]
+
+
+def _circ(d: np.ndarray, periodic) -> np.ndarray:
+    d = np.abs(d)
+    for i, per in enumerate(periodic):
+        if per:
+            d[i] = min(d[i] % TWO_PI, TWO_PI - d[i] % TWO_PI)
+    return d
+
+
+def boundary_classifier(maps: CriticalMaps):
+    """Leaf tags of navigation.boundary: "o:j" (e_j < 0), "n" (every e_j > 0 and
+    gamma >= 0: inside int B), "b:i" (gamma > 0 and N_i excludes 0)."""
+    M, n = maps.M, maps.n
+
+    def classify(lo, hi):
+        e_lo, e_hi = maps.main(lo, hi)
+        tags = np.full(lo.shape[0], UNDECIDED, dtype=object)
+        g = (e_lo[:, M + n], e_hi[:, M + n])
+        for i in reversed(range(n)):
+            tags[A.positive(g) & A.excludes_zero((e_lo[:, M + i], e_hi[:, M + i]))] = f"b:{i}"
+        interior = A.nonnegative(g)
+        for j in range(M):
+            interior &= A.positive((e_lo[:, j], e_hi[:, j]))
+        tags[interior] = "n"
+        for j in reversed(range(M)):
+            tags[A.negative((e_lo[:, j], e_hi[:, j]))] = f"o:{j}"
+        return tags
+
+    return classify

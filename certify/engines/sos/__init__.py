@@ -1,0 +1,1 @@
+"""Sum-of-squares engine: polynomial claims -> SDP (cvxpy + Clarabel) -> exact rational certificates."""

@@ -1,0 +1,158 @@
+"""The trusted kernel: the only code that turns a certificate into PROVED (or a certified REFUTED).
+
+Standard library and python-flint only; it imports nothing else of certify and re-derives
+every claim from the spec file with its own reader (docs/certificates.md).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass
+from pathlib import Path, PurePosixPath
+
+from flint import ctx
+
+from certify.kernel.balls import DomainError
+from certify.kernel.boxes import CertError, is_int
+from certify.kernel.checkers import CHECKERS, sos_checker
+from certify.kernel.spec import SpecError, read_spec
+
+PRECISION = 128  # bits of the arb balls; enclosures are rigorous at any precision
+ENVELOPE = {"format", "certify_version", "system", "spec_path", "spec_sha256", "obligation", "verdict",
+            "method", "evidence"}
+
+__all__ = ["KernelVerdict", "check_certificate", "check_file", "canonical_bytes", "CHECKERS"]
+
+
+@dataclass(frozen=True)
+class KernelVerdict:
+    """ACCEPTED (then `verdict` is the certificate's claim), REJECTED or STALE, with a "RULE: reason"."""
+
+    path: str
+    system: str
+    obligation: str
+    status: str
+    verdict: str | None
+    reason: str
+
+
+def canonical_bytes(cert: dict) -> bytes:
+    """The one byte string a certificate is stored as."""
+    return (json.dumps(cert, sort_keys=True, separators=(",", ":"), ensure_ascii=True) + "\n").encode("ascii")
+
+
+def _envelope(cert) -> None:
+    if not isinstance(cert, dict) or set(cert) != ENVELOPE:
+        found = sorted(cert) if isinstance(cert, dict) else type(cert).__name__
+        raise CertError("envelope", f"expected the keys {sorted(ENVELOPE)}, found {found}")
+    if not is_int(cert["format"]) or cert["format"] != 1:
+        raise CertError("envelope", f"format {cert['format']!r:.20} is not 1")
+    for key in ENVELOPE - {"format", "evidence"}:
+        if not isinstance(cert[key], str):
+            raise CertError("envelope", f"{key} is not a string")
+    if cert["verdict"] not in ("PROVED", "REFUTED"):
+        raise CertError("envelope", f"verdict {cert['verdict']!r:.20} is not PROVED or REFUTED")
+    if not isinstance(cert["evidence"], dict):
+        raise CertError("envelope", "evidence is not an object")
+
+
+def _verdict(cert, path: str, status: str, reason: str) -> KernelVerdict:
+    get = (lambda key: cert.get(key) if isinstance(cert.get(key), str) else "") if isinstance(cert, dict) else (
+        lambda key: "")
+    return KernelVerdict(path=path, system=get("system"), obligation=get("obligation"), status=status,
+                         verdict=get("verdict") if status == "ACCEPTED" else None, reason=reason)
+
+
+def _check(cert: dict, spec_bytes: bytes) -> str:
+    spec = read_spec(spec_bytes)
+    if cert["system"] != spec.name:
+        raise CertError("envelope", f"system {cert['system']!r:.40} is not the spec's {spec.name!r}")
+    if cert["method"] == "sos":
+        check = sos_checker()
+        if check is None:
+            raise CertError("envelope", "no checker for sums-of-squares certificates")
+        ok, reason = check(cert, spec)
+        if not ok:
+            raise CertError("sos", str(reason))
+        return str(reason)
+    checker = CHECKERS.get(cert["obligation"])
+    if checker is None:
+        raise CertError("envelope", f"no checker for obligation {cert['obligation']!r:.60}")
+    if cert["method"] != checker.method:
+        raise CertError("envelope", f"method {cert['method']!r:.20} is not {checker.method!r} for {cert['obligation']}")
+    return checker(cert, spec)
+
+
+def check_certificate(cert: dict, spec_bytes: bytes, path: str = "") -> KernelVerdict:
+    """Check one certificate against the bytes of its spec file."""
+    try:
+        _envelope(cert)
+        actual = hashlib.sha256(spec_bytes).hexdigest()
+        if cert["spec_sha256"] != actual:
+            return _verdict(cert, path, "STALE", f"stale: spec_sha256 {cert['spec_sha256'][:16]:.16}... is not the"
+                                                 f" spec's {actual[:16]}...")
+        with ctx.workprec(PRECISION):
+            summary = _check(cert, spec_bytes)
+        return _verdict(cert, path, "ACCEPTED", f"{cert['obligation']}: {summary}")
+    except CertError as err:
+        return _verdict(cert, path, "REJECTED", str(err))
+    except SpecError as err:
+        return _verdict(cert, path, "REJECTED", f"spec: {err}")
+    except DomainError as err:
+        return _verdict(cert, path, "REJECTED", f"domain: {err}")
+    except RecursionError:
+        return _verdict(cert, path, "REJECTED", "kernel: an expression is too deeply nested for the checker")
+    except Exception as err:  # a kernel fault must never turn into an acceptance
+        return _verdict(cert, path, "REJECTED", f"kernel: internal error {type(err).__name__}: {err}")
+
+
+def _no_duplicates(pairs):
+    out = {}
+    for key, value in pairs:
+        if key in out:
+            raise ValueError(f"duplicate key {key!r}")
+        out[key] = value
+    return out
+
+
+def _reject_constant(name):
+    raise ValueError(f"{name} is not a JSON number")
+
+
+def check_file(path, root=None) -> KernelVerdict:
+    """Check the certificate file `path`: proofs/<system>/<obligation>.json under `root`.
+
+    root defaults to the parent of the proofs/ folder the file lies in; spec_path is
+    resolved against it.  The file must be in canonical form; a missing spec or an
+    unreadable certificate is REJECTED.
+    """
+    path = Path(path)
+    shown = str(path)
+    try:
+        data = path.read_bytes()
+        cert = json.loads(data.decode("ascii"), object_pairs_hook=_no_duplicates, parse_constant=_reject_constant)
+    except (OSError, ValueError) as err:
+        return KernelVerdict(shown, "", "", "REJECTED", None, f"format: cannot read the certificate: {err}")
+    if not isinstance(cert, dict):
+        return _verdict(cert, shown, "REJECTED", "format: the certificate is not a JSON object")
+    if canonical_bytes(cert) != data:
+        return _verdict(cert, shown, "REJECTED", "format: the file is not in canonical JSON form")
+    if root is None:
+        proofs = next((p for p in path.resolve().parents if p.name == "proofs"), None)
+        if proofs is None:
+            return _verdict(cert, shown, "REJECTED", "envelope: the file is not inside a proofs/ folder")
+        root = proofs.parent
+    root = Path(root)
+    system, obligation, spec_path = (cert.get(k) for k in ("system", "obligation", "spec_path"))
+    if path.name != f"{obligation}.json" or path.parent.name != system:
+        return _verdict(cert, shown, "REJECTED",
+                        f"envelope: a certificate for {system}/{obligation} stored as {path.parent.name}/{path.name}")
+    if not isinstance(spec_path, str) or "\\" in spec_path or PurePosixPath(spec_path).is_absolute() \
+            or ".." in PurePosixPath(spec_path).parts or not spec_path:
+        return _verdict(cert, shown, "REJECTED", f"envelope: spec_path {spec_path!r:.60} is not a relative POSIX path")
+    try:
+        spec_bytes = (root / PurePosixPath(spec_path)).read_bytes()
+    except OSError as err:
+        return _verdict(cert, shown, "REJECTED", f"envelope: cannot read the spec {spec_path}: {err.strerror}")
+    return check_certificate(cert, spec_bytes, shown)

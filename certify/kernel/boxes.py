@@ -1,0 +1,115 @@
+"""Certificate data the kernel reads: canonical rationals, boxes, the subdivision tree."""
+
+from __future__ import annotations
+
+import re
+from fractions import Fraction
+
+MAX_RATIONAL_CHARS = 2000
+MAX_TREE_ITEMS = 4_000_000
+
+_RATIONAL = re.compile(r"-?(0|[1-9][0-9]*)(/[1-9][0-9]*)?")
+_TAG = re.compile(r"([a-z])(?::(0|[1-9][0-9]*))?")
+
+Box = tuple  # ((lo, hi), ...) with Fraction endpoints
+
+
+class CertError(ValueError):
+    """A certificate that fails a rule; str() is the "RULE: reason" line."""
+
+    def __init__(self, rule: str, reason: str):
+        super().__init__(f"{rule}: {reason}")
+        self.rule = rule
+
+
+def is_int(value) -> bool:
+    return type(value) is int
+
+
+def rational(value, where: str) -> Fraction:
+    """An exact rational in its one canonical spelling, str(Fraction): "p/q" or "p"."""
+    if not isinstance(value, str) or len(value) > MAX_RATIONAL_CHARS or not _RATIONAL.fullmatch(value):
+        raise CertError("format", f"{where}: {value!r:.60} is not a rational written as \"p/q\"")
+    out = Fraction(value)
+    if str(out) != value or value == "-0":
+        raise CertError("format", f"{where}: {value!r:.60} is not in lowest terms (write {str(out)!r})")
+    return out
+
+
+def vector(value, n: int, where: str) -> tuple[Fraction, ...]:
+    if not isinstance(value, list) or len(value) != n:
+        raise CertError("format", f"{where}: expected a list of {n} rationals")
+    return tuple(rational(v, f"{where}[{i}]") for i, v in enumerate(value))
+
+
+def matrix(value, n: int, where: str) -> tuple[tuple[Fraction, ...], ...]:
+    if not isinstance(value, list) or len(value) != n:
+        raise CertError("format", f"{where}: expected {n} rows")
+    return tuple(vector(row, n, f"{where}[{i}]") for i, row in enumerate(value))
+
+
+def keys(obj, required: set[str], where: str, optional: set[str] = frozenset()) -> dict:
+    if not isinstance(obj, dict):
+        raise CertError("format", f"{where}: expected an object")
+    missing, extra = required - set(obj), set(obj) - required - set(optional)
+    if missing or extra:
+        raise CertError("format", f"{where}: missing {sorted(missing)}, unexpected {sorted(extra)}")
+    return obj
+
+
+def box(value, n: int, where: str) -> Box:
+    keys(value, {"lo", "hi"}, where)
+    lo, hi = vector(value["lo"], n, f"{where}.lo"), vector(value["hi"], n, f"{where}.hi")
+    if any(a > b for a, b in zip(lo, hi)):
+        raise CertError("format", f"{where}: lo > hi")
+    return tuple(zip(lo, hi))
+
+
+def inside(inner: Box, outer: Box) -> bool:
+    return all(o[0] <= i[0] and i[1] <= o[1] for i, o in zip(inner, outer))
+
+
+def contains_point(b: Box, point) -> bool:
+    return all(lo <= p <= hi for (lo, hi), p in zip(b, point))
+
+
+def tag(text, where: str) -> tuple[str, int | None]:
+    """A leaf tag "k" or "k:i" with a canonical index."""
+    m = _TAG.fullmatch(text) if isinstance(text, str) else None
+    if not m:
+        raise CertError("tree", f"{where}: {text!r:.40} is not a leaf tag")
+    return m.group(1), (int(m.group(2)) if m.group(2) is not None else None)
+
+
+def leaves(tree, root: Box) -> list[tuple[Box, str]]:
+    """The leaves of the pre-order bisection tree over root, as (box, tag) in order.
+
+    An integer d bisects the current box at the midpoint of coordinate d (left child's
+    subtree first); a string is a leaf.  The leaves tile the root by construction; the
+    list must be consumed exactly.
+    """
+    if not isinstance(tree, list):
+        raise CertError("tree", "the tree is not a list")
+    if len(tree) > MAX_TREE_ITEMS:
+        raise CertError("tree", f"more than {MAX_TREE_ITEMS} items")
+    n, out, stack = len(root), [], [root]
+    for pos, item in enumerate(tree):
+        if not stack:
+            raise CertError("tree", f"item {pos} follows a complete tree (trailing items)")
+        current = stack.pop()
+        if is_int(item):
+            if not 0 <= item < n:
+                raise CertError("tree", f"item {pos}: no coordinate {item}")
+            lo, hi = current[item]
+            mid = (lo + hi) / 2
+            left = current[:item] + ((lo, mid),) + current[item + 1:]
+            right = current[:item] + ((mid, hi),) + current[item + 1:]
+            stack.append(right)
+            stack.append(left)
+        elif isinstance(item, str):
+            out.append((current, item))
+        else:
+            raise CertError("tree", f"item {pos}: {item!r:.40} is neither a coordinate nor a tag")
+    if stack:
+        raise CertError("tree", f"the tree ends with {len(stack)} box(es) not covered")
+    return out

@@ -1,0 +1,35 @@
+"""The dispatch table: one checker per obligation id (and the sums-of-squares checker by method).
+
+A checker is `check(cert, spec) -> summary` raising CertError on failure; its `method`
+attribute (set with `uses`) is the method its certificates must state.
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.util
+
+from certify.kernel import exact, navigation
+
+
+def uses(method: str, checker):
+    checker.method = method
+    return checker
+
+
+CHECKERS = {
+    "navigation.morse": uses("interval", navigation.check_morse),
+    "navigation.boundary": uses("interval", navigation.check_boundary),
+    "structure.decoupled_obstacles": uses("exact", exact.check_decoupled_obstacles),
+    "inputs.decoupled": uses("exact", exact.check_inputs_decoupled),
+    "inputs.full_steering_range": uses("exact", exact.check_steering_range),
+    "inputs.full_driving_range": uses("exact", exact.check_driving_range),
+    "navigation.destination": uses("exact", exact.check_destination),
+}
+
+
+def sos_checker():
+    """certify.kernel.sos.check(cert, spec) -> (ok, reason), or None while that module does not exist."""
+    if importlib.util.find_spec("certify.kernel.sos") is None:
+        return None
+    return getattr(importlib.import_module("certify.kernel.sos"), "check", None)

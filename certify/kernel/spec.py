@@ -1,0 +1,231 @@
+"""The kernel's own reading of a spec file: what the certificates are checked against.
+
+Every number is read exactly as written (TOML floats become the Fraction of their
+decimal text).  Derived, as docs/certificates.md states: obstacle entries e_j (with
+the `[body.sphere_world]` sugar), gamma (default by space), k, d, U, delta, c and
+chi(B).  Only what the kernel needs is read; the loader of certify.spec validates the rest.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import re
+import tomllib
+from dataclasses import dataclass
+from fractions import Fraction
+
+from certify.kernel.calculus import add, call, num, power, sub
+from certify.kernel.expr import ExprError, Node, parse
+
+_NAME = re.compile(r"[A-Za-z_][A-Za-z_0-9]*")
+
+
+class SpecError(ValueError):
+    """A spec the kernel cannot read; no certificate about it is accepted."""
+
+
+@dataclass(frozen=True)
+class SphereWorld:
+    """Workspace disk (center, radius), disks [(center, radius)], robot radius rho."""
+
+    center: tuple[Fraction, ...]
+    radius: Fraction
+    disks: tuple[tuple[tuple[Fraction, ...], Fraction], ...]
+    robot_radius: Fraction
+
+
+@dataclass(frozen=True)
+class KernelSpec:
+    """A spec as the kernel reads it.  `toml` is the whole file (numbers exact)."""
+
+    name: str
+    sha256: str
+    constants: dict
+    functions: dict
+    steering: tuple[str, ...]
+    steering_space: str
+    body: tuple[str, ...]
+    body_space: str
+    entries: tuple[Node, ...]
+    sphere_world: SphereWorld | None
+    bounds: tuple[tuple[Fraction, Fraction], ...] | None
+    gamma: Node
+    k: int
+    destination: tuple[Fraction, ...]
+    nest: tuple[Fraction, ...]
+    u0: tuple[Fraction, Fraction]
+    u1: tuple[Fraction, Fraction]
+    c: tuple[Node, ...]
+    delta: Node
+    chi: int | None
+    toml: dict
+
+    @property
+    def periodic(self) -> bool:
+        return self.body_space == "torus"
+
+    def parse(self, text: str, variables) -> Node:
+        """Read another of the spec's expressions with its constants and functions."""
+        return parse(text, set(variables), self.constants, self.functions)
+
+
+def _table(doc: dict, name: str, required: bool = True) -> dict:
+    value = doc.get(name)
+    if value is None and not required:
+        return {}
+    if not isinstance(value, dict):
+        raise SpecError(f"[{name}] is missing or not a table")
+    return value
+
+
+def _number(value, where: str) -> Fraction:
+    if type(value) is int or isinstance(value, Fraction):
+        return Fraction(value)
+    raise SpecError(f"{where}: expected a number, got {value!r:.40}")
+
+
+def _numbers(value, where: str, n: int | None = None) -> tuple[Fraction, ...]:
+    if not isinstance(value, list) or (n is not None and len(value) != n):
+        raise SpecError(f"{where}: expected a list of {n if n is not None else ''} numbers".replace("  ", " "))
+    return tuple(_number(v, f"{where}[{i}]") for i, v in enumerate(value))
+
+
+def _names(value, where: str) -> tuple[str, ...]:
+    if not isinstance(value, list) or not value or not all(isinstance(v, str) and _NAME.fullmatch(v) for v in value):
+        raise SpecError(f"{where}: expected a non-empty list of names")
+    if len(set(value)) != len(value):
+        raise SpecError(f"{where}: repeated name")
+    return tuple(value)
+
+
+def _interval(value, where: str) -> tuple[Fraction, Fraction]:
+    lo, hi = _numbers(value, where, 2)
+    if lo > hi:
+        raise SpecError(f"{where}: empty interval [{lo}, {hi}]")
+    return lo, hi
+
+
+def _expr(text, where: str, variables, constants, functions) -> Node:
+    try:
+        return parse(text, set(variables), constants, functions)
+    except ExprError as err:
+        raise SpecError(f"{where}: {err}") from None
+
+
+def _float(text: str) -> Fraction:
+    try:
+        return Fraction(text.replace("_", ""))
+    except ValueError:
+        raise SpecError(f"non-finite number {text!r}") from None
+
+
+def _squared_distance(coords, point) -> Node:
+    out = None
+    for name, p in zip(coords, point):
+        term = power(sub(("var", name), num(p)), num(2))
+        out = term if out is None else add(out, term)
+    return out
+
+
+def _sphere_world(table: dict, coords: tuple[str, ...]) -> SphereWorld:
+    n = len(coords)
+    ws = table.get("workspace")
+    if not isinstance(ws, dict):
+        raise SpecError("[body.sphere_world] workspace: expected {center, radius}")
+    disks = []
+    for i, disk in enumerate(table.get("disks", [])):
+        if not isinstance(disk, dict):
+            raise SpecError(f"[body.sphere_world] disks[{i}]: expected {{center, radius}}")
+        disks.append((_numbers(disk.get("center"), f"disks[{i}].center", n),
+                      _number(disk.get("radius"), f"disks[{i}].radius")))
+    rho = _number(table.get("robot_radius", 0), "robot_radius")
+    world = SphereWorld(_numbers(ws.get("center"), "workspace.center", n),
+                        _number(ws.get("radius"), "workspace.radius"), tuple(disks), rho)
+    if world.radius - rho <= 0 or rho < 0 or any(r + rho <= 0 for _, r in disks):
+        raise SpecError("[body.sphere_world]: radii must stay positive after the robot radius")
+    return world
+
+
+def sphere_entries(world: SphereWorld, coords) -> tuple[Node, ...]:
+    """e_0 = (R - rho)^2 - |b - c0|^2, e_i = |b - c_i|^2 - (r_i + rho)^2."""
+    rho = world.robot_radius
+    out = [sub(num((world.radius - rho) ** 2), _squared_distance(coords, world.center))]
+    for center, radius in world.disks:
+        out.append(sub(_squared_distance(coords, center), num((radius + rho) ** 2)))
+    return tuple(out)
+
+
+def read_spec(data: bytes) -> KernelSpec:
+    """Read spec bytes (UTF-8 TOML); raise SpecError for anything the kernel cannot use."""
+    try:
+        doc = tomllib.loads(data.decode("utf-8"), parse_float=_float)
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as err:
+        raise SpecError(f"not a TOML file: {err}") from None
+    name = _table(doc, "system").get("name")
+    if not isinstance(name, str) or not re.fullmatch(r"[a-z0-9_-]+", name):
+        raise SpecError("[system] name: expected [a-z0-9_-]+")
+    constants = {}
+    for key, value in _table(doc, "constants", False).items():
+        constants[key] = _number(value, f"[constants] {key}")
+    functions: dict = {}
+    for key, text in _table(doc, "functions", False).items():
+        if not _NAME.fullmatch(key):
+            raise SpecError(f"[functions] {key}: not a name")
+        functions[key] = ("x", _expr(text, f"[functions] {key}", {"x"}, constants, dict(functions)))
+    steering_t, body_t = _table(doc, "steering"), _table(doc, "body")
+    steering, body = _names(steering_t.get("coords"), "[steering] coords"), _names(body_t.get("coords"), "[body] coords")
+    space = body_t.get("space")
+    if space not in ("plane", "torus"):
+        raise SpecError("[body] space: expected \"plane\" or \"torus\"")
+    if set(steering) & set(body):
+        raise SpecError("a coordinate is both steering and body")
+    n, q = len(body), set(steering) | set(body)
+    task, nav = _table(doc, "task"), _table(doc, "navigation")
+    destination = _numbers(task.get("destination"), "[task] destination", n)
+    world = None
+    if "sphere_world" in body_t:
+        if "obstacles" in body_t or space != "plane":
+            raise SpecError("[body.sphere_world] is for a plane without `obstacles`")
+        world = _sphere_world(body_t["sphere_world"], body)
+        entries = sphere_entries(world, body)
+    else:
+        texts = body_t.get("obstacles")
+        if not isinstance(texts, list) or not texts:
+            raise SpecError("[body] obstacles: expected a non-empty list of expressions")
+        entries = tuple(_expr(t, f"[body] obstacles[{j}]", q, constants, functions) for j, t in enumerate(texts))
+    bounds = None
+    if "bounds" in body_t:
+        raw = body_t["bounds"]
+        if not isinstance(raw, list) or len(raw) != n:
+            raise SpecError("[body] bounds: expected one [lo, hi] per body coordinate")
+        bounds = tuple(_interval(b, f"[body] bounds[{i}]") for i, b in enumerate(raw))
+    if "gamma" in nav:
+        gamma = _expr(nav["gamma"], "[navigation] gamma", q, constants, functions)
+    elif space == "plane":
+        gamma = _squared_distance(body, destination)
+    else:
+        gamma = None
+        for name_i, d_i in zip(body, destination):
+            term = call("DIST", sub(("var", name_i), num(d_i)))
+            gamma = term if gamma is None else add(gamma, term)
+    k = nav.get("k")
+    if type(k) is not int or k < 1:
+        raise SpecError("[navigation] k: expected an integer >= 1")
+    chi = nav.get("euler_characteristic")
+    if chi is not None and type(chi) is not int:
+        raise SpecError("[navigation] euler_characteristic: expected an integer")
+    if chi is None and world is not None:
+        chi = 1 - len(world.disks)
+    inputs, dyn = _table(doc, "inputs"), _table(doc, "dynamics")
+    c_texts = dyn.get("c")
+    if not isinstance(c_texts, list) or len(c_texts) != n:
+        raise SpecError("[dynamics] c: expected one expression per body coordinate")
+    return KernelSpec(
+        name=name, sha256=hashlib.sha256(data).hexdigest(), constants=constants, functions=functions,
+        steering=steering, steering_space=str(steering_t.get("space")), body=body, body_space=space,
+        entries=entries, sphere_world=world, bounds=bounds, gamma=gamma, k=k, destination=destination,
+        nest=_numbers(task.get("nest"), "[task] nest", len(steering)),
+        u0=_interval(inputs.get("u0"), "[inputs] u0"), u1=_interval(inputs.get("u1"), "[inputs] u1"),
+        c=tuple(_expr(t, f"[dynamics] c[{i}]", q, constants, functions) for i, t in enumerate(c_texts)),
+        delta=_expr(dyn.get("delta"), "[dynamics] delta", {"u0", "u1"}, constants, functions),
+        chi=chi, toml=doc)

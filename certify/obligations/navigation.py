@@ -1,0 +1,303 @@
+"""navigation.morse and navigation.boundary: interval certificates for phi's critical points.
+
+Paper, section 3.1: phi = gamma / (gamma^k + beta)^(1/k) is a navigation function on B
+for d when it is smooth, has d as its only minimum, all its critical points are
+nondegenerate, and phi = 1 exactly on the boundary of B.  Both checks work from the
+critical map N = k beta grad(gamma) - gamma grad(beta) (zeros in int B: d and the
+critical points of phi; Hess(phi) a positive multiple of DN there), never from float
+values of phi, which saturate for large k.
+
+navigation.morse: the root box is tiled by leaves outside B ("o:j"), leaves where a
+component of N excludes 0 ("x:i") and leaves inside Krawczyk boxes ("z:q"), each holding
+exactly one nondegenerate zero with its index.  Complete, with d the only minimum and
+sum (-1)^index = chi(B) (Poincare-Hopf with the boundary as the top level set): a PROVED
+claim.  A certified minimum other than d, or a complete list whose count differs from
+chi: a REFUTED claim.  An interior maximum below 1 is allowed and listed.  Anything else
+(budget, an isolated zero that no box certifies, unknown chi): UNKNOWN with the reason.
+
+navigation.boundary: leaves "o:j", "n" (inside int B, gamma >= 0) and "b:i" (gamma > 0
+and N_i excludes 0, allowed to meet the boundary): gamma >= 0 on B, gamma > 0 on the
+boundary, and no critical point near it.
+
+These are claims for the kernel (certify.kernel), which alone can make them PROVED.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from fractions import Fraction
+
+import numpy as np
+
+from certify.engines.interval import arith as A
+from certify.engines.interval.bnb import Budget, Search, branch_and_bound
+from certify.engines.interval.critical import TWO_PI, CriticalMaps, MorseSearch, Zero, boundary_classifier, \
+    float_zeros
+from certify.verdict import Evidence, Witness
+
+__all__ = ["Budget", "check_morse", "check_boundary"]
+
+# a rational just above 2*pi (2*pi = 6.28318...): root sides of periodic coordinates
+TORUS_SIDE = Fraction(101, 16)
+_OVERLAP = float(TORUS_SIDE) - TWO_PI
+# root boxes of plane coordinates are rounded outward to this grid (exact midpoints)
+_GRID = Fraction(1, 1024)
+_MAX_ATTEMPTS = 4
+
+_MAPS: dict[int, tuple[object, CriticalMaps]] = {}
+
+
+def _maps(system) -> CriticalMaps:
+    """Compiled once per System object (sympy differentiation and lowering are the slow part)."""
+    hit = _MAPS.get(id(system))
+    if hit is not None and hit[0] is system:
+        return hit[1]
+    maps = CriticalMaps(system)
+    _MAPS[id(system)] = (system, maps)
+    return maps
+
+
+def _unknown(reason: str, detail: dict | None = None) -> Evidence:
+    return Evidence(method="interval", claim=None, reason=reason, certificate=None, witness=None,
+                    detail=detail or {})
+
+
+def _precondition(system) -> str | None:
+    if system.body_box is None and system.body_space != "torus":
+        return "B is not known to be bounded (declare [body] bounds): no root box to subdivide"
+    steer = set(system.steer_syms)
+    for j, e in enumerate(system.obstacles):
+        if e.free_symbols & steer:
+            return f"obstacle entry {j} depends on a steering coordinate (see structure.decoupled_obstacles)"
+    if system.gamma.free_symbols & steer:
+        return "gamma depends on a steering coordinate (see structure.decoupled_obstacles)"
+    return None
+
+
+def _plane_side(lo: Fraction, hi: Fraction) -> tuple[float, float]:
+    a = math.floor(lo / _GRID) * _GRID
+    b = math.ceil(hi / _GRID) * _GRID
+    return float(a), float(b)
+
+
+def _choose_seams(system, avoid: list[tuple[float, ...]]) -> list[float]:
+    """Per periodic coordinate, a dyadic start s of the root side [s, s + TORUS_SIDE]: d
+    must lie well inside the canonical part [s + overlap, s + 2 pi], and the seam band
+    stays as far as possible from the zeros in `avoid` (floats)."""
+    seams = []
+    for i, per in enumerate(system.body_periodic):
+        if not per:
+            seams.append(0.0)
+            continue
+        d = float(system.destination[i])
+        best, best_score = None, -1.0
+        for k in range(-7 * 64, 64 + 1):
+            s = k / 64.0
+            if not (s + _OVERLAP + 0.05 < d < s + TWO_PI - 0.05):
+                continue
+            centre = s + _OVERLAP / 2
+            score = min((_circ_dist(p[i], centre) for p in avoid), default=math.pi)
+            score = min(score, _circ_dist(d, centre))
+            if score > best_score + 1e-12:
+                best, best_score = s, score
+        seams.append(best)
+    return seams
+
+
+def _circ_dist(a: float, b: float) -> float:
+    t = (a - b) % TWO_PI
+    return min(t, TWO_PI - t)
+
+
+def _domain(system, seams: list[float]):
+    """Root box (floats, exact) and its canonical part (periodic: one period without the seam band)."""
+    lo, hi, can_lo, can_hi = [], [], [], []
+    for i, per in enumerate(system.body_periodic):
+        if per:
+            s = seams[i]
+            lo.append(s)
+            hi.append(s + float(TORUS_SIDE))
+            can_lo.append(s + _OVERLAP)
+            can_hi.append(s + TWO_PI)
+        else:
+            a, b = _plane_side(*system.body_box[i])
+            lo.append(a)
+            hi.append(b)
+            can_lo.append(a)
+            can_hi.append(b)
+    return np.array(lo), np.array(hi), np.array(can_lo), np.array(can_hi)
+
+
+def _box_json(lo, hi) -> dict:
+    return {"lo": [str(Fraction(float(v))) for v in lo], "hi": [str(Fraction(float(v))) for v in hi]}
+
+
+def _zero_json(z: Zero) -> dict:
+    return {"box": _box_json(z.lo, z.hi), "m": [str(q) for q in z.m],
+            "Y": [[str(q) for q in row] for row in z.Y], "index": z.index}
+
+
+def _kind(index: int, n: int) -> str:
+    return "minimum" if index == 0 else ("maximum" if index == n else "saddle")
+
+
+def _phi_values(system, zeros: list[Zero]) -> list[float]:
+    if not zeros:
+        return []
+    P = np.array([z.centre for z in zeros]).T
+    try:
+        with np.errstate(all="ignore"):
+            lp = np.asarray(system.log_phi(P), dtype=float)
+        return [float(np.exp(v)) if np.isfinite(v) else 0.0 for v in lp]
+    except Exception:  # a report detail only; the claims never use phi's float value
+        return [float("nan")] * len(zeros)
+
+
+def _critical_detail(system, zeros: list[Zero]) -> list[dict]:
+    n = len(system.body_syms)
+    phis = _phi_values(system, zeros)
+    out = []
+    for z, phi in zip(zeros, phis):
+        out.append({"point": [round(v, 12) for v in z.centre], "index": z.index, "kind": _kind(z.index, n),
+                    "phi": 0.0 if z.is_destination else round(phi, 12), "box_radius": z.radius,
+                    "destination": z.is_destination})
+    return out
+
+
+def _fmt_point(system, p) -> str:
+    return "(" + ", ".join(system.body_coords) + ") = (" + ", ".join(f"{v:.4f}" for v in p) + ")"
+
+
+def _search_detail(search: Search, seconds_budget: float) -> dict:
+    return {"boxes": search.nodes, "leaves": search.leaves, "tags": search.tag_counts,
+            "undecided_volume": search.undecided_volume,
+            "domain": {"lo": list(search.root_lo), "hi": list(search.root_hi)}}
+
+
+def _run_morse(system, maps, seams, budget, progress, t0):
+    lo, hi, can_lo, can_hi = _domain(system, seams)
+    scale = float(np.max(hi - lo))
+    state = MorseSearch(maps, lo, hi, tuple(system.body_periodic), can_lo, can_hi, tuple(system.destination), scale)
+    z = state.certify(tuple(system.destination), is_destination=True)
+    if z is not None:
+        state.add(z)
+    else:
+        state.failed.append(tuple(float(q) for q in system.destination))
+    left = Budget(budget.max_boxes, max(0.0, budget.seconds - (time.monotonic() - t0)))
+    search = branch_and_bound(lo, hi, state.classify, left, progress, min_width=np.full(lo.size, scale * 2.0 ** -40))
+    return state, search
+
+
+def check_morse(system, budget: Budget = Budget(), progress=None) -> Evidence:
+    """navigation.morse: the complete list of zeros of N in B, certified, with indices."""
+    t0 = time.monotonic()
+    why = _precondition(system)
+    if why:
+        return _unknown(why)
+    maps = _maps(system)
+    periodic = tuple(system.body_periodic)
+    avoid: list[tuple[float, ...]] = []
+    if any(periodic):
+        lo0, hi0, _, _ = _domain(system, _choose_seams(system, []))
+        avoid = float_zeros(maps, lo0, hi0, periodic)
+    for _ in range(_MAX_ATTEMPTS):
+        state, search = _run_morse(system, maps, _choose_seams(system, avoid), budget, progress, t0)
+        if not state.seam_conflicts:
+            break
+        avoid = avoid + state.seam_conflicts
+    return _morse_verdict(system, state, search)
+
+
+def _morse_verdict(system, state: MorseSearch, search: Search) -> Evidence:
+    n = len(system.body_syms)
+    zeros = state.zeros
+    chi = system.euler_characteristic
+    detail = {"critical_points": _critical_detail(system, zeros), **_search_detail(search, 0.0),
+              "euler_characteristic": chi}
+    domain = _box_json(search.root_lo, search.root_hi)
+    spurious = [q for q, z in enumerate(zeros) if z.index == 0 and not z.is_destination]
+    if spurious:
+        q = spurious[0]
+        z = zeros[q]
+        mid = tuple(0.5 * (a + b) for a, b in zip(z.lo, z.hi))
+        phi = detail["critical_points"][q]["phi"]
+        cert = {"domain": domain, "tree": [], "zeros": [_zero_json(z)], "reason": "spurious_minimum"}
+        if chi is not None:
+            cert["euler_characteristic"] = chi
+        return Evidence("interval", "REFUTED",
+                        f"spurious local minimum at {_fmt_point(system, mid)}, phi = {phi:.3f} "
+                        f"(certified: exactly one nondegenerate zero of N of index 0 in a box of radius {z.radius:.2g})",
+                        certificate=cert,
+                        witness=Witness(mid, tuple(system.body_coords), "minimum",
+                                        {"phi": phi, "index": 0, "box_radius": z.radius}),
+                        detail=detail)
+    if not search.complete:
+        where = ""
+        if state.failed:
+            where = "; no Krawczyk box isolates the zero of N near " + ", ".join(
+                _fmt_point(system, p) for p in state.failed[:3]) + " (a degenerate critical point?)"
+            detail["candidates"] = [list(p) for p in state.failed]
+        elif search.undecided_lo.shape[0]:
+            c = 0.5 * (search.undecided_lo + search.undecided_hi)
+            detail["candidates"] = [list(np.round(np.mean(c, axis=0), 12))]
+            where = f"; undecided boxes around {_fmt_point(system, detail['candidates'][0])}"
+        return _unknown(f"{search.reason}: undecided volume {search.undecided_volume:.3g} of the root box{where}",
+                        detail)
+    dest = [z for z in zeros if z.is_destination]
+    if not dest:
+        return _unknown("the destination's zero of N was not certified (degenerate minimum at d?)", detail)
+    if dest[0].index != 0:
+        return _unknown(f"the destination is a critical point of index {dest[0].index}, not a minimum", detail)
+    count = sum((-1) ** z.index for z in zeros)
+    counts = _count_words(zeros, n)
+    cert = {"domain": domain, "tree": search.tree, "zeros": [_zero_json(z) for z in zeros]}
+    if chi is None:
+        return _unknown(f"complete list ({counts}; sum (-1)^index = {count}) but chi(B) is unknown: "
+                        "declare [navigation] euler_characteristic", detail)
+    cert["euler_characteristic"] = chi
+    if count != chi:
+        cert["reason"] = "count"
+        return Evidence("interval", "REFUTED",
+                        f"complete list of critical points ({counts}) gives sum (-1)^index = {count}, "
+                        f"but chi(B) = {chi}", certificate=cert, detail=detail)
+    return Evidence("interval", "PROVED",
+                    f"{counts}, all nondegenerate; d is the only minimum; sum (-1)^index = {count} = chi(B)",
+                    certificate=cert, detail=detail)
+
+
+def _count_words(zeros: list[Zero], n: int) -> str:
+    kinds = [_kind(z.index, n) for z in zeros]
+    parts = []
+    for k in ("minimum", "saddle", "maximum"):
+        c = kinds.count(k)
+        if c:
+            plural = {"minimum": "minima", "saddle": "saddles", "maximum": "maxima"}[k]
+            parts.append(f"{c} {k if c == 1 else plural}")
+    return ", ".join(parts) or "no critical points"
+
+
+def check_boundary(system, budget: Budget = Budget(), progress=None) -> Evidence:
+    """navigation.boundary: gamma >= 0 on B, gamma > 0 and N != 0 on a neighbourhood of the boundary."""
+    why = _precondition(system)
+    if why:
+        return _unknown(why)
+    maps = _maps(system)
+    seams = _choose_seams(system, [])
+    lo, hi, _, _ = _domain(system, seams)
+    scale = float(np.max(hi - lo))
+    search = branch_and_bound(lo, hi, boundary_classifier(maps), budget, progress,
+                              min_width=np.full(lo.size, scale * 2.0 ** -30))
+    detail = _search_detail(search, 0.0)
+    if not search.complete:
+        where = ""
+        if search.undecided_lo.shape[0]:
+            c = np.mean(0.5 * (search.undecided_lo + search.undecided_hi), axis=0)
+            detail["candidates"] = [list(np.round(c, 12))]
+            where = f"; undecided boxes around {_fmt_point(system, c)}"
+        return _unknown(f"{search.reason}: undecided volume {search.undecided_volume:.3g} of the root box{where}",
+                        detail)
+    cert = {"domain": _box_json(search.root_lo, search.root_hi), "tree": search.tree}
+    return Evidence("interval", "PROVED",
+                    f"gamma >= 0 on B and gamma > 0, N != 0 near the boundary ({search.leaves} leaves)",
+                    certificate=cert, detail=detail)

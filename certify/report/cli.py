@@ -1,0 +1,49 @@
+"""`certify report SPEC... -o reports/`: run the pipeline and write one HTML assumption report per system."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import click
+
+
+@click.command()
+@click.argument("specs", nargs=-1, required=True, type=click.Path(dir_okay=False))
+@click.option("-o", "--output", type=click.Path(file_okay=False), default="reports", show_default=True,
+              help="Folder for the reports: one <system>.html per spec.")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Sampling seed.")
+@click.option("--samples", type=click.IntRange(min=16, max=10_000_000), default=20000, show_default=True,
+              help="Sample budget of the falsification pass.")
+@click.option("--proofs", type=click.Path(file_okay=False), default="proofs", show_default=True,
+              help="Folder of certificates (its parent is the root for spec paths).")
+@click.option("--seconds", type=click.FloatRange(min=0.1), default=60.0, show_default=True,
+              help="Time budget per proof engine call.")
+@click.option("--max-boxes", type=click.IntRange(min=1), default=200_000, show_default=True,
+              help="Box budget per branch and bound.")
+@click.option("--reproducible", is_flag=True, help="Show 0.00 seconds so the HTML bytes depend on spec and seed only.")
+@click.option("--gate", is_flag=True, help="Exit as certify run does (1 REFUTED, 3 UNKNOWN) after writing.")
+def report(specs, output, seed, samples, proofs, seconds, max_boxes, reproducible, gate):
+    """Write an HTML assumption report for each SPEC: what was assumed, proved, by which method, what fails."""
+    from certify import cli, pipeline
+    from certify.report import html
+    from certify.ui import Progress
+
+    systems = cli._load_all(specs)
+    codes = []
+    with Progress() as bar:
+        for system in systems:
+            options = pipeline.RunOptions(samples=samples, seed=seed, proofs=Path(proofs), seconds=seconds,
+                                          max_boxes=max_boxes, progress=bar.obligation, box_progress=bar.boxes)
+            results = cli._guard(lambda: pipeline.run_system(system, options))
+            path = cli._guard(lambda: html.write(system, results, options, Path(output), reproducible))
+            codes.append(pipeline.exit_code(results))
+            click.echo(f"{path.as_posix()}  {_summary(results)}")
+    sys.exit(cli._combine(codes) if gate else cli.EXIT_OK)
+
+
+def _summary(results) -> str:
+    counts: dict[str, int] = {}
+    for r in results:
+        counts[r.verdict.value] = counts.get(r.verdict.value, 0) + 1
+    return ", ".join(f"{n} {v}" for v, n in sorted(counts.items()))

@@ -1,0 +1,157 @@
+"""`certify sos`: certify polynomial claims with exact sum-of-squares certificates.
+
+    certify sos nonnegative EXPR --vars x y [--where "g >= 0" ...] [--degree D] [--json] [--out PATH]
+    certify sos lower-bound EXPR --vars x y [--where ...] [--degree D] [--json] [--out PATH]
+
+PROVED only after certify.kernel.sos re-checks the written certificate; REFUTED only with
+a point re-evaluated exactly (or with arb balls); otherwise UNKNOWN with the reason.
+Exit codes: 0 PROVED, 1 REFUTED, 2 usage error, 3 UNKNOWN, 4 internal error.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import click
+
+EXIT = {"PROVED": 0, "REFUTED": 1, "UNKNOWN": 3}
+
+
+def _variables(values, extra) -> list[str]:
+    out = []
+    for v in list(values) + list(extra):
+        out += [p for p in v.replace(",", " ").split() if p]
+    return out
+
+
+def _usage(message: str):
+    click.echo(f"certify sos: {message}", err=True)
+    sys.exit(2)
+
+
+def _write(env: dict, out: str | None) -> str:
+    from certify.engines.sos.certificate import canonical
+
+    path = Path(out) if out else Path("proofs") / "adhoc" / f"{env['obligation']}-{env['spec_sha256'][:16]}.json"
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(canonical(env), encoding="ascii")
+    except OSError as exc:
+        _usage(f"cannot write the certificate to {str(path)!r}: {exc.strerror or exc}")
+    return path.as_posix()
+
+
+def _recheck(env: dict, path: str) -> tuple[bool, str]:
+    """Re-read the file just written and let the kernel decide."""
+    from certify.kernel.sos import check
+
+    return check(json.loads(Path(path).read_text(encoding="ascii")), None)
+
+
+def _guarded(run):
+    """Run the engine; an unexpected failure is exit 4 with one line, never a verdict."""
+    try:
+        return run()
+    except SystemExit:
+        raise
+    except Exception as exc:  # the engine is untrusted search: report, do not conclude
+        click.echo(f"certify sos: internal error ({type(exc).__name__}: {exc})", err=True)
+        sys.exit(4)
+
+
+def _report(result: dict, as_json: bool):
+    if as_json:
+        click.echo(json.dumps(result, sort_keys=True))
+    else:
+        line = f"{result['verdict']}: {result['detail']}"
+        if result.get("lower_bound") is not None:
+            line += f"\nlower bound: {result['lower_bound']}"
+        if result.get("witness"):
+            w = result["witness"]
+            line += "\nwitness: " + ", ".join(f"{k} = {v}" for k, v in w["point"].items())
+        if result.get("certificate"):
+            line += f"\ncertificate: {result['certificate']}"
+        click.echo(line)
+    sys.exit(EXIT[result["verdict"]])
+
+
+def _claim(expr: str, variables, extra, where):
+    from certify.engines.sos.polys import ClaimError, read_claim
+
+    try:
+        return read_claim(expr, _variables(variables, extra), tuple(where))
+    except ClaimError as exc:
+        _usage(str(exc))
+
+
+def _degree(degree):
+    if degree is not None and not 0 <= degree <= 40:
+        _usage(f"--degree {degree}: expected an integer in [0, 40]")
+    return degree
+
+
+@click.group("sos")
+def sos():
+    """Exact sum-of-squares certificates for polynomial claims."""
+
+
+_common = [
+    click.argument("expr"),
+    click.argument("more_vars", nargs=-1, metavar="[VARS]..."),
+    click.option("--vars", "variables", multiple=True, required=True,
+                 help="the variables: --vars x y (or x,y)"),
+    click.option("--where", multiple=True, help='a constraint "lhs >= rhs", "lhs <= rhs" or "lhs == rhs"'),
+    click.option("--degree", type=int, default=None, help="degree of the certificate (default: the least even one)"),
+    click.option("--json", "as_json", is_flag=True, help="print one JSON object"),
+    click.option("--out", type=str, default=None, help="certificate path (default proofs/adhoc/...)"),
+]
+
+
+def _options(f):
+    for deco in reversed(_common):
+        f = deco(f)
+    return f
+
+
+@sos.command("nonnegative")
+@_options
+def nonnegative(expr, more_vars, variables, where, degree, as_json, out):
+    """Prove EXPR >= 0 on the set given by --where, or refute it with a point."""
+    from certify.engines.sos.claims import prove_nonnegative
+
+    claim = _claim(expr, variables, more_vars, where)
+    ev = _guarded(lambda: prove_nonnegative(claim, _degree(degree)))
+    result = {"verdict": "UNKNOWN", "detail": ev.reason, "certificate": None, "witness": None,
+              "claim": claim.text()}
+    if ev.certificate is not None:
+        path = _write(ev.certificate, out)
+        ok, msg = _recheck(ev.certificate, path)
+        if ok:
+            result.update(verdict=ev.claim, detail=msg, certificate=path)
+            if ev.claim == "REFUTED":
+                result["witness"] = {"point": ev.certificate["evidence"]["point"], "coords": list(claim.variables)}
+        else:
+            result["detail"] = f"the kernel rejected the certificate: {msg}"
+    _report(result, as_json)
+
+
+@sos.command("lower-bound")
+@_options
+def lower_bound(expr, more_vars, variables, where, degree, as_json, out):
+    """Certify a rational lower bound of EXPR on the set given by --where."""
+    from certify.engines.sos.claims import certify_lower_bound
+
+    claim = _claim(expr, variables, more_vars, where)
+    ev, bound = _guarded(lambda: certify_lower_bound(claim, _degree(degree)))
+    result = {"verdict": "UNKNOWN", "detail": ev.reason, "certificate": None, "lower_bound": None,
+              "claim": claim.text()}
+    if ev.certificate is not None:
+        path = _write(ev.certificate, out)
+        ok, msg = _recheck(ev.certificate, path)
+        if ok:
+            result.update(verdict="PROVED", detail=msg, certificate=path, lower_bound=str(bound))
+        else:
+            result["detail"] = f"the kernel rejected the certificate: {msg}"
+    _report(result, as_json)

@@ -1,0 +1,64 @@
+"""Shared fixtures: repository paths, the paper's systems, and an in-process `certify` runner."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SYSTEMS = ROOT / "systems"
+FAILING = SYSTEMS / "failing"
+INVALID = ROOT / "tests" / "specs" / "invalid"
+PAPER = {"unicycle": SYSTEMS / "unicycle.toml", "beads": SYSTEMS / "beads.toml"}
+
+
+@dataclass(frozen=True)
+class CliRun:
+    """One `certify` invocation: exit code and the two output streams, kept apart."""
+
+    exit_code: int
+    stdout: str
+    stderr: str
+    exception: BaseException | None
+
+
+def invoke(*args: str) -> CliRun:
+    """Run `certify ARGS` in-process (click's CliRunner; stderr is captured separately)."""
+    from click.testing import CliRunner
+
+    from certify.cli import main
+
+    result = CliRunner().invoke(main, [str(a) for a in args], catch_exceptions=True)
+    exception = result.exception if not isinstance(result.exception, SystemExit) else None
+    return CliRun(result.exit_code, result.stdout, result.stderr, exception)
+
+
+@pytest.fixture(scope="session")
+def root() -> Path:
+    return ROOT
+
+
+@pytest.fixture(scope="session")
+def unicycle():
+    from certify.system import load_system
+
+    return load_system(PAPER["unicycle"])
+
+
+@pytest.fixture(scope="session")
+def beads():
+    from certify.system import load_system
+
+    return load_system(PAPER["beads"])
+
+
+@pytest.fixture(scope="session")
+def paper_systems(unicycle, beads):
+    return {"unicycle": unicycle, "beads": beads}
+
+
+@pytest.fixture
+def cli():
+    return invoke

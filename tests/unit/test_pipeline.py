@@ -1,0 +1,74 @@
+"""The pipeline's trust rules: only a kernel acceptance gives PROVED; engine errors are UNKNOWN."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from certify import pipeline
+from certify.obligations import IDS
+from certify.system import load_system
+from certify.verdict import Evidence, Verdict
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture(scope="module")
+def unicycle():
+    return load_system(ROOT / "systems" / "unicycle.toml")
+
+
+def test_json_lists_all_fourteen_ids(unicycle, tmp_path):
+    opts = pipeline.RunOptions(samples=256, proofs=tmp_path / "proofs", seconds=5.0)
+    results = pipeline.run_system(unicycle, opts)
+    obj = pipeline.to_json(unicycle, results, reproducible=True)
+    assert [o["id"] for o in obj["obligations"]] == list(IDS)
+    assert obj["exit_code"] == pipeline.exit_code(results)
+    assert all(o["seconds"] == 0.0 for o in obj["obligations"])
+
+
+def test_kernel_rejection_is_unknown(unicycle, tmp_path, monkeypatch):
+    """A certificate the kernel rejects never becomes PROVED, and is not written."""
+    import certify.kernel as kernel
+
+    class Rejecting:
+        status, verdict, reason = "REJECTED", None, "tampered: test"
+
+    monkeypatch.setattr(kernel, "check_certificate", lambda cert, spec: Rejecting(), raising=False)
+    opts = pipeline.RunOptions(samples=64, proofs=tmp_path / "proofs", only=("inputs.full_steering_range",))
+    (result,) = pipeline.run_system(unicycle, opts)
+    assert result.verdict is Verdict.UNKNOWN
+    assert "rejected" in result.detail
+    assert not (tmp_path / "proofs").exists()
+
+
+def test_engine_exception_is_unknown(unicycle, tmp_path, monkeypatch):
+    def boom(system, options):
+        raise RuntimeError("engine exploded")
+
+    monkeypatch.setitem(pipeline.EXACT, "inputs.decoupled", boom)
+    opts = pipeline.RunOptions(samples=64, proofs=tmp_path / "proofs", only=("inputs.decoupled",))
+    (result,) = pipeline.run_system(unicycle, opts)
+    assert result.verdict is Verdict.UNKNOWN
+    assert "engine exploded" in result.detail
+
+
+def test_unwitnessed_refutation_is_not_refuted(unicycle, tmp_path, monkeypatch):
+    """A REFUTED claim without a witness or an accepted certificate stays UNKNOWN."""
+    monkeypatch.setitem(pipeline.EXACT, "inputs.decoupled",
+                        lambda s, o: Evidence("exact", "REFUTED", "says so", certificate=None, witness=None))
+    opts = pipeline.RunOptions(samples=64, proofs=tmp_path / "proofs", only=("inputs.decoupled",))
+    (result,) = pipeline.run_system(unicycle, opts)
+    assert result.verdict is Verdict.UNKNOWN
+
+
+def test_exit_code_priorities():
+    from certify.verdict import Result
+
+    def r(v):
+        return Result("x", v, "m", "", 0.0)
+
+    assert pipeline.exit_code([r(Verdict.PROVED), r(Verdict.NOT_APPLICABLE)]) == 0
+    assert pipeline.exit_code([r(Verdict.PROVED), r(Verdict.UNKNOWN)]) == 3
+    assert pipeline.exit_code([r(Verdict.UNKNOWN), r(Verdict.REFUTED)]) == 1
