@@ -78,25 +78,17 @@ def refusal(system, statuses: list[CertificateStatus]) -> str | None:
             f"to simulate anyway (all output is then labelled UNCERTIFIED)")
 
 
-def certified_critical_points(system, proofs: Path) -> list[tuple[tuple[float, ...], int]]:
-    """(point, index) of phi's critical points from an accepted navigation.morse certificate, else []."""
-    path = certificate_path(Path(proofs), system.name, "navigation.morse")
-    ok, _ = _status(system, "navigation.morse", path, Path(proofs).resolve().parent, _kernel_check()) \
-        if _kernel_check() is not None else (False, "")
-    if not ok:
-        return []
+def certified_critical_points(statuses: list[CertificateStatus]) -> list[tuple[tuple[float, ...], int]]:
+    """(point, index) of phi's critical points from the accepted navigation.morse certificate, else [].
+
+    The point is the certificate's Krawczyk midpoint m, inside a box holding exactly one
+    critical point; the index is the one the kernel re-derived.
+    """
     from fractions import Fraction
 
-    cert = json.loads(path.read_text(encoding="ascii"))
-    points = []
-    for zero in cert.get("evidence", {}).get("zeros", []):
-        points.append((tuple(float(Fraction(x)) for x in zero["m"]), int(zero["index"])))
-    return points
-
-
-def _kernel_check():
-    try:
-        from certify.kernel import check_file
-    except ImportError:
-        return None
-    return check_file
+    morse = [s for s in statuses if s.obligation == "navigation.morse" and s.accepted]
+    if not morse:
+        return []
+    cert = json.loads(Path(morse[0].path).read_text(encoding="ascii"))
+    return [(tuple(float(Fraction(x)) for x in zero["m"]), int(zero["index"]))
+            for zero in cert.get("evidence", {}).get("zeros", [])]

@@ -241,8 +241,6 @@ def simulate(system, starts: np.ndarray, options: Options = Options(),
         bv = plans.body(Yx[1:])
         ratio = plans.alignment(plans.contact(Yx[0], Yx[1:], bv.g), plans.peak(Yx[1:], bv.g))
         value = np.minimum(ratio - th.align_leave, bv.log_phi - th.log_done_phi)
-        # the leave guard is strict (a < align_leave), the DONE guard is not (phi <= done_phi)
-        value = np.where((ratio - th.align_leave == 0) & ~(bv.log_phi <= th.log_done_phi), 1e-300, value)
         return np.where(bv.inside & np.isfinite(value), value, -1.0)
 
     def step_drive(idx):
@@ -279,7 +277,9 @@ def simulate(system, starts: np.ndarray, options: Options = Options(),
             theta = _locate(guard_value, sub)
             Yf = sub.dense(theta)
             bf = plans.body(Yf[1:])
-            df, lf, of, rf = guards(Yf, bf, plans.contact(Yf[0], Yf[1:], bf.g))
+            df, _, of, rf = guards(Yf, bf, plans.contact(Yf[0], Yf[1:], bf.g))
+            # the located state has margin <= 0: a guard's boundary belongs to the switch
+            lf = ~df & ~of
             Y_new[:, f] = Yf
             lp_new[f] = bf.log_phi
             ha = ha.copy()
@@ -343,12 +343,13 @@ def _take(bv, mask):
                       one_minus_F=bv.one_minus_F[mask])
 
 
-def _locate(guard_value, step, tol_value: float = 1e-13, tol_theta: float = 1e-15, iterations: int = 80):
+def _locate(guard_value, step, tol_value: float = 1e-12, tol_theta: float = 1e-15, iterations: int = 80):
     """The first guard crossing inside a DRIVE step, on the step's continuous extension.
 
     guard_value(Y) is positive while no guard holds and <= 0 once one does (a minimum of
-    the guards' margins, so continuous); it is > 0 at the step's start (theta = 0) and
-    <= 0 at its end (theta = 1).  Illinois regula falsi with a bisection fallback keeps
+    the guards' margins, so continuous; the guards' boundaries count as holding, which
+    differs from the strict DRIVE guard a < align_leave only on a set of measure zero);
+    it is > 0 at the step's start (theta = 0) and <= 0 at its end (theta = 1).  Illinois regula falsi with a bisection fallback keeps
     a bracket [lo, hi]; the returned fraction is hi, on the far side of the guard, within
     tol_value of it (or the bracket is narrower than tol_theta).
     """

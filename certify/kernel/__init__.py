@@ -8,13 +8,14 @@ from __future__ import annotations
 
 import hashlib
 import json
+import re
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
 
 from flint import ctx
 
 from certify.kernel.balls import DomainError
-from certify.kernel.boxes import CertError, is_int
+from certify.kernel.boxes import CertError, is_int, rational
 from certify.kernel.checkers import CHECKERS, sos_checker
 from certify.kernel.spec import SpecError, read_spec
 
@@ -55,6 +56,23 @@ def _envelope(cert) -> None:
         raise CertError("envelope", f"verdict {cert['verdict']!r:.20} is not PROVED or REFUTED")
     if not isinstance(cert["evidence"], dict):
         raise CertError("envelope", "evidence is not an object")
+    _canonical_numbers(cert["evidence"])
+
+
+_NUMBER_LIKE = re.compile(r"[ \t]*[-+]?[0-9]*\.?[0-9]+([eE][-+]?[0-9]+)?([ \t]*/[ \t]*[-+]?[0-9]+)?[ \t]*")
+
+
+def _canonical_numbers(evidence) -> None:
+    """Every string of the evidence that reads as a number is a canonical rational (one spelling per value)."""
+    stack = [evidence]
+    while stack:
+        item = stack.pop()
+        if isinstance(item, dict):
+            stack.extend(item.values())
+        elif isinstance(item, list):
+            stack.extend(item)
+        elif isinstance(item, str) and _NUMBER_LIKE.fullmatch(item):
+            rational(item, "evidence")
 
 
 def _verdict(cert, path: str, status: str, reason: str) -> KernelVerdict:
@@ -148,8 +166,7 @@ def check_file(path, root=None) -> KernelVerdict:
     if path.name != f"{obligation}.json" or path.parent.name != system:
         return _verdict(cert, shown, "REJECTED",
                         f"envelope: a certificate for {system}/{obligation} stored as {path.parent.name}/{path.name}")
-    if not isinstance(spec_path, str) or "\\" in spec_path or PurePosixPath(spec_path).is_absolute() \
-            or ".." in PurePosixPath(spec_path).parts or not spec_path:
+    if not isinstance(spec_path, str) or "\\" in spec_path or PurePosixPath(spec_path).is_absolute() or not spec_path:
         return _verdict(cert, shown, "REJECTED", f"envelope: spec_path {spec_path!r:.60} is not a relative POSIX path")
     try:
         spec_bytes = (root / PurePosixPath(spec_path)).read_bytes()

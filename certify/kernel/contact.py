@@ -338,13 +338,18 @@ class _Cover:
 
 
 def _read_elements(raw, size: int, where: str, count: int):
+    """[anchor, lo, hi] pieces, or [anchor, lo, hi, m, Y, parts] branches."""
     if not isinstance(raw, list) or len(raw) > 256:
         raise CertError("format", f"{where}: expected a list of at most 256 entries")
     out = []
     for i, item in enumerate(raw):
         if not isinstance(item, list) or len(item) != size or not is_int(item[0]) or not 0 <= item[0] < count:
-            raise CertError("format", f"{where}[{i}]: expected [anchor, lo, hi{', m, Y' if size == 5 else ''}]")
-        nums = [rational(x, f"{where}[{i}]") for x in item[1:]]
+            raise CertError("format", f"{where}[{i}]: expected [anchor, lo, hi{', m, Y, parts' if size == 6 else ''}]")
+        nums = [rational(x, f"{where}[{i}]") for x in item[1:min(size, 5)]]
+        if size == 6:
+            if not is_int(item[5]) or not 1 <= item[5] <= 64:
+                raise CertError("format", f"{where}[{i}]: parts must be an integer in [1, 64]")
+            nums.append(item[5])
         if not nums[0] < nums[1]:
             raise CertError("format", f"{where}[{i}]: lo must be < hi")
         out.append((item[0], *nums))
@@ -357,29 +362,31 @@ def _check_cell(cover: _Cover, raw, q: int, leaf) -> None:
     primary = cell["primary"]
     if not is_int(primary) or not 0 <= primary < count:
         raise CertError("format", f"cells[{q}].primary: no anchor {primary!r:.20}")
-    branches = _read_elements(cell["branches"], 5, f"cells[{q}].branches", count)
+    branches = _read_elements(cell["branches"], 6, f"cells[{q}].branches", count)
     pieces = _read_elements(cell["pieces"], 3, f"cells[{q}].pieces", count)
     if not branches:
         raise CertError("cover", f"cell {q}: no branch")
     base = _env((ALPHA,) + cover.ys, leaf)
     level = fmpq(0)
-    for i, (a, lo, hi, m, y) in enumerate(branches):
+    for i, (a, lo, hi, m, y, parts) in enumerate(branches):
         if not lo <= m <= hi:
             raise CertError("krawczyk", f"cell {q} branch {i}: m is not in [lo, hi]")
         tape = cover.tapes[a][0]
-        p, _, d2 = _evaluate(tape, base | {SIGMA: interval(lo, hi)}, SMOOTH)
-        dpm = _evaluate(tape, base | {SIGMA: to_fmpq(m)}, ENCLOSE, (1,))[0]
-        yq, mq = to_fmpq(y), to_fmpq(m)
-        k = mq - yq * ball(dpm) + (1 - yq * ball(d2)) * interval(lo - m, hi - m)
+        d2, sign = None, None
+        # [lo, hi] in `parts` equal parts: the union of their enclosures encloses [lo, hi]
+        for j in range(parts):
+            left, right = lo + (hi - lo) * j / parts, lo + (hi - lo) * (j + 1) / parts
+            p, _, d2j = _evaluate(tape, base | {SIGMA: interval(left, right)}, SMOOTH)
+            here = 1 if (lt(0, p) and lt(d2j, 0)) else -1 if (lt(p, 0) and lt(0, d2j)) else None
+            if here is None or (sign is not None and here != sign):
+                raise CertError("cover", f"cell {q} branch {i}: P D_s^2 P < 0 is not certified on part {j}")
+            sign, d2 = here, ball(d2j) if d2 is None else d2.union(ball(d2j))
+        pm, dpm = _evaluate(tape, base | {SIGMA: to_fmpq(m)}, ENCLOSE, (0, 1))
+        k = to_fmpq(m) - to_fmpq(y) * ball(dpm) + (1 - to_fmpq(y) * ball(d2)) * interval(lo - m, hi - m)
         if not (k > to_fmpq(lo) and k < to_fmpq(hi)):
             raise CertError("krawczyk", f"cell {q} branch {i}: K is not inside the interior of [lo, hi]")
-        if not ((lt(0, p) and lt(d2, 0)) or (lt(p, 0) and lt(0, d2))):
-            raise CertError("cover", f"cell {q} branch {i}: P D_s^2 P < 0 is not certified")
-        klo, khi = endpoints(k)
-        klo, khi = max(klo, to_fmpq(lo)), min(khi, to_fmpq(hi))
-        pk = _evaluate(tape, base | {SIGMA: interval(Fraction(int(klo.p), int(klo.q)), Fraction(int(khi.p), int(khi.q)))},
-                       ENCLOSE, (0,))[0]
-        level = max(level, lower_abs(pk))
+        # the zero s* maximises the strictly concave |P| on [lo, hi]: |P(s*)| >= |P(m)|
+        level = max(level, lower_abs(pm))
     if not level > 0:
         raise CertError("cover", f"cell {q}: no branch value is certified > 0")
     for i, (a, lo, hi) in enumerate(pieces):

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import re
 
-from flint import arb, fmpq
+from flint import fmpq
 
-from certify.kernel.balls import CONTINUOUS, ENCLOSE, DomainError, Tape, interval, nonzero, to_fmpq
+from certify.kernel.balls import CONTINUOUS, ENCLOSE, DomainError, Tape, box_value, nonzero, to_fmpq
 from certify.kernel.boxes import CertError, is_int, keys, rational, vector
 from certify.kernel.calculus import simplify
 from certify.kernel.expr import free_vars
@@ -15,7 +15,7 @@ _ENTRY = re.compile(r"obstacles\[(0|[1-9][0-9]*)\]")
 
 
 def _exactly_zero(v) -> bool:
-    return (isinstance(v, fmpq) and v == 0) or (isinstance(v, arb) and v.is_zero())
+    return isinstance(v, fmpq) and v == 0
 
 
 def _delta(spec, env: dict, mode: int = ENCLOSE):
@@ -52,7 +52,7 @@ def check_inputs_decoupled(cert: dict, spec) -> str:
     lo, hi = spec.u1
     if cert["verdict"] == "PROVED":
         keys(cert["evidence"], set(), "evidence")
-        if not _exactly_zero(_delta(spec, {"u0": fmpq(0), "u1": interval(lo, hi)})):
+        if not _exactly_zero(_delta(spec, {"u0": fmpq(0), "u1": box_value(lo, hi)})):
             raise CertError("decoupled", "delta(0, u1) does not enclose exactly to 0 over U1")
         return "delta(0, U1) = {0}"
     u1 = rational(keys(cert["evidence"], {"u1"}, "evidence")["u1"], "evidence.u1")
@@ -88,7 +88,7 @@ def check_driving_range(cert: dict, spec) -> str:
     {"side": "+", "bound": r}: r <= 0 and delta <= r on U (no positive value);
     {"side": "-", "bound": r}: r >= 0 and delta >= r on U.
     """
-    box = {"u0": interval(*spec.u0), "u1": interval(*spec.u1)}
+    box = {"u0": box_value(*spec.u0), "u1": box_value(*spec.u1)}
     if cert["verdict"] == "REFUTED":
         ev = keys(cert["evidence"], {"side", "bound"}, "evidence")
         bound = rational(ev["bound"], "evidence.bound")

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from fractions import Fraction
+
 from flint import fmpq, fmpq_mat
 
 
@@ -20,7 +22,8 @@ def inertia(rows) -> tuple[int, int, int]:
     n = len(rows)
     if any(len(row) != n for row in rows):
         raise ValueError("inertia needs a square matrix")
-    entries = [fmpq(v) if not isinstance(v, fmpq) else v for row in rows for v in row]
+    entries = [v if isinstance(v, fmpq) else fmpq(Fraction(v).numerator, Fraction(v).denominator)
+               for row in rows for v in row]
     a = fmpq_mat(n, n, entries)
     if any(a[i, j] != a[j, i] for i in range(n) for j in range(i)):
         raise ValueError("inertia needs a symmetric matrix")

@@ -16,7 +16,7 @@ from math import ceil
 
 from flint import arb, fmpq
 
-from certify.kernel.balls import ENCLOSE, SMOOTH, DomainError, Tape, endpoints, interval, nonzero, to_fmpq
+from certify.kernel.balls import ENCLOSE, SMOOTH, DomainError, Tape, bounds, box_value, iv_add, iv_mul, nonzero, to_fmpq
 from certify.kernel.boxes import CertError, box, contains_point, inside, is_int, keys, leaves, matrix, tag, vector
 from certify.kernel.calculus import add, derivative, mul, nonnegative, num, sub
 from certify.kernel.calculus import periodic as is_periodic
@@ -57,7 +57,7 @@ def navigation_field(spec) -> Field:
 
 
 def _env(spec, b) -> dict:
-    return {name: interval(lo, hi) for name, (lo, hi) in zip(spec.body, b)}
+    return {name: box_value(lo, hi) for name, (lo, hi) in zip(spec.body, b)}
 
 
 def _point(spec, p) -> dict:
@@ -211,22 +211,24 @@ def check_zero(field: Field, spec, z: Zero, q: int) -> tuple[str, bool]:
         raise CertError(rule, f"zero {q}: domain error: {err}") from None
     y = [[to_fmpq(v) for v in row] for row in z.Y]
     for i in range(n):
-        lo, hi = z.box[i]
-        k_i = arb(to_fmpq(z.m[i]))
+        # K_i = m_i - sum_j Y_ij N_j(m) + sum_j (delta_ij - sum_l Y_il DN_lj(X)) (X_j - m_j), exactly
+        k_i = to_fmpq(z.m[i])
         for j in range(n):
-            k_i -= y[i][j] * nm[j]
-            coeff = arb(1 if i == j else 0)
+            k_i = iv_add(k_i, -iv_mul(y[i][j], nm[j]))
+            coeff = fmpq(1 if i == j else 0)
             for l in range(n):
-                coeff -= y[i][l] * dn[l * n + j]
-            k_i += coeff * _offset(z, j)
-        if not (k_i > to_fmpq(lo) and k_i < to_fmpq(hi)):
+                coeff = iv_add(coeff, -iv_mul(y[i][l], dn[l * n + j]))
+            lo_j, hi_j = z.box[j]
+            k_i = iv_add(k_i, iv_mul(coeff, box_value(lo_j - z.m[j], hi_j - z.m[j])))
+        k_lo, k_hi = bounds(k_i)
+        if not (k_lo > to_fmpq(z.box[i][0]) and k_hi < to_fmpq(z.box[i][1])):
             raise CertError(rule, f"zero {q}: K is not inside the interior of its box (coordinate {i})")
     member = []
     for i in range(n):
         row = []
         for j in range(n):
-            a_lo, a_hi = endpoints(dn[i * n + j])
-            b_lo, b_hi = endpoints(dn[j * n + i])
+            a_lo, a_hi = bounds(dn[i * n + j])
+            b_lo, b_hi = bounds(dn[j * n + i])
             lo, hi = max(a_lo, b_lo), min(a_hi, b_hi)
             if lo > hi:
                 raise CertError("inertia", f"zero {q}: DN(box) has no symmetric member")
@@ -238,11 +240,6 @@ def check_zero(field: Field, spec, z: Zero, q: int) -> tuple[str, bool]:
     if neg != z.index:
         raise CertError("inertia", f"zero {q}: index is {neg}, not {z.index}")
     return point_in_box(spec, z.box, spec.destination), levels[field.m] > 0
-
-
-def _offset(z: Zero, j: int):
-    lo, hi = z.box[j]
-    return interval(lo - z.m[j], hi - z.m[j])
 
 
 def _check_disjoint(spec, zeros) -> None:
@@ -259,7 +256,7 @@ def _destination_is_zero(field: Field, spec) -> bool:
         values = field.N.run(_point(spec, spec.destination), ENCLOSE)
     except DomainError:
         return False
-    return all((isinstance(v, fmpq) and v == 0) or (isinstance(v, arb) and v.is_zero()) for v in values)
+    return all(isinstance(v, fmpq) and v == 0 for v in values)
 
 
 def check_morse(cert: dict, spec) -> str:

@@ -30,7 +30,6 @@ from fractions import Fraction
 
 import numpy as np
 
-from certify.engines.interval import arith as A
 from certify.engines.interval.bnb import Budget, Search, branch_and_bound
 from certify.engines.interval.critical import TWO_PI, CriticalMaps, MorseSearch, Zero, boundary_classifier, \
     float_zeros
@@ -54,6 +53,8 @@ def _maps(system) -> CriticalMaps:
     if hit is not None and hit[0] is system:
         return hit[1]
     maps = CriticalMaps(system)
+    if len(_MAPS) >= 8:  # a sweep loads many systems: keep only the recent ones
+        _MAPS.pop(next(iter(_MAPS)))
     _MAPS[id(system)] = (system, maps)
     return maps
 
@@ -142,26 +143,27 @@ def _kind(index: int, n: int) -> str:
     return "minimum" if index == 0 else ("maximum" if index == n else "saddle")
 
 
-def _phi_values(system, zeros: list[Zero]) -> list[float]:
+def _log_phi_values(system, zeros: list[Zero]) -> list[float]:
+    """log phi at the zeros (robust log form; a report detail only, never evidence)."""
     if not zeros:
         return []
     P = np.array([z.centre for z in zeros]).T
     try:
         with np.errstate(all="ignore"):
-            lp = np.asarray(system.log_phi(P), dtype=float)
-        return [float(np.exp(v)) if np.isfinite(v) else 0.0 for v in lp]
-    except Exception:  # a report detail only; the claims never use phi's float value
+            return [float(v) for v in np.asarray(system.log_phi(P), dtype=float)]
+    except Exception:  # the claims never use phi's float value
         return [float("nan")] * len(zeros)
 
 
 def _critical_detail(system, zeros: list[Zero]) -> list[dict]:
     n = len(system.body_syms)
-    phis = _phi_values(system, zeros)
+    logs = _log_phi_values(system, zeros)
     out = []
-    for z, phi in zip(zeros, phis):
+    for z, lp in zip(zeros, logs):
+        phi = 0.0 if z.is_destination or not np.isfinite(lp) else float(np.exp(lp))
         out.append({"point": [round(v, 12) for v in z.centre], "index": z.index, "kind": _kind(z.index, n),
-                    "phi": 0.0 if z.is_destination else round(phi, 12), "box_radius": z.radius,
-                    "destination": z.is_destination})
+                    "phi": round(phi, 12), "log_phi": None if z.is_destination else round(lp, 12),
+                    "box_radius": z.radius, "destination": z.is_destination})
     return out
 
 
@@ -169,7 +171,7 @@ def _fmt_point(system, p) -> str:
     return "(" + ", ".join(system.body_coords) + ") = (" + ", ".join(f"{v:.4f}" for v in p) + ")"
 
 
-def _search_detail(search: Search, seconds_budget: float) -> dict:
+def _search_detail(search: Search) -> dict:
     return {"boxes": search.nodes, "leaves": search.leaves, "tags": search.tag_counts,
             "undecided_volume": search.undecided_volume,
             "domain": {"lo": list(search.root_lo), "hi": list(search.root_hi)}}
@@ -213,7 +215,7 @@ def _morse_verdict(system, state: MorseSearch, search: Search) -> Evidence:
     n = len(system.body_syms)
     zeros = state.zeros
     chi = system.euler_characteristic
-    detail = {"critical_points": _critical_detail(system, zeros), **_search_detail(search, 0.0),
+    detail = {"critical_points": _critical_detail(system, zeros), **_search_detail(search),
               "euler_characteristic": chi}
     domain = _box_json(search.root_lo, search.root_hi)
     spurious = [q for q, z in enumerate(zeros) if z.index == 0 and not z.is_destination]
@@ -288,7 +290,7 @@ def check_boundary(system, budget: Budget = Budget(), progress=None) -> Evidence
     scale = float(np.max(hi - lo))
     search = branch_and_bound(lo, hi, boundary_classifier(maps), budget, progress,
                               min_width=np.full(lo.size, scale * 2.0 ** -30))
-    detail = _search_detail(search, 0.0)
+    detail = _search_detail(search)
     if not search.complete:
         where = ""
         if search.undecided_lo.shape[0]:

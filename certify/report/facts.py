@@ -157,7 +157,7 @@ def system_assumptions(system, options) -> list[Assumption]:
     proj = system.plans.projection
     what = ("p = pi_log = g . c with g = grad log(gamma^k / beta), a positive multiple of pi = dphi c"
             if proj == "log" else "p = pi = dphi c, computed from grad phi literally")
-    out.append(Assumption("[plans] projection", f"projection \"{proj}\"", what + "."))
+    out.append(Assumption("[plans] projection", f"projection = {proj}", what + "."))
     out.append(Assumption("run", "budgets",
                           f"{options.samples} samples (seed {options.seed}) for falsification; "
                           f"{options.seconds:g} s and {options.max_boxes} boxes per proof engine call. "

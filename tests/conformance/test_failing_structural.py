@@ -23,10 +23,7 @@ CASES = [
                  marks=pytest.mark.xfail(strict=True, reason=_FORMAT.format(
                      module="structure", oid="structure.decoupled_obstacles",
                      fields="entry, coordinate, point, other_steering", expected="entry, coordinate only"))),
-    pytest.param("delta_squared", "inputs.full_driving_range", ["u0", "u1"], "driving_range",
-                 marks=pytest.mark.xfail(strict=True, reason=(
-                     "the kernel encloses delta = u0^2 over U0 = [-1, 1] as [+/- 1.01] (even powers of a ball "
-                     "containing 0 are not kept >= 0), so it rejects the certified side '-' with bound 0"))),
+    pytest.param("delta_squared", "inputs.full_driving_range", ["u0", "u1"], "driving_range"),
     pytest.param("coupled_inputs", "inputs.decoupled", ["u0", "u1"], "coupled_inputs"),
     pytest.param("steering_excludes_zero", "inputs.full_steering_range", ["u1_lo", "u1_hi"], "steering_range",
                  marks=pytest.mark.xfail(strict=True, reason=_FORMAT.format(

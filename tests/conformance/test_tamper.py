@@ -29,6 +29,8 @@ sys.path.insert(0, str(FIXTURES))
 from oracle import Oracle, box_of, rebuild  # noqa: E402
 
 MUTATIONS = 200
+EMPTY_EVIDENCE = {"structure.decoupled_obstacles", "inputs.decoupled", "inputs.full_steering_range",
+                  "navigation.destination"}
 RATIONAL = re.compile(r"-?(0|[1-9][0-9]*)(/[1-9][0-9]*)?")
 
 
@@ -162,6 +164,9 @@ class Harness:
             c["verdict"] = rng.choice([v for v in ("PROVED", "REFUTED", "UNKNOWN", "proved") if v != c["verdict"]])
         elif key == "obligation":
             c["obligation"] = rng.choice([o for o in list(CHECKERS) + ["contact.complete"] if o != c["obligation"]])
+            if c["evidence"] == {} and c["obligation"] in EMPTY_EVIDENCE:
+                # "PROVED with {}" of another exactly decided obligation may be a true claim
+                return c, None
         elif key == "drop":
             del c[rng.choice(sorted(k for k in c if k != "spec_sha256"))]
         else:
@@ -172,6 +177,8 @@ class Harness:
         ev = c["evidence"]
         if ev and rng.random() < 0.5:
             del ev[rng.choice(sorted(ev))]
+        elif c["method"] == "sos":
+            return None  # the sums-of-squares checker's schema is its own (certify/kernel/sos.py)
         else:
             ev[rng.choice(["extra", "note", "margin"])] = rng.choice(["1", 0, [], {}])
         return c, (None if self.known(c) else "REJECT")

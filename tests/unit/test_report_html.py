@@ -17,6 +17,9 @@ from certify.verdict import Result, Verdict, Witness
 
 ROOT = Path(__file__).resolve().parents[2]
 PAPER = ("unicycle", "beads")
+# The beads' contact.smooth_cover search overruns a 1 s budget by far; the report's table
+# lists every id whatever ran, and the other thirteen give real engine results.
+SKIP = {"beads": ("contact.smooth_cover",)}
 
 
 def _options(tmp: Path, **kw) -> RunOptions:
@@ -33,7 +36,7 @@ def paper(tmp_path_factory):
         spec.parent.mkdir()
         shutil.copy(ROOT / "systems" / f"{name}.toml", spec)
         system = load_system(spec)
-        options = _options(tmp)
+        options = _options(tmp, only=tuple(oid for oid in IDS if oid not in SKIP.get(name, ())))
         out[name] = (system, run_system(system, options), options, tmp)
     return out
 
@@ -43,9 +46,16 @@ def _render(entry, **kw):
     return html.render(system, results, options, tmp / "reports", **kw)
 
 
+@pytest.fixture(scope="module")
+def pages(paper):
+    """Two independent reproducible renders of each paper system's report."""
+    return {name: (_render(paper[name], reproducible=True), _render(paper[name], reproducible=True))
+            for name in PAPER}
+
+
 @pytest.mark.parametrize("name", PAPER)
-def test_report_lists_all_fourteen_obligations_and_three_figures(paper, name):
-    text = _render(paper[name], reproducible=True)
+def test_report_lists_all_fourteen_obligations_and_three_figures(paper, pages, name):
+    text = pages[name][0]
     table = re.search(r'<table id="obligations-table">.*?</table>', text, re.S).group(0)
     for oid in IDS:
         assert f'id="ob-{oid}"' in table, oid
@@ -55,8 +65,8 @@ def test_report_lists_all_fourteen_obligations_and_three_figures(paper, name):
 
 
 @pytest.mark.parametrize("name", PAPER)
-def test_report_is_self_contained(paper, name):
-    text = _render(paper[name], reproducible=True)
+def test_report_is_self_contained(pages, name):
+    text = pages[name][0]
     assert not re.search(r"""(?:src|href)\s*=\s*["']?\s*(?:https?:)?//""", text, re.I)
     assert "<script" not in text.lower()
     assert "<link" not in text.lower()
@@ -67,15 +77,15 @@ def test_report_is_self_contained(paper, name):
 
 
 @pytest.mark.parametrize("name", PAPER)
-def test_report_bytes_are_deterministic(paper, name):
-    assert _render(paper[name], reproducible=True) == _render(paper[name], reproducible=True)
+def test_report_bytes_are_deterministic(pages, name):
+    first, second = pages[name]
+    assert first == second
 
 
-def test_second_pipeline_run_gives_the_same_reproducible_report(paper):
+def test_second_pipeline_run_gives_the_same_reproducible_report(paper, pages):
     system, _, options, tmp = paper["unicycle"]
     again = run_system(system, options)
-    assert html.render(system, again, options, tmp / "reports", reproducible=True) == \
-        _render(paper["unicycle"], reproducible=True)
+    assert html.render(system, again, options, tmp / "reports", reproducible=True) == pages["unicycle"][0]
 
 
 def test_seconds_are_zeroed_only_when_reproducible(paper):
@@ -122,9 +132,10 @@ def test_summary_colour_follows_the_worst_verdict(paper):
 def test_missing_obligations_are_shown_as_not_run(paper):
     system, results, options, tmp = paper["unicycle"]
     text = html.render(system, results[:3], options, tmp)
+    table = re.search(r'<table id="obligations-table">.*?</table>', text, re.S).group(0)
     for oid in IDS[3:]:
-        assert f'id="ob-{oid}"' in text
-    assert text.count(">not run<") == len(IDS) - 3
+        assert f'id="ob-{oid}"' in table
+    assert table.count(">not run<") == len(IDS) - 3
     assert 'class="banner status-UNKNOWN"' in text
 
 
@@ -160,7 +171,7 @@ def test_assumptions_name_the_declared_bounds_box_and_the_engine_facts(tmp_path)
     assert "declared bounds box" in section and "[-3, 3] x [-2, 2]" in section
     assert "excluded radius" in section and "0.125" in section
     assert "budget" in section and "boxes: 5000" in section
-    assert 'projection "log"' in section
+    assert "projection = log" in section
 
 
 def test_refuted_witness_is_described_and_drawn(tmp_path):

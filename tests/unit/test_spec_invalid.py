@@ -189,3 +189,19 @@ def test_the_dunder_import_case_executes_nothing(cli, tmp_path):
     run = cli("run", INVALID / "expr_dunder_import.toml", "--proofs", tmp_path / "proofs")
     assert run.exit_code == 2
     assert not target.exists()
+
+
+@pytest.mark.parametrize("case", ["expr_dunder_import", "deep_toml_arrays", "non_utf8"])
+def test_a_real_process_prints_one_line_and_exits_2(case, tmp_path):
+    """Outside click's test runner too: the interpreter's own stderr holds one line, no traceback."""
+    import subprocess
+    import sys
+
+    path = INVALID / f"{case}.toml"
+    proc = subprocess.run([sys.executable, "-m", "certify.cli", "run", str(path), "--proofs", str(tmp_path / "p")],
+                          capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert proc.returncode == 2
+    assert proc.stdout == ""
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and str(path) in lines[0] and "Traceback" not in proc.stderr
+    assert list(tmp_path.iterdir()) == []

@@ -85,7 +85,8 @@ def test_unicycle_pi_is_grad_phi_dot_heading(unicycle):
 
 
 def test_unicycle_phi_projection_is_pi_literally(tmp_path, unicycle):
-    system = _variant(tmp_path, UNICYCLE_TEXT, "phi_projection", ("steer_gain = 4.0", 'projection = "phi"\nsteer_gain = 4.0'))
+    system = _variant(tmp_path, UNICYCLE_TEXT, "phi_projection",
+                      ("steer_gain = 4.0", 'projection = "phi"\nsteer_gain = 4.0'))
     ns = system.numeric
     B = _interior(system, 100, seed=3)
     S = np.full((1, B.shape[1]), 0.7)

@@ -165,12 +165,13 @@ def mul(a, b):
     # the sign of a product of sign-definite factors is exact: where the extreme product
     # is 0 (an exact zero factor, or underflow) do not step past 0 if the sign is known
     zl = raw_lo == 0
-    if np.any(zl):
-        nonneg = ((al >= 0) & (bl >= 0)) | ((ah <= 0) & (bh <= 0))
-        lo = np.where(zl & nonneg, 0.0, lo)
     zh = raw_hi == 0
-    if np.any(zh):
-        nonpos = ((al >= 0) & (bh <= 0)) | ((ah <= 0) & (bl >= 0))
+    if np.any(zl) or np.any(zh):
+        # a factor that is exactly [0, 0] makes the product exactly 0
+        zero = ((al == 0) & (ah == 0)) | ((bl == 0) & (bh == 0))
+        nonneg = ((al >= 0) & (bl >= 0)) | ((ah <= 0) & (bh <= 0)) | zero
+        nonpos = ((al >= 0) & (bh <= 0)) | ((ah <= 0) & (bl >= 0)) | zero
+        lo = np.where(zl & nonneg, 0.0, lo)
         hi = np.where(zh & nonpos, 0.0, hi)
     return lo, hi
 

@@ -51,6 +51,24 @@ class Zero:
         return tuple(float(v) for v in self.m)
 
 
+# a tag is given only when its sign holds with this relative margin: the kernel's own
+# enclosures (exact rationals, arb at the transcendental functions, its own expression
+# forms) may differ from these by rounding-level amounts, never more than this
+TAG_MARGIN = 2.0 ** -20
+
+
+def clearly_positive(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    return A.positive((lo, hi)) & (lo > TAG_MARGIN * np.maximum(np.abs(lo), np.abs(hi)))
+
+
+def clearly_negative(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    return clearly_positive(-hi, -lo)
+
+
+def clearly_nonzero(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    return clearly_positive(lo, hi) | clearly_negative(lo, hi)
+
+
 class CriticalMaps:
     """The expressions of one system compiled for intervals and floats.
 
@@ -82,9 +100,11 @@ class CriticalMaps:
             e = np.stack(run_float(self._float_obstacles, list(P.T)), axis=1)
         return np.all(e > 0, axis=1)
 
-    def newton(self, P: np.ndarray, iters: int = 40) -> tuple[np.ndarray, np.ndarray]:
+    def newton(self, P: np.ndarray, iters: int = 40, approximate: bool = False):
         """Newton's method on N from the rows of P; returns the points and a mask of those
-        that converged (last step tiny relative to the point)."""
+        that converged (last step tiny relative to the point).  approximate=True also
+        returns the last step sizes: Newton converges only linearly to a degenerate zero,
+        and such a point must still be recognised as a candidate."""
         P = np.array(P, dtype=float)
         ok = np.ones(P.shape[0], dtype=bool)
         step_norm = np.full(P.shape[0], np.inf)
@@ -106,6 +126,8 @@ class CriticalMaps:
             ok[idx[good & (sn <= 1e-15 * (1 + np.max(np.abs(P[idx]), axis=1)))]] = False
         conv = np.isfinite(step_norm) & (step_norm <= 1e-11 * (1 + np.max(np.abs(P), axis=1)))
         conv &= np.all(np.isfinite(P), axis=1)
+        if approximate:
+            return P, conv, step_norm
         return P, conv
 
 
@@ -185,10 +207,9 @@ class MorseSearch:
         kr = krawczyk(fm, jac, (m_lo, m_hi), (x_lo, x_hi), Y, shrink=SHRINK)
         e_lo, e_hi = self.maps.main(x_lo, x_hi)
         M = self.maps.M
-        ok = kr.unique & np.all(e_lo[:, :M] > 0, axis=1) & np.all(e_hi[:, :M] >= e_lo[:, :M], axis=1)
+        ok = kr.unique & np.all(clearly_positive(e_lo[:, :M], e_hi[:, :M]), axis=1)
         if not is_destination:
-            g_lo, g_hi = e_lo[:, M + n], e_hi[:, M + n]
-            ok &= (g_lo > 0) & (g_hi >= g_lo)
+            ok &= clearly_positive(e_lo[:, M + n], e_hi[:, M + n])
         inside = np.all((x_lo > self.can_lo) & (x_hi < self.can_hi), axis=1)
         for k in np.flatnonzero(ok):
             if not inside[k]:
@@ -236,15 +257,20 @@ class MorseSearch:
         return q
 
     def discover(self, starts: np.ndarray) -> None:
-        """Newton from `starts`; certify every new zero found inside B."""
-        P, conv = self.maps.newton(starts)
-        P = P[conv]
+        """Newton from `starts`; certify every new zero found inside B.  A point where
+        Newton crawls (a degenerate zero) and no Krawczyk box works is a failed candidate."""
+        P, conv, step = self.maps.newton(starts, iters=60, approximate=True)
+        near = np.isfinite(step) & (step <= 1e-5 * self.scale) & np.all(np.isfinite(P), axis=1)
+        keep = conv | near
+        P, conv = P[keep], conv[keep]
         if P.shape[0] == 0:
             return
         P = np.array([self._canonical(p) for p in P])
-        P = P[self.maps.float_inside(P)]
-        tol = 1e-7 * self.scale
-        for p in P:
+        inside = self.maps.float_inside(P)
+        P, conv = P[inside], conv[inside]
+        order = np.argsort(~conv, kind="stable")  # converged points first: they certify
+        for p, exact in zip(P[order], conv[order]):
+            tol = (1e-7 if exact else 1e-3) * self.scale
             if self._known(p, tol):
                 continue
             if not np.all((p >= self.domain_lo) & (p <= self.domain_hi)):
@@ -263,10 +289,10 @@ class MorseSearch:
         b = lo.shape[0]
         tags = np.full(b, UNDECIDED, dtype=object)
         for j in reversed(range(M)):
-            tags[A.negative((e_lo[:, j], e_hi[:, j]))] = f"o:{j}"
+            tags[clearly_negative(e_lo[:, j], e_hi[:, j])] = f"o:{j}"
         und = tags == UNDECIDED
         for i in reversed(range(n)):
-            ex = A.excludes_zero((e_lo[:, M + i], e_hi[:, M + i])) & und
+            ex = clearly_nonzero(e_lo[:, M + i], e_hi[:, M + i]) & und
             tags[ex] = f"x:{i}"
         und = tags == UNDECIDED
         if not np.any(und):
@@ -347,13 +373,13 @@ def boundary_classifier(maps: CriticalMaps):
         tags = np.full(lo.shape[0], UNDECIDED, dtype=object)
         g = (e_lo[:, M + n], e_hi[:, M + n])
         for i in reversed(range(n)):
-            tags[A.positive(g) & A.excludes_zero((e_lo[:, M + i], e_hi[:, M + i]))] = f"b:{i}"
+            tags[clearly_positive(*g) & clearly_nonzero(e_lo[:, M + i], e_hi[:, M + i])] = f"b:{i}"
         interior = A.nonnegative(g)
         for j in range(M):
-            interior &= A.positive((e_lo[:, j], e_hi[:, j]))
+            interior &= clearly_positive(e_lo[:, j], e_hi[:, j])
         tags[interior] = "n"
         for j in reversed(range(M)):
-            tags[A.negative((e_lo[:, j], e_hi[:, j]))] = f"o:{j}"
+            tags[clearly_negative(e_lo[:, j], e_hi[:, j])] = f"o:{j}"
         return tags
 
     return classify

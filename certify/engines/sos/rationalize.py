@@ -12,8 +12,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from fractions import Fraction
-from math import lcm
-
 import flint
 
 from certify.engines.sos.program import Constraint
@@ -173,6 +171,3 @@ def _assemble(con: Constraint, cols, x) -> tuple[ExactCertificate | None, str]:
         lams.append({u: values[("L", j, k)] for k, u in enumerate(monos) if values[("L", j, k)]})
     return ExactCertificate(tuple(blocks), tuple(lams)), ""
 
-
-def common_denominator(values) -> int:
-    return lcm(*(Fraction(v).denominator for v in values)) if values else 1

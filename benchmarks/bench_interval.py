@@ -1,0 +1,119 @@
+"""Benchmark of the interval engine: ratios against baselines measured in the same run.
+
+1. Interval enclosures of the unicycle's critical map N over 10^6 boxes, against float
+   evaluation of the same program at 10^6 points (aim: at most 30x slower).
+2. The same enclosures against python-flint arb balls, box by box on a sample
+   (extrapolated per box; aim: at least 100x faster).
+3. Wall time to produce the navigation.morse and navigation.boundary certificates for
+   each of the paper's systems, from a freshly loaded spec (aim: under 10 s).
+
+Run: python benchmarks/bench_interval.py [--boxes N] [--arb-sample N]
+Times are the best of a few repeats (shared machines are noisy); nothing is asserted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+from flint import arb, ctx, fmpq
+
+from certify.engines.interval.backend import IntervalFunction
+from certify.engines.interval.bnb import Budget
+from certify.expr.numeric import Compiled
+from certify.obligations.navigation import check_boundary, check_morse
+from certify.system import load_system
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def best(fn, repeats=3):
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def arb_box_eval(program, lo, hi):
+    """Every output of the program over one box, with arb balls (mid +- rad) as inputs."""
+    vals = [arb(fmpq(*Fraction(0.5 * (a + b)).as_integer_ratio()), 0.5 * (b - a)) for a, b in zip(lo, hi)]
+    regs = []
+    for ins in program.code:
+        op, a = ins.op, ins.args
+        if op == "var":
+            r = vals[ins.param]
+        elif op == "rat":
+            r = arb(fmpq(ins.param.numerator, ins.param.denominator))
+        elif op == "add":
+            r = regs[a[0]]
+            for i in a[1:]:
+                r = r + regs[i]
+        elif op == "mul":
+            r = regs[a[0]]
+            for i in a[1:]:
+                r = r * regs[i]
+        elif op == "neg":
+            r = -regs[a[0]]
+        elif op == "ipow":
+            r = regs[a[0]] ** int(ins.param)
+        elif op in ("sin", "cos", "exp", "log", "sqrt"):
+            r = getattr(regs[a[0]], op)()
+        elif op == "inv":
+            r = 1 / regs[a[0]]
+        else:
+            raise NotImplementedError(op)
+        regs.append(r)
+    return [regs[o] for o in program.outputs]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--boxes", type=int, default=1_000_000)
+    ap.add_argument("--arb-sample", type=int, default=2_000)
+    args = ap.parse_args()
+
+    system = load_system(ROOT / "systems/unicycle.toml")
+    f = IntervalFunction(list(system.critical_map), system.body_syms)
+    g = Compiled(f.program)
+    rng = np.random.default_rng(0)
+    n = args.boxes
+    centres = rng.uniform(-5, 5, (n, 2))
+    half = 10.0 ** rng.uniform(-6, -2, (n, 1))
+    lo, hi = centres - half, centres + half
+    xs, ys = np.ascontiguousarray(centres[:, 0]), np.ascontiguousarray(centres[:, 1])
+
+    t_float = best(lambda: g(xs, ys))
+    t_iv = best(lambda: f(lo, hi))
+    print(f"N of {system.name} ({len(f.program)} instructions), {n} boxes / points")
+    print(f"  float evaluation at {n} points   : {t_float:8.3f} s")
+    print(f"  interval enclosures over {n} boxes: {t_iv:8.3f} s   ratio {t_iv / t_float:6.1f}x slower (aim <= 30x)")
+
+    ctx.prec = 53
+    k = args.arb_sample
+    t0 = time.perf_counter()
+    for i in range(k):
+        arb_box_eval(f.program, lo[i], hi[i])
+    t_arb = (time.perf_counter() - t0) / k
+    per_box = t_iv / n
+    print(f"  arb balls (53 bits), box by box   : {t_arb * 1e6:8.1f} us per box (sample of {k})")
+    print(f"  numpy intervals                   : {per_box * 1e6:8.3f} us per box   "
+          f"ratio {t_arb / per_box:6.0f}x faster (aim >= 100x)")
+
+    print("certificates (fresh spec load, engine only):")
+    for rel in ("systems/unicycle.toml", "systems/beads.toml"):
+        for name, fn in (("navigation.morse", check_morse), ("navigation.boundary", check_boundary)):
+            t0 = time.perf_counter()
+            s = load_system(ROOT / rel)
+            ev = fn(s, Budget())
+            dt = time.perf_counter() - t0
+            leaves = ev.detail.get("leaves")
+            print(f"  {s.name:10s} {name:20s} {dt:6.2f} s  claim {ev.claim}  leaves {leaves}  (aim < 10 s)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,133 @@
+"""Benchmark: the vectorised simulator against per-trajectory scipy solve_ivp with events.
+
+Both run the same automaton with the same compiled plans and tolerances: the baseline
+integrates each run alone, mode by mode, with solve_ivp (RK45) and terminal events for
+the guards; the vectorised simulator integrates all runs together.  The baseline is
+timed on a subsample of the same starts (it is far slower) and compared per run; the
+printed ratio is baseline seconds per run / vectorised seconds per run, measured in
+this one process.  No assertion is made on time.
+
+    python benchmarks/bench_simulate.py [--runs 10000] [--baseline-runs 40] [SPEC ...]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from certify.automaton import Options, Plans, sample_starts, simulate
+from certify.automaton.plans import TWO_PI, wrap_angle
+from certify.automaton.switching import Thresholds, choose_branch
+from certify.system import load_system
+
+
+def baseline_run(plans: Plans, th: Thresholds, start: np.ndarray, horizon: float, tol) -> tuple[bool, float]:
+    """One run of the automaton with solve_ivp per mode; returns (reached (n, d), time)."""
+    y = start.astype(float).copy()
+    t = 0.0
+
+    def col(v):
+        return np.asarray(v, dtype=float).reshape(-1, 1)
+
+    def ratio_at(s, b):
+        bv = plans.body(col(b))
+        return float(plans.alignment(plans.contact(np.array([s]), col(b), bv.g), plans.peak(col(b), bv.g))[0])
+
+    def log_phi(b):
+        return float(plans.body(col(b)).log_phi[0])
+
+    mode = "DONE" if log_phi(y[1:]) <= th.log_done_phi else ("DRIVE" if ratio_at(y[0], y[1:]) >= th.align_enter
+                                                             else "STEER")
+    while t < horizon:
+        if mode == "DONE":
+            def f(_t, s):
+                return [-plans.nest_gain * np.sin(s[0] - plans.nest) / 2]
+
+            def nested(_t, s):
+                return np.sin((s[0] - plans.nest) / 2) ** 2 - th.nest_tol
+            nested.terminal, nested.direction = True, -1
+            if nested(0, y[:1]) <= 0:
+                return True, t
+            sol = solve_ivp(f, (t, horizon), y[:1], rtol=tol.rtol, atol=tol.atol, events=[nested])
+            return bool(sol.status == 1), float(sol.t[-1])
+        if mode == "STEER":
+            b = y[1:]
+            bv = plans.body(col(b))
+            z = float(choose_branch(np.array([y[0]]), plans.branches(col(b), bv.g), plans.periodic_s)[0])
+
+            def f(_t, s):
+                return [-plans.steer_gain * np.sin(s[0] - z) / 2]
+
+            def aligned(_t, s):
+                return ratio_at(s[0], b) - th.align_enter
+            aligned.terminal, aligned.direction = True, 1
+            sol = solve_ivp(f, (t, horizon), y[:1], rtol=tol.rtol, atol=tol.atol, events=[aligned])
+            if sol.status != 1:
+                return False, horizon
+            t, y[0] = float(sol.t[-1]), float(sol.y[0, -1]) + 1e-12 * np.sign(wrap_angle(z - sol.y[0, -1]))
+            mode = "DRIVE"
+            continue
+
+        def f(_t, q):
+            dY, _, _ = plans.drive_field(col(q))
+            return dY[:, 0]
+
+        def done(_t, q):
+            return log_phi(q[1:]) - th.log_done_phi
+        done.terminal, done.direction = True, -1
+
+        def leave(_t, q):
+            return ratio_at(q[0], q[1:]) - th.align_leave
+        leave.terminal, leave.direction = True, -1
+        sol = solve_ivp(f, (t, horizon), y, rtol=tol.rtol, atol=tol.atol, max_step=tol.h_max, events=[done, leave])
+        if sol.status != 1:
+            return False, horizon
+        t, y = float(sol.t[-1]), sol.y[:, -1].copy()
+        mode = "DONE" if len(sol.t_events[0]) else "STEER"
+        if plans.periodic_s:
+            y[0] = np.mod(y[0], TWO_PI)
+    return False, horizon
+
+
+def bench(path: str, runs: int, baseline_runs: int, seed: int) -> None:
+    system = load_system(path)
+    plans = Plans.from_system(system)
+    th = Thresholds.from_system(system)
+    options = Options(horizon=float(system.simulation.horizon))
+    starts = sample_starts(system, runs, seed)
+
+    t0 = time.perf_counter()
+    result = simulate(system, starts, options, plans=plans)
+    vec = time.perf_counter() - t0
+    ok = result.outcome == 1
+
+    t0 = time.perf_counter()
+    base = [baseline_run(plans, th, starts[i], options.horizon, options.tolerances) for i in range(baseline_runs)]
+    scalar = time.perf_counter() - t0
+    agree = sum(int(b[0] == bool(ok[i])) for i, b in enumerate(base))
+
+    per_vec, per_base = vec / runs, scalar / baseline_runs
+    print(f"{system.name}: vectorised {runs} runs in {vec:.2f} s ({1e3 * per_vec:.3f} ms/run), "
+          f"success {ok.mean():.4f}, phi rises {int(result.phi_rises.sum())}, "
+          f"zero-length modes {sum(result.zero_length.values())}")
+    print(f"{system.name}: solve_ivp baseline {baseline_runs} runs in {scalar:.2f} s ({1e3 * per_base:.1f} ms/run), "
+          f"success {np.mean([b[0] for b in base]):.4f}, outcome agrees on {agree}/{baseline_runs}")
+    print(f"{system.name}: speed-up per run (baseline / vectorised) = {per_base / per_vec:.1f}x")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("specs", nargs="*", default=["systems/unicycle.toml", "systems/beads.toml"])
+    parser.add_argument("--runs", type=int, default=10_000)
+    parser.add_argument("--baseline-runs", type=int, default=40)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    for path in args.specs:
+        bench(path, args.runs, args.baseline_runs, args.seed)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,166 @@
+"""Pictures of a simulation: trajectories over phi's contours, the mode timeline and phi(t).
+
+Rendered with matplotlib's Agg canvas (no pyplot state), PNG and SVG, byte-for-byte
+deterministic: a fixed svg.hashsalt and no dates or software stamps in the metadata.
+phi comes from the log form (finite for large k); obstacles are the zero sets of the
+obstacle entries e_j; critical points are shown only when a certificate lists them.
+An uncertified simulation says UNCERTIFIED in every picture.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from certify.automaton.switching import Mode
+
+MODE_COLORS = {Mode.DRIVE: "#1f77b4", Mode.STEER: "#ff7f0e", Mode.DONE: "#2ca02c"}
+INDEX_MARKERS = {0: ("o", "minimum"), 1: ("X", "saddle"), 2: ("^", "maximum")}
+RC = {"svg.hashsalt": "certify-simulation", "svg.fonttype": "path", "path.simplify": False}
+
+
+def _figure(width=6.4, height=5.2):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(width, height), dpi=100)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _label(fig, certified: bool) -> None:
+    if not certified:
+        fig.text(0.5, 0.5, "UNCERTIFIED", fontsize=48, color="red", alpha=0.18, ha="center", va="center",
+                 rotation=30, transform=fig.transFigure)
+
+
+def _title(system, what: str, certified: bool) -> str:
+    tag = "" if certified else "  [UNCERTIFIED]"
+    return f"{system.name}: {what}{tag}"
+
+
+def _save(fig, out: Path, stem: str) -> list[Path]:
+    import matplotlib
+
+    paths = []
+    with matplotlib.rc_context(RC):
+        for ext, meta in (("png", {"Software": None}), ("svg", {"Date": None, "Creator": None})):
+            path = out / f"{stem}.{ext}"
+            fig.savefig(path, format=ext, metadata=meta)
+            paths.append(path)
+    return paths
+
+
+def _body_window(system):
+    if system.body_space == "torus":
+        return [(0.0, 2 * np.pi)] * len(system.body_syms)
+    return [(float(lo), float(hi)) for lo, hi in system.body_box]
+
+
+def trajectories_figure(system, runs, certified: bool, critical_points=(), grid: int = 220):
+    """Body trajectories of the recorded runs over the contours of phi (two body coordinates)."""
+    (x0, x1), (y0, y1) = _body_window(system)
+    xs, ys = np.linspace(x0, x1, grid), np.linspace(y0, y1, grid)
+    X, Y = np.meshgrid(xs, ys)
+    B = np.vstack([X.ravel(), Y.ravel()])
+    numeric = system.numeric
+    phi = np.exp(numeric.log_phi(B)).reshape(X.shape)
+    e = numeric.parts(B)["e"]
+    phi = np.ma.masked_invalid(np.where(np.all(e >= 0, axis=0).reshape(X.shape), phi, np.nan))
+    fig = _figure()
+    ax = fig.add_subplot(1, 1, 1)
+    # phi crowds towards 1 away from d: add levels that resolve 1 - phi on a log scale
+    levels = np.unique(np.concatenate([np.linspace(0.0, 0.9, 10), 1.0 - np.logspace(-1, -4, 7), [1.0]]))
+    cs = ax.contourf(X, Y, phi, levels=levels, cmap="Greys", alpha=0.55)
+    fig.colorbar(cs, ax=ax, label="phi (log form)")
+    for j in range(e.shape[0]):
+        ax.contour(X, Y, e[j].reshape(X.shape), levels=[0.0], colors="black", linewidths=1.4)
+    periodic = system.body_space == "torus"
+    for traj in runs.trajectories:
+        if traj.shape[0] < 1 or traj.shape[1] < 5:
+            continue
+        bx, by = traj[:, 3], traj[:, 4]
+        if periodic:
+            bx, by = np.mod(bx, 2 * np.pi), np.mod(by, 2 * np.pi)
+        # b moves only in DRIVE; break the line where it wraps around the torus
+        if periodic:
+            jump = np.zeros(len(bx), dtype=bool)
+            jump[1:] = (np.abs(np.diff(bx)) > np.pi) | (np.abs(np.diff(by)) > np.pi)
+            bx, by = np.where(jump, np.nan, bx), np.where(jump, np.nan, by)
+        ax.plot(bx, by, color=MODE_COLORS[Mode.DRIVE], linewidth=0.9, alpha=0.85)
+        ax.plot(bx[:1], by[:1], "o", color="#d62728", markersize=3.5)
+    d = [float(q) for q in system.destination]
+    ax.plot([d[0]], [d[1]], "*", color="gold", markeredgecolor="black", markersize=14, label="destination d")
+    shown = set()
+    for point, index in critical_points:
+        if len(point) != 2:
+            continue
+        marker, name = INDEX_MARKERS.get(index, ("s", f"index {index}"))
+        ax.plot([point[0]], [point[1]], marker, color="#9467bd", markeredgecolor="black", markersize=8,
+                label=None if name in shown else f"critical point: {name}")
+        shown.add(name)
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    ax.set_aspect("equal")
+    ax.set_xlabel(system.body_coords[0])
+    ax.set_ylabel(system.body_coords[1])
+    ax.legend(loc="upper left", fontsize=7, framealpha=0.8)
+    ax.set_title(_title(system, f"{len(runs.trajectories)} trajectories (starts in red)", certified), fontsize=10)
+    _label(fig, certified)
+    return fig
+
+
+def modes_figure(system, runs, certified: bool):
+    """One row per recorded run: the mode held over time."""
+    fig = _figure(7.2, 0.35 * max(len(runs.trajectories), 4) + 1.4)
+    ax = fig.add_subplot(1, 1, 1)
+    for row, traj in enumerate(runs.trajectories):
+        if traj.shape[0] < 2:
+            continue
+        t, mode = traj[:, 0], traj[:, 1].astype(int)
+        # the segment from sample i - 1 to sample i is spent in mode[i]; merge equal neighbours
+        change = np.flatnonzero(np.diff(mode[1:]) != 0) + 1
+        edges = np.concatenate([[0], change, [len(t) - 1]])
+        for a, b in zip(edges[:-1], edges[1:]):
+            if t[b] > t[a]:
+                ax.broken_barh([(t[a], t[b] - t[a])], (row - 0.4, 0.8), facecolors=MODE_COLORS[Mode(int(mode[a + 1]))])
+    for m, color in MODE_COLORS.items():
+        ax.plot([], [], color=color, linewidth=6, label=m.name)
+    ax.set_yticks(range(len(runs.trajectories)))
+    ax.set_yticklabels([f"run {i}" for i in range(len(runs.trajectories))], fontsize=7)
+    ax.set_xlabel("t")
+    ax.legend(loc="lower right", fontsize=7, ncols=3)
+    ax.set_title(_title(system, "mode timeline", certified), fontsize=10)
+    _label(fig, certified)
+    return fig
+
+
+def phi_figure(system, runs, certified: bool):
+    """phi(b(t)) of the recorded runs on a log scale, with the DONE threshold."""
+    fig = _figure(7.2, 4.4)
+    ax = fig.add_subplot(1, 1, 1)
+    for traj in runs.trajectories:
+        if traj.shape[0] < 1:
+            continue
+        ax.plot(traj[:, 0], np.exp(traj[:, -1]), linewidth=0.9)
+    ax.axhline(float(system.automaton.done_phi), color="#2ca02c", linestyle="--", linewidth=1, label="done_phi")
+    ax.set_yscale("log")
+    ax.set_xlabel("t")
+    ax.set_ylabel("phi(b(t))")
+    ax.legend(loc="upper right", fontsize=7)
+    ax.set_title(_title(system, "phi along the runs", certified), fontsize=10)
+    _label(fig, certified)
+    return fig
+
+
+def write_figures(system, runs, out: Path, certified: bool, critical_points=()) -> list[Path]:
+    """simulation-{trajectories,modes,phi}.{png,svg} under `out`; returns the paths written."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    if len(system.body_syms) == 2 and (system.body_box is not None or system.body_space == "torus"):
+        paths += _save(trajectories_figure(system, runs, certified, critical_points), out, "simulation-trajectories")
+    paths += _save(modes_figure(system, runs, certified), out, "simulation-modes")
+    paths += _save(phi_figure(system, runs, certified), out, "simulation-phi")
+    return paths

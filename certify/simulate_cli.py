@@ -1,0 +1,150 @@
+"""`certify simulate`: Monte Carlo runs of the switching automaton, only on certified systems.
+
+Refuses (exit 1, one message) unless each of the fourteen obligations has an accepted,
+fresh certificate with the claim PROVED (certify.kernel.check_file on
+proofs/<system>/<id>.json); --force simulates anyway and labels every output
+UNCERTIFIED.  Exit codes: 0 success_rate >= 0.99, 1 below that bar or refused,
+2 usage or spec error, 4 internal error.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import click
+
+from certify.cli import EXIT_REFUTED, UsageFailure, _guard, _load_all
+
+
+class Refusal(click.ClickException):
+    exit_code = EXIT_REFUTED
+
+    def show(self, file=None):
+        click.echo(f"certify: {self.message}", err=True)
+
+
+class _RunProgress:
+    """A progress bar over runs on stderr, shown only on a terminal."""
+
+    def __init__(self, total: int, label: str):
+        from rich.console import Console
+
+        self.console = Console(stderr=True)
+        self.total, self.label = total, label
+        self.bar = None
+        self.task = None
+
+    def __enter__(self):
+        if self.console.is_terminal:
+            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+            self.bar = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                                TimeElapsedColumn(), console=self.console, transient=True)
+            self.bar.__enter__()
+            self.task = self.bar.add_task(self.label, total=self.total)
+        return self
+
+    def __exit__(self, *exc):
+        if self.bar is not None:
+            self.bar.__exit__(*exc)
+
+    def __call__(self, done: int, total: int) -> None:
+        if self.bar is not None:
+            self.bar.update(self.task, completed=done)
+
+
+@click.command("simulate")
+@click.argument("spec", type=click.Path(dir_okay=False))
+@click.option("--runs", type=click.IntRange(min=1, max=10_000_000), default=None,
+              help="Number of runs (default: [simulation] runs).")
+@click.option("--seed", type=click.IntRange(min=0), default=None, help="Seed of the starts (default: [simulation] seed).")
+@click.option("--horizon", type=click.FloatRange(min=0, min_open=True), default=None,
+              help="Time limit per run (default: [simulation] horizon).")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
+@click.option("--force", is_flag=True, help="Simulate without certificates; all output is labelled UNCERTIFIED.")
+@click.option("--proofs", type=click.Path(file_okay=False), default="proofs", show_default=True,
+              help="Folder of certificates (its parent is the root for spec paths).")
+@click.option("--out", type=click.Path(file_okay=False), default=None,
+              help="Folder for the pictures (default: reports/<system>).")
+@click.option("--figures/--no-figures", default=True, show_default=True, help="Write the pictures.")
+def simulate(spec, runs, seed, horizon, as_json, force, proofs, out, figures):
+    """Simulate the DONE/STEER/DRIVE automaton of SPEC from uniform random starts on Q = S x B.
+
+    Exit 0 when at least 99% of the runs reach (n, d) before the horizon, 1 otherwise
+    (or when refused for want of certificates), 2 on usage or spec errors.
+    """
+    (system,) = _load_all([spec])
+    from certify.automaton import gate
+
+    statuses = gate.certificate_statuses(system, Path(proofs))
+    message = gate.refusal(system, statuses)
+    certified = message is None
+    if not certified and not force:
+        raise Refusal(message)
+    if not certified:
+        click.echo(f"certify: warning: {system.name} is not certified; simulating anyway (--force), "
+                   "all output is labelled UNCERTIFIED", err=True)
+    runs = runs if runs is not None else system.simulation.runs
+    seed = seed if seed is not None else system.simulation.seed
+    horizon = float(horizon if horizon is not None else system.simulation.horizon)
+    starts, plans = _prepare(system, runs, seed)
+    summary, paths = _guard(lambda: _simulate(system, starts, plans, seed, horizon, certified, statuses, out,
+                                              figures))
+    summary["figures"] = [p.as_posix() for p in paths]
+    if as_json:
+        click.echo(json.dumps(summary, indent=2))
+    else:
+        _print_summary(summary)
+    sys.exit(summary["exit_code"])
+
+
+def _prepare(system, runs, seed):
+    """Starts and compiled plans; a system the simulator cannot handle is a usage error (exit 2)."""
+    from certify.automaton import Plans, sample_starts
+
+    try:
+        plans = Plans.from_system(system)
+        if plans.steering_moves_body() > 0:
+            raise ValueError(f"{system.name}: delta(0, u1) is not 0 on U1, so STEER and DONE would move b; "
+                             "the automaton cannot be simulated")
+        return sample_starts(system, runs, seed), plans
+    except ValueError as exc:
+        raise UsageFailure(str(exc)) from None
+
+
+def _simulate(system, starts, plans, seed, horizon, certified, statuses, out, figures):
+    from certify.automaton import Options
+    from certify.automaton import simulate as run_automaton
+    from certify.automaton.figures import write_figures
+    from certify.automaton.gate import certified_critical_points
+    from certify.automaton.statistics import summarize
+
+    with _RunProgress(len(starts), f"simulate {system.name}") as bar:
+        result = run_automaton(system, starts, Options(horizon=horizon), progress=bar, plans=plans)
+    uncertified = [{"obligation": s.obligation, "reason": s.reason} for s in statuses if not s.accepted]
+    summary = summarize(system, result, seed, horizon, certified, uncertified)
+    paths = []
+    if figures:
+        folder = Path(out) if out else Path("reports") / system.name
+        paths = write_figures(system, result, folder, certified, certified_critical_points(statuses))
+    return summary, paths
+
+
+def _print_summary(s: dict) -> None:
+    fmt = lambda x: "-" if x is None else f"{x:.3f}"  # noqa: E731
+    click.echo(f"{s['system']} [{s['label']}]: {s['successes']}/{s['runs']} runs reached (n, d) "
+               f"(success rate {s['success_rate']:.4f}, bar {s['success_bar']})")
+    click.echo(f"  time to goal: median {fmt(s['median_time'])}, p95 {fmt(s['p95_time'])}, "
+               f"max {fmt(s['max_time'])} (horizon {s['horizon']})")
+    click.echo(f"  switches: max {s['max_switches']}, mean {fmt(s['mean_switches'])}; zero-length modes "
+               f"{s['zero_length_modes']}; phi rose in DRIVE {s['phi_increase_in_drive']} times; "
+               f"left the free space {s['left_free_space']} times")
+    for f in s["failures"][:10]:
+        start = ", ".join(f"{c} = {x:.4f}" for c, x in zip(s["coords"], f["start"]))
+        click.echo(f"  failure run {f['run']}: {f['reason']} (start {start})")
+    if len(s["failures"]) > 10:
+        click.echo(f"  ... and {len(s['failures']) - 10} more failures (see --json)")
+    for p in s.get("figures", []):
+        click.echo(f"  wrote {p}")

@@ -1,0 +1,147 @@
+"""The vectorised simulator on the paper's systems (few runs) and on systems that must fail."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from certify.automaton import Mode, Options, Outcome, Plans, sample_starts, simulate
+from certify.automaton.plans import wrap_angle
+from certify.system import load_system
+from tests.conftest import PAPER
+
+RUNS = 8
+
+
+@pytest.fixture(scope="module")
+def sims(paper_systems):
+    out = {}
+    for name, system in paper_systems.items():
+        starts = sample_starts(system, RUNS, 11)
+        out[name] = (system, starts, simulate(system, starts, Options(horizon=200.0, record=RUNS)))
+    return out
+
+
+def _variant(tmp_path, name, old, new):
+    text = PAPER["unicycle"].read_text()
+    assert old in text
+    path = tmp_path / f"{name}.toml"
+    path.write_text(text.replace(old, new).replace('name = "unicycle"', f'name = "{name}"'))
+    return load_system(path)
+
+
+def test_starts_are_in_q_and_reproducible(paper_systems):
+    for system in paper_systems.values():
+        starts = sample_starts(system, 300, 5)
+        assert starts.shape == (300, 1 + len(system.body_syms))
+        assert np.all((starts[:, 0] >= 0) & (starts[:, 0] < 2 * np.pi))
+        assert np.all(system.numeric.inside(starts[:, 1:].T))
+        assert np.array_equal(starts, sample_starts(system, 300, 5))
+        assert not np.array_equal(starts, sample_starts(system, 300, 6))
+
+
+def test_starts_cover_the_box_uniformly(unicycle):
+    starts = sample_starts(unicycle, 4000, 0)
+    # the disk world is symmetric enough that the mean heading is near pi and x spans the disk
+    assert abs(starts[:, 0].mean() - np.pi) < 0.15
+    assert starts[:, 1].min() < -4.5 and starts[:, 1].max() > 4.5
+
+
+@pytest.mark.parametrize("name", ["unicycle", "beads"])
+def test_paper_systems_reach_the_goal(name, sims):
+    system, starts, runs = sims[name]
+    assert np.all(runs.outcome == Outcome.REACHED)
+    assert int(np.sum(runs.phi_rises)) == 0
+    assert sum(runs.zero_length.values()) == 0
+    assert int(np.max(runs.switches)) >= 2  # the runs really switch between STEER and DRIVE
+    # the end state is the goal: b with phi <= done_phi and s within nest_tol of n
+    lp = system.numeric.log_phi(runs.finals[:, 1:].T)
+    assert np.all(lp <= np.log(float(system.automaton.done_phi)) + 1e-12)
+    dist = (1 - np.cos(runs.finals[:, 0] - float(system.nest[0]))) / 2
+    assert np.all(dist <= float(system.automaton.nest_tol) * (1 + 1e-9))
+    assert np.all(runs.time > 0) and np.all(runs.time <= 200.0)
+
+
+@pytest.mark.parametrize("name", ["unicycle", "beads"])
+def test_guards_are_located_on_the_threshold(name, sims):
+    system, _, runs = sims[name]
+    assert runs.guard_residual < 1e-9
+    leave = float(system.automaton.align_leave)
+    plans = Plans.from_system(system)
+    checked = 0
+    for traj in runs.trajectories:
+        mode = traj[:, 1].astype(int)
+        # the last DRIVE sample before a STEER sample is the located switch: alignment = align_leave
+        for i in np.flatnonzero((mode[:-1] == Mode.DRIVE) & (mode[1:] == Mode.STEER)):
+            s, b = traj[i, 2], traj[i, 3:-1][:, None]
+            bv = plans.body(b)
+            ratio = plans.alignment(plans.contact(np.array([s]), b, bv.g), plans.peak(b, bv.g))[0]
+            assert ratio == pytest.approx(leave, abs=1e-9)
+            checked += 1
+    assert checked > 0
+
+
+@pytest.mark.parametrize("name", ["unicycle", "beads"])
+def test_recorded_trajectories_obey_the_plans(name, sims):
+    system, starts, runs = sims[name]
+    assert len(runs.trajectories) == RUNS
+    for j, traj in enumerate(runs.trajectories):
+        assert np.allclose(traj[0, 2:-1], starts[j])
+        mode = traj[1:, 1].astype(int)
+        d_lp = np.diff(traj[:, -1])
+        # phi never rises in DRIVE; b is still in STEER and DONE
+        assert np.all(d_lp[mode == Mode.DRIVE] <= 1e-10)
+        still = mode != Mode.DRIVE
+        assert np.allclose(np.diff(traj[:, 3:-1], axis=0)[still], 0.0)
+        assert np.all(np.diff(traj[:, 0]) >= 0)
+        assert mode[-1] == Mode.DONE
+
+
+def test_simulation_is_deterministic(unicycle):
+    starts = sample_starts(unicycle, 4, 2)
+    a = simulate(unicycle, starts, Options(horizon=10.0, record=2))
+    b = simulate(unicycle, starts, Options(horizon=10.0, record=2))
+    assert np.array_equal(a.time, b.time) and np.array_equal(a.finals, b.finals)
+    assert all(np.array_equal(x, y) for x, y in zip(a.trajectories, b.trajectories))
+
+
+def test_a_plan_that_climbs_phi_leaves_the_free_space(tmp_path):
+    """Tampered DRIVE plan (u0 = -v): every run is caught at the boundary, with phi rising."""
+    system = _variant(tmp_path, "wrong", 'u0 = "v"', 'u0 = "-v"')
+    starts = sample_starts(system, 6, 0)
+    runs = simulate(system, starts, Options(horizon=60.0))
+    assert np.all(runs.outcome == Outcome.LEFT_B)
+    assert int(np.sum(runs.phi_rises)) > 0
+
+
+def test_the_horizon_ends_unfinished_runs(unicycle):
+    starts = sample_starts(unicycle, 5, 0)
+    runs = simulate(unicycle, starts, Options(horizon=0.5))
+    assert np.all(runs.outcome == Outcome.HORIZON)
+    assert np.allclose(runs.time, 0.5)
+
+
+def test_a_start_at_a_saddle_stalls(unicycle):
+    from scipy.optimize import root
+
+    numeric = unicycle.numeric
+    sol = root(lambda x: numeric.g(np.array(x)[:, None])[:, 0], (0.5, 0.0), tol=1e-14)
+    assert np.linalg.norm(numeric.g(sol.x[:, None])) < 1e-10
+    starts = np.array([[1.0, *sol.x]])
+    runs = simulate(unicycle, starts, Options(horizon=20.0))
+    assert runs.outcome[0] == Outcome.SADDLE
+
+
+def test_a_start_in_done_finishes_by_steering_only(unicycle):
+    d = [float(q) for q in unicycle.destination]
+    starts = np.array([[2.0, d[0] + 1e-3, d[1]]])
+    runs = simulate(unicycle, starts, Options(horizon=50.0, record=1))
+    assert runs.outcome[0] == Outcome.REACHED and runs.switches[0] == 0
+    assert np.allclose(runs.finals[0, 1:], starts[0, 1:])
+    assert abs(wrap_angle(runs.finals[0, 0] - float(unicycle.nest[0]))) < 0.021
+
+
+def test_coupled_inputs_are_refused(tmp_path):
+    system = _variant(tmp_path, "coupled", 'delta = "u0"', 'delta = "u0 + u1"')
+    with pytest.raises(ValueError, match="STEER and DONE would move b"):
+        simulate(system, sample_starts(system, 2, 0))

@@ -1,0 +1,129 @@
+"""The pytest plugin: 14 items per spec under systems/, failing exactly when an obligation is not PROVED."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from certify.obligations.registry import IDS
+
+pytest_plugins = ["pytester"]
+
+ROOT = Path(__file__).resolve().parents[2]
+FAST = ("--certify-samples=64", "--certify-seconds=1", "--certify-max-boxes=20000", "-p", "no:cacheprovider")
+
+
+def _spec(pytester, name: str, text: str, folder: str = "systems") -> Path:
+    path = pytester.path / folder / f"{name}.toml"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text)
+    return path
+
+
+def _unicycle(**changes) -> str:
+    text = (ROOT / "systems" / "unicycle.toml").read_text()
+    for old, new in changes.items():
+        text = text.replace(old, new)
+    return text
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _engines_loaded(tmp_path_factory):
+    """Import every engine the pipeline loads lazily, once, before the in-process runs.
+
+    pytester restores sys.modules after each inline run; extension modules (python-flint)
+    cannot be imported a second time in one process, so they must be loaded before.
+    """
+    from certify.pipeline import RunOptions, run_system
+    from certify.system import load_system
+
+    run_system(load_system(ROOT / "systems" / "unicycle.toml"),
+               RunOptions(samples=64, seconds=0.5, max_boxes=2000, write=False, proofs=tmp_path_factory.mktemp("p")))
+
+
+GAMMA_BAD = {"k = 4": 'k = 4\ngamma = "(x - 3.5)^2 + y^2 - 1"', 'name = "unicycle"': 'name = "gamma_bad"'}
+
+
+def test_each_spec_under_systems_yields_fourteen_items(pytester):
+    _spec(pytester, "unicycle", _unicycle())
+    _spec(pytester, "beads", (ROOT / "systems" / "beads.toml").read_text(), "systems/paper")
+    _spec(pytester, "ignored", _unicycle(), "elsewhere")
+    result = pytester.runpytest("--collect-only", "-q", *FAST)
+    lines = [l for l in result.outlines if "::" in l]
+    assert len(lines) == 28
+    for oid in IDS:
+        assert f"systems/unicycle.toml::{oid}" in lines
+        assert f"systems/paper/beads.toml::{oid}" in lines
+    assert not any("elsewhere" in l for l in lines)
+
+
+def test_a_refuted_spec_fails_its_item_with_the_witness(pytester):
+    _spec(pytester, "bad", _unicycle(**GAMMA_BAD))
+    # In a fresh process: the plugin is found through its pytest11 entry point.
+    result = pytester.runpytest_subprocess("-k", "navigation.boundary or navigation.destination", *FAST)
+    result.assert_outcomes(passed=1, failed=1)
+    out = result.stdout.str()
+    assert "navigation.boundary REFUTED: gamma = " in out
+    assert "witness gamma_negative: (x = " in out
+    assert "replay: certify run systems/bad.toml --only navigation.boundary" in out
+
+
+def test_unknown_fails_unless_xfail_is_asked_for(pytester):
+    _spec(pytester, "unicycle", _unicycle())
+    plain = pytester.runpytest("-k", "brockett or decoupled_obstacles", *FAST)
+    plain.assert_outcomes(passed=1, failed=1)
+    assert "brockett.obstruction UNKNOWN: " in plain.stdout.str()
+    soft = pytester.runpytest("-k", "brockett or decoupled_obstacles", "--certify-unknown=xfail", *FAST)
+    soft.assert_outcomes(passed=1, xfailed=1)
+
+
+def test_xfail_can_be_set_in_the_ini_file(pytester):
+    _spec(pytester, "unicycle", _unicycle())
+    pytester.makeini("[pytest]\ncertify_unknown = xfail\n")
+    result = pytester.runpytest("-k", "brockett", *FAST)
+    result.assert_outcomes(xfailed=1)
+
+
+def test_a_spec_error_fails_collection_with_its_one_line_message(pytester):
+    _spec(pytester, "broken", _unicycle(**{"k = 4": "k = 0"}))
+    result = pytester.runpytest(*FAST)
+    assert result.ret != 0
+    out = result.stdout.str()
+    assert "systems/broken.toml:" in out and "[navigation] k=0" in out
+    assert "Traceback" not in out and "SpecCollectionError" not in out
+    result.assert_outcomes(errors=1)
+
+
+def test_pipeline_runs_once_per_file(pytester, monkeypatch):
+    _spec(pytester, "unicycle", _unicycle())
+    import certify.pipeline
+
+    calls = []
+    real = certify.pipeline.run_system
+
+    def counting(system, options):
+        calls.append(options.only)
+        return real(system, options)
+
+    monkeypatch.setattr(certify.pipeline, "run_system", counting)
+    result = pytester.runpytest("-k", "inputs", *FAST)
+    result.assert_outcomes(passed=3)
+    assert calls == [("inputs.decoupled", "inputs.full_steering_range", "inputs.full_driving_range")]
+
+
+def test_junitxml_records_each_obligation(pytester):
+    _spec(pytester, "bad", _unicycle(**GAMMA_BAD))
+    result = pytester.runpytest("-k", "navigation.boundary or navigation.destination",
+                                f"--junitxml={pytester.path / 'out.xml'}", *FAST)
+    result.assert_outcomes(passed=1, failed=1)
+    xml = (pytester.path / "out.xml").read_text()
+    assert 'name="navigation.boundary"' in xml and "REFUTED" in xml
+    assert 'name="verdict" value="PROVED"' in xml
+
+
+@pytest.mark.parametrize("folder", ["tests", "tests/specs"])
+def test_toml_files_outside_systems_are_not_collected(pytester, folder):
+    _spec(pytester, "x", _unicycle(), folder)
+    result = pytester.runpytest("--collect-only", "-q", *FAST)
+    assert "::" not in result.stdout.str()
