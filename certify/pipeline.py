@@ -211,6 +211,17 @@ def to_json(system, results: list[Result], reproducible: bool = False) -> dict:
         item = r.to_json()
         if reproducible:
             item["seconds"] = 0.0
+            item["facts"] = _without_clock(item["facts"])
         obligations.append(item)
     return {"system": system.name, "spec_sha256": system.spec_sha256, "exit_code": exit_code(results),
             "obligations": obligations}
+
+
+def _without_clock(value):
+    """Drop wall-clock figures (keys named seconds or *_seconds) so the bytes depend on spec and seed only."""
+    if isinstance(value, dict):
+        return {k: (0.0 if (k == "seconds" or k.endswith("_seconds")) and isinstance(v, (int, float))
+                    else _without_clock(v)) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_without_clock(v) for v in value]
+    return value

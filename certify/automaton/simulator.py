@@ -226,10 +226,6 @@ def simulate(system, starts: np.ndarray, options: Options = Options(),
         stop = idx[~ok_t]
         finish(stop, Outcome.HORIZON, t[stop])
 
-    def drive_field(Yx):
-        dY, bv, pi = plans.drive_field(Yx)
-        return dY, bv, pi
-
     def guards(Yx, bv, pi):
         ratio = plans.alignment(pi, plans.peak(Yx[1:], bv.g))
         done = is_done(bv.log_phi, th)
@@ -247,15 +243,16 @@ def simulate(system, starts: np.ndarray, options: Options = Options(),
         Y0 = Y[:, idx]
         need = ~fsal_ok[idx]
         if np.any(need):
-            fsal[:, idx[need]] = drive_field(Y0[:, need])[0]
+            fsal[:, idx[need]] = plans.drive_field(Y0[:, need])[0]
             fsal_ok[idx[need]] = True
         K1 = fsal[:, idx]
         hh = np.minimum(h[idx], horizon - t[idx])
-        st = dp_step(drive_field, Y0, K1, hh, tol)
-        accept = st.error <= 1.0
+        st = dp_step(plans.drive_field, Y0, K1, hh, tol)
+        floor = hh <= tol.h_min
+        # at the smallest step a finite error is accepted; a stage outside B there means b has left B
+        accept = (st.error <= 1.0) | (floor & np.isfinite(st.error))
+        stuck = floor & ~np.isfinite(st.error)
         bv, pi = st.extra
-        # a step that cannot shrink further while its stages leave B: the run has left B
-        stuck = ~accept & (hh <= tol.h_min)
         counters["drive_steps"] += int(np.sum(accept))
         counters["rejected"] += int(np.sum(~accept))
         h[idx] = np.maximum(next_step_size(hh, st.error, tol), tol.h_min)

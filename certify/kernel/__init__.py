@@ -19,6 +19,7 @@ from certify.kernel.boxes import CertError, is_int, rational
 from certify.kernel.checkers import CHECKERS, sos_checker
 from certify.kernel.spec import SpecError, read_spec
 
+SOS_REFUTABLE = {"sos.nonnegative"}  # docs/certificates.md: the only sums-of-squares claim with a REFUTED form
 PRECISION = 128  # bits of the arb balls; enclosures are rigorous at any precision
 ENVELOPE = {"format", "certify_version", "system", "spec_path", "spec_sha256", "obligation", "verdict",
             "method", "evidence"}
@@ -50,7 +51,7 @@ def _envelope(cert) -> None:
     if not is_int(cert["format"]) or cert["format"] != 1:
         raise CertError("envelope", f"format {cert['format']!r:.20} is not 1")
     for key in ENVELOPE - {"format", "evidence"}:
-        if not isinstance(cert[key], str):
+        if not isinstance(cert[key], str) and not (key == "spec_path" and _adhoc(cert)):
             raise CertError("envelope", f"{key} is not a string")
     if cert["verdict"] not in ("PROVED", "REFUTED"):
         raise CertError("envelope", f"verdict {cert['verdict']!r:.20} is not PROVED or REFUTED")
@@ -82,14 +83,21 @@ def _verdict(cert, path: str, status: str, reason: str) -> KernelVerdict:
                          verdict=get("verdict") if status == "ACCEPTED" else None, reason=reason)
 
 
-def _check(cert: dict, spec_bytes: bytes) -> str:
-    spec = read_spec(spec_bytes)
-    if cert["system"] != spec.name:
+def _adhoc(cert: dict) -> bool:
+    """An ad hoc sums-of-squares claim: no spec; spec_sha256 is the hash of evidence.claim (sos.py checks it)."""
+    return cert.get("system") == "adhoc" and cert.get("method") == "sos" and cert.get("spec_path") is None
+
+
+def _check(cert: dict, spec_bytes: bytes | None) -> str:
+    spec = None if _adhoc(cert) else read_spec(spec_bytes)
+    if spec is not None and cert["system"] != spec.name:
         raise CertError("envelope", f"system {cert['system']!r:.40} is not the spec's {spec.name!r}")
     if cert["method"] == "sos":
         check = sos_checker()
         if check is None:
             raise CertError("envelope", "no checker for sums-of-squares certificates")
+        if cert["verdict"] == "REFUTED" and cert["obligation"] not in SOS_REFUTABLE:
+            raise CertError("envelope", f"{cert['obligation']} has no REFUTED form")
         ok, reason = check(cert, spec)
         if not ok:
             raise CertError("sos", str(reason))
@@ -102,12 +110,12 @@ def _check(cert: dict, spec_bytes: bytes) -> str:
     return checker(cert, spec)
 
 
-def check_certificate(cert: dict, spec_bytes: bytes, path: str = "") -> KernelVerdict:
-    """Check one certificate against the bytes of its spec file."""
+def check_certificate(cert: dict, spec_bytes: bytes | None, path: str = "") -> KernelVerdict:
+    """Check one certificate against the bytes of its spec file (None for an ad hoc claim)."""
     try:
         _envelope(cert)
-        actual = hashlib.sha256(spec_bytes).hexdigest()
-        if cert["spec_sha256"] != actual:
+        actual = None if _adhoc(cert) else hashlib.sha256(spec_bytes or b"").hexdigest()
+        if actual is not None and cert["spec_sha256"] != actual:
             return _verdict(cert, path, "STALE", f"stale: spec_sha256 {cert['spec_sha256'][:16]:.16}... is not the"
                                                  f" spec's {actual[:16]}...")
         with ctx.workprec(PRECISION):
@@ -163,6 +171,11 @@ def check_file(path, root=None) -> KernelVerdict:
         root = proofs.parent
     root = Path(root)
     system, obligation, spec_path = (cert.get(k) for k in ("system", "obligation", "spec_path"))
+    if _adhoc(cert):
+        expected = f"{obligation}-{str(cert.get('spec_sha256'))[:16]}.json"
+        if path.name != expected or path.parent.name != "adhoc":
+            return _verdict(cert, shown, "REJECTED", f"envelope: an ad hoc certificate stored as {path.name}, not adhoc/{expected}")
+        return check_certificate(cert, None, shown)
     if path.name != f"{obligation}.json" or path.parent.name != system:
         return _verdict(cert, shown, "REJECTED",
                         f"envelope: a certificate for {system}/{obligation} stored as {path.parent.name}/{path.name}")

@@ -367,11 +367,11 @@ class _CoverSearch:
         idx = idx[keep]
         branches = [branches[k] for k in keep]
         levels = np.array([max(level for _, level in brs) for brs in branches]) * (1 - 1e-4)
-        pieces = self._pieces(idx, a_lo, a_hi, y_lo, y_hi, levels)
+        pieces = self._pieces(idx, a_lo, a_hi, y_lo, y_hi, levels, branches)
         for k, i in enumerate(idx):
             brs = [b for b, _ in branches[k]]
             primary = brs[0][0]
-            if not self._covers(brs, pieces[k][0], primary, y_lo[i], y_hi[i]):
+            if pieces[k] is None or not self._covers(brs, pieces[k][0], primary, y_lo[i], y_hi[i]):
                 continue
             self.gaps.append(1 - pieces[k][1] / levels[k])
             self.cells.append({"primary": primary,
@@ -459,73 +459,114 @@ class _CoverSearch:
             for (r, c), info in zip(jobs, meta):
                 mid = info[-1]
                 mrow = pos + len(H) * parts
-                d2c = m.values(a, np.array([ac[r]]), np.array([float(mid)]), [np.array([v]) for v in yc[r]])[2][0]
                 chosen = None
-                if np.isfinite(d2c) and d2c != 0:
-                    y = dyadic(1.0 / d2c, 2 ** 20)
-                    for hpos, (lo, hi) in enumerate(info[:-1]):
-                        sl = slice(pos + hpos * parts, pos + (hpos + 1) * parts)
-                        neg = np.all((plo[sl] > 0) & (d2hi[sl] < 0))
-                        posi = np.all((phi[sl] < 0) & (d2lo[sl] > 0))
-                        if not (neg or posi):
-                            continue
-                        d2 = (float(np.min(d2lo[sl])), float(np.max(d2hi[sl])))
-                        yy, mm = A.rational(y), A.rational(mid)
-                        k = A.add(A.sub(mm, A.mul(yy, (dlo[mrow], dhi[mrow]))),
-                                  A.mul(A.sub(A.point(1.0), A.mul(yy, d2)), A.sub((float(lo), float(hi)), mm)))
-                        width = float(hi - lo)
-                        if not (k[0] > float(lo) + 0.02 * width and k[1] < float(hi) - 0.02 * width):
-                            continue
-                        level = min(abs(plo[mrow]), abs(phi[mrow])) if plo[mrow] * phi[mrow] > 0 else 0.0
-                        if level > 0:
-                            chosen = ((a, lo, hi, mid, y, parts), float(level))
-                            break
+                for hpos, (lo, hi) in enumerate(info[:-1]):
+                    sl = slice(pos + hpos * parts, pos + (hpos + 1) * parts)
+                    neg = np.all((plo[sl] > 0) & (d2hi[sl] < 0))
+                    posi = np.all((phi[sl] < 0) & (d2lo[sl] > 0))
+                    if not (neg or posi):
+                        continue
+                    d2 = (float(np.min(d2lo[sl])), float(np.max(d2hi[sl])))
+                    # Y: the inverse of the middle of D2P's hull keeps 1 - Y D2P small
+                    y = dyadic(2.0 / (d2[0] + d2[1]), 2 ** 20)
+                    yy, mm = A.rational(y), A.rational(mid)
+                    k = A.add(A.sub(mm, A.mul(yy, (dlo[mrow], dhi[mrow]))),
+                              A.mul(A.sub(A.point(1.0), A.mul(yy, d2)), A.sub((float(lo), float(hi)), mm)))
+                    width = float(hi - lo)
+                    if not (k[0] > float(lo) + 0.02 * width and k[1] < float(hi) - 0.02 * width):
+                        continue
+                    level = min(abs(plo[mrow]), abs(phi[mrow])) if plo[mrow] * phi[mrow] > 0 else 0.0
+                    if level > 0:
+                        chosen = ((a, lo, hi, mid, y, parts), float(level))
+                        break
                 if chosen is not None:
                     result[r].append(chosen)
                 pos = mrow + 1
         return result
 
-    def _pieces(self, idx, a_lo, a_hi, y_lo, y_hi, levels):
-        """Per box: ([(a, lo, hi)], largest |P| bound on them) with |P| < level."""
+    def _pieces(self, idx, a_lo, a_hi, y_lo, y_hi, levels, branches):
+        """Per box: ([(a, lo, hi)], largest |P| bound on them): few pieces with |P| < level that,
+        with the branches, cover the circle (None when they cannot)."""
         m = self.m
-        out = [[[], 0.0] for _ in idx]
         grid = [dyadic(-math.pi + 2 * math.pi * i / self.GRID, 2 ** 12) for i in range(self.GRID + 1)]
         grid[0], grid[-1] = dyadic(-math.pi - 0.01, 2 ** 12), dyadic(math.pi + 0.01, 2 ** 12)
         base = list(zip(grid[:-1], grid[1:]))
+        runs = [[] for _ in idx]  # (anchor, [spans]) contiguous accepted spans
         for a in range(len(m.anchors)):
-            spans = [[(lo, hi) for lo, hi in base] for _ in idx]
+            spans = [list(base) for _ in idx]
             accepted = [[] for _ in idx]
-            for depth in range(3):
-                ok, top = self._test(a, idx, spans, a_lo, a_hi, y_lo, y_hi, levels)
+            for _ in range(3):
+                ok, _top = self._test(a, idx, spans, a_lo, a_hi, y_lo, y_hi, levels)
                 for r in range(len(idx)):
-                    accepted[r] += [(sp, tp) for sp, good, tp in zip(spans[r], ok[r], top[r]) if good]
+                    accepted[r] += [sp for sp, good in zip(spans[r], ok[r]) if good]
                     spans[r] = [half for (lo, hi), good in zip(spans[r], ok[r]) if not good
                                 for half in ((lo, (lo + hi) / 2), ((lo + hi) / 2, hi))]
-            runs = []
             for r in range(len(idx)):
-                acc = sorted(accepted[r])
-                groups, cur = [], []
-                for (lo, hi), tp in acc:
-                    if cur and cur[-1][0][1] == lo:
-                        cur.append(((lo, hi), tp))
+                cur = []
+                for lo, hi in sorted(accepted[r]):
+                    if cur and cur[-1][1] == lo:
+                        cur.append((lo, hi))
                     else:
                         if cur:
-                            groups.append(cur)
-                        cur = [((lo, hi), tp)]
+                            runs[r].append((a, cur))
+                        cur = [(lo, hi)]
                 if cur:
-                    groups.append(cur)
-                runs.append(groups)
-            merged_spans = [[(g[0][0][0], g[-1][0][1]) for g in groups] for groups in runs]
-            ok, top = self._test(a, idx, merged_spans, a_lo, a_hi, y_lo, y_hi, levels)
+                    runs[r].append((a, cur))
+        chosen = [self._select(runs[r], branches[r], y_lo[i], y_hi[i]) for r, i in enumerate(idx)]
+        # compress each chosen run into as few spans as still pass (batched halving)
+        out = [[[], 0.0] for _ in idx]
+        for a in range(len(m.anchors)):
+            todo = [[run for aa, run in (chosen[r] or []) if aa == a] for r in range(len(idx))]
+            for _ in range(8):
+                spans = [[(run[0][0], run[-1][1]) for run in todo[r]] for r in range(len(idx))]
+                ok, top = self._test(a, idx, spans, a_lo, a_hi, y_lo, y_hi, levels)
+                nxt = [[] for _ in idx]
+                for r in range(len(idx)):
+                    for run, span, good, tp in zip(todo[r], spans[r], ok[r], top[r]):
+                        if good:
+                            out[r][0].append((a, span[0], span[1]))
+                            out[r][1] = max(out[r][1], tp)
+                        elif len(run) == 1:
+                            raise AssertionError("an accepted piece failed its own test")
+                        else:
+                            half = len(run) // 2
+                            nxt[r] += [run[:half], run[half:]]
+                todo = nxt
+                if not any(todo):
+                    break
             for r in range(len(idx)):
-                for g, span, good, tp in zip(runs[r], merged_spans[r], ok[r], top[r]):
-                    if good:
-                        out[r][0].append((a, span[0], span[1]))
-                        out[r][1] = max(out[r][1], tp)
-                    else:
-                        out[r][0] += [(a, lo, hi) for (lo, hi), _ in g]
-                        out[r][1] = max([out[r][1]] + [t for _, t in g])
-        return out
+                for run in todo[r]:
+                    ok, top = self._test(a, idx[r:r + 1], [run], a_lo, a_hi, y_lo, y_hi, levels[r:r + 1])
+                    out[r][0] += [(a, lo, hi) for lo, hi in run]
+                    out[r][1] = max([out[r][1]] + top[0])
+        return [None if chosen[r] is None else out[r] for r in range(len(idx))]
+
+    def _select(self, runs, branches, y_lo, y_hi):
+        """A few runs that, with the branches, cover the circle (greedy sweep), or None."""
+        primary = branches[0][0][0]
+        units = []
+        for b, _ in branches:
+            units.append((self._guaranteed(b[0], primary, float(b[1]), float(b[2]), y_lo, y_hi), None))
+        for a, run in runs:
+            units.append((self._guaranteed(a, primary, float(run[0][0]), float(run[-1][1]), y_lo, y_hi), (a, run)))
+        units = [(g, u) for g, u in units if g[0] <= g[1]]
+        if not units:
+            return None
+        start = min(g[0] for g, u in units if u is None)
+        ext = units + [((g[0] + 2 * math.pi + 1e-9, g[1] + 2 * math.pi - 1e-9), u) for g, u in units]
+        cur, target, picked = start, start + 2 * math.pi + 1e-9, []
+        while cur < target:
+            best = max(((g[1], u) for g, u in ext if g[0] <= cur), default=None, key=lambda x: x[0])
+            if best is None or best[0] <= cur:
+                return None
+            cur = best[0]
+            if best[1] is not None and best[1] not in picked:
+                picked.append(best[1])
+        return picked
+
+    def _guaranteed(self, a, primary, lo, hi, y_lo, y_hi):
+        olo, ohi = self.m.offsets[a, primary](y_lo[None, :], y_hi[None, :])
+        return float(ohi[0, 0]) + lo + 1e-9, float(olo[0, 0]) + hi - 1e-9
 
     def _test(self, a, idx, spans, a_lo, a_hi, y_lo, y_hi, levels):
         rows = [(r, lo, hi) for r, sp in enumerate(spans) for lo, hi in sp]

@@ -50,7 +50,7 @@ def check_full_steering_range(system) -> Evidence:
         return Evidence("exact", "PROVED", f"U1 = [{float(lo):g}, {float(hi):g}] contains a neighbourhood of 0",
                         certificate={}, detail={"margin": float(min(-lo, hi))})
     return Evidence("exact", "REFUTED", f"U1 = [{float(lo):g}, {float(hi):g}] does not contain a neighbourhood of 0",
-                    certificate={"lo": str(lo), "hi": str(hi)},
+                    certificate={"u1": [str(lo), str(hi)]},
                     witness=Witness((float(lo), float(hi)), ("u1_lo", "u1_hi"), "steering_range", {}))
 
 
@@ -94,12 +94,17 @@ def check_full_driving_range(system, samples: int = 33) -> Evidence:
                     f"in {len(pts)} points, but no certificate of the sign was found")
 
 
-def _certified_sign(system, program, side, depth: int = 6):
-    """'delta >= 0 on U' (side '-') or '<= 0' (side '+') by sympy: a sum of even powers and squares."""
-    expr = sympy.factor(system.delta)
-    nonneg = expr.is_nonnegative if side == "-" else (-expr).is_nonnegative
-    if nonneg:
-        return "delta >= 0" if side == "-" else "delta <= 0"
+def _certified_sign(system, program, side):
+    """'delta >= 0 on U' (side '-') or 'delta <= 0 on U' (side '+') from one interval enclosure over U."""
+    from certify.engines.interval.backend import run_interval
+
+    (a0, b0), (a1, b1) = system.U0, system.U1
+    (lo, hi), = run_interval(program, [np.array([float(a0)]), np.array([float(a1)])],
+                             [np.array([float(b0)]), np.array([float(b1)])])
+    if side == "-" and lo[0] >= 0:
+        return "delta >= 0"
+    if side == "+" and hi[0] <= 0:
+        return "delta <= 0"
     return None
 
 

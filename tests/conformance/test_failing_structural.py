@@ -15,20 +15,11 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 FAILING = ROOT / "systems" / "failing"
 
-_FORMAT = ("the evidence certify.obligations.{module} writes for a REFUTED {oid} ({fields}) is not the "
-           "shape docs/certificates.md and certify/kernel/exact.py expect ({expected}), so the kernel rejects it")
-
 CASES = [
-    pytest.param("heading_obstacle", "structure.decoupled_obstacles", ["s", "x", "y"], "steering_dependence",
-                 marks=pytest.mark.xfail(strict=True, reason=_FORMAT.format(
-                     module="structure", oid="structure.decoupled_obstacles",
-                     fields="entry, coordinate, point, other_steering", expected="entry, coordinate only"))),
+    pytest.param("heading_obstacle", "structure.decoupled_obstacles", ["s", "x", "y"], "steering_dependence"),
     pytest.param("delta_squared", "inputs.full_driving_range", ["u0", "u1"], "driving_range"),
     pytest.param("coupled_inputs", "inputs.decoupled", ["u0", "u1"], "coupled_inputs"),
-    pytest.param("steering_excludes_zero", "inputs.full_steering_range", ["u1_lo", "u1_hi"], "steering_range",
-                 marks=pytest.mark.xfail(strict=True, reason=_FORMAT.format(
-                     module="inputs", oid="inputs.full_steering_range", fields="lo, hi",
-                     expected='{"u1": [lo, hi]}'))),
+    pytest.param("steering_excludes_zero", "inputs.full_steering_range", ["u1_lo", "u1_hi"], "steering_range"),
 ]
 
 

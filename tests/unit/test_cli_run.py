@@ -186,9 +186,6 @@ def _without_wall_clock(data: bytes) -> bytes:
     return json.dumps(scrub(json.loads(data)), indent=2).encode()
 
 
-@pytest.mark.xfail(strict=True, reason="--reproducible zeroes each obligation's seconds (certify/pipeline.py "
-                   "to_json) but not the wall-clock 'seconds' the contact engine puts in facts "
-                   "(certify/obligations/contact.py), so the bytes vary from run to run")
 def test_reproducible_json_holds_no_wall_clock_figure(cli, tmp_path):
     run = cli("run", BEADS, "--json", "--reproducible", "--proofs", tmp_path / "proofs", *SUBSET)
     assert _wall_clock_figures(json.loads(run.stdout)) == []

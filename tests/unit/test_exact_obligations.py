@@ -131,9 +131,6 @@ def test_an_obstacle_mentioning_s_with_zero_weight_is_not_refuted(tmp_path):
     assert structure.check_decoupled_obstacles(system, 0).claim == "PROVED"
 
 
-@pytest.mark.xfail(strict=True, reason="inputs.check_full_driving_range decides the sign with sympy's "
-                   "assumptions only (u0 is merely real), not over the box U: delta = u0 on U0 = [0, 1] "
-                   "never goes negative but is left UNKNOWN")
 def test_a_one_signed_delta_over_the_box_is_refuted(tmp_path):
     system = _variant(tmp_path, "onesided", "u0 = [-1.0, 1.0]   # drive speed", "u0 = [0.0, 1.0]")
     assert inputs.check_full_driving_range(system).claim == "REFUTED"

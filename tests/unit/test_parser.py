@@ -144,8 +144,6 @@ def test_names_must_resolve_in_the_scope():
         parse("E", XY)  # Euler's number is exp(1) in the language; sympy's names are not visible
 
 
-@pytest.mark.xfail(strict=True, reason="certify/expr/program.py has no op for sympy.atan: sympy rewrites "
-                   "atan2(y, x) as atan(y/x) when x is provably positive (a constant, exp(..), 1 + y^2)")
 def test_atan2_with_a_provably_positive_second_argument_lowers():
     for text in ("atan2(y, 2)", "atan2(y, exp(x))", "atan2(y, 1 + x^2)", "atan2(1, 3)"):
         expr = parse(text)

@@ -163,7 +163,6 @@ def test_force_runs_and_labels_everything_uncertified(cli, workspace):
     assert "UNCERTIFIED" in run.stderr
     svgs = sorted(out.glob("simulation-*.svg"))
     assert len(svgs) == 3 and all("UNCERTIFIED" in p.read_text() for p in svgs)
-    assert summary["figures"] == sorted(summary["figures"], key=summary["figures"].index)
     assert all(Path(p).exists() for p in summary["figures"])
 
 
