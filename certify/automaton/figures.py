@@ -58,7 +58,7 @@ def _body_window(system):
     return [(float(lo), float(hi)) for lo, hi in system.body_box]
 
 
-def trajectories_figure(system, runs, certified: bool, critical_points=(), grid: int = 220):
+def trajectories_figure(system, runs, certified: bool, critical_points=(), grid: int = 160):
     """Body trajectories of the recorded runs over the contours of phi (two body coordinates)."""
     (x0, x1), (y0, y1) = _body_window(system)
     xs, ys = np.linspace(x0, x1, grid), np.linspace(y0, y1, grid)

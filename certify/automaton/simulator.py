@@ -31,10 +31,11 @@ class Outcome(IntEnum):
     HORIZON = 2
     SADDLE = 3
     LEFT_B = 4
+    BUDGET = 5
 
 
 REASONS = {Outcome.HORIZON: "horizon reached", Outcome.SADDLE: "stalled near a saddle",
-           Outcome.LEFT_B: "left B"}
+           Outcome.LEFT_B: "left B", Outcome.BUDGET: "round budget exhausted"}
 
 # A rise of log phi by more than this (times 1 + |log phi|) over one DRIVE step is not round-off.
 RISE_TOL = 1e-12
@@ -52,6 +53,7 @@ class Options:
     tolerances: Tolerances = Tolerances()
     record: int = 16           # runs whose trajectories are kept for the pictures
     max_rounds: int = 2_000_000
+    thresholds: Thresholds | None = None  # None: the spec's [automaton] table
 
 
 @dataclass(frozen=True)
@@ -130,7 +132,7 @@ def simulate(system, starts: np.ndarray, options: Options = Options(),
              progress: Callable[[int, int], None] | None = None, plans: Plans | None = None) -> Runs:
     """Run the automaton from every start (rows of `starts`: s then b) up to the horizon."""
     plans = plans or Plans.from_system(system)
-    th = Thresholds.from_system(system)
+    th = options.thresholds or Thresholds.from_system(system)
     if plans.steering_moves_body() > 0:
         raise ValueError(f"{system.name}: delta(0, u1) is not 0 on U1, so STEER and DONE would move b "
                          f"(inputs.decoupled fails); the automaton cannot be simulated")
@@ -320,7 +322,7 @@ def simulate(system, starts: np.ndarray, options: Options = Options(),
             progress(int(np.sum(outcome != Outcome.RUNNING)), N)
     else:
         still = np.flatnonzero(outcome == Outcome.RUNNING)
-        finish(still, Outcome.HORIZON, t[still])
+        finish(still, Outcome.BUDGET, t[still])
 
     # a run that ran out of time where phi has no gradient sits at a saddle (or another critical point)
     hz = np.flatnonzero(outcome == Outcome.HORIZON)

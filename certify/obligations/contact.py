@@ -542,17 +542,29 @@ class _CoverSearch:
         return [None if chosen[r] is None else out[r] for r in range(len(idx))]
 
     def _select(self, runs, branches, y_lo, y_hi):
-        """A few runs that, with the branches, cover the circle (greedy sweep), or None."""
+        """A few runs that, with the branches, cover the circle (greedy sweep), or None.
+
+        Spans of one anchor are merged before the anchor's offset is applied, as the
+        kernel does, so a branch and the runs beside it count as one unit."""
         primary = branches[0][0][0]
         units = []
-        for b, _ in branches:
-            units.append((self._guaranteed(b[0], primary, float(b[1]), float(b[2]), y_lo, y_hi), None))
-        for a, run in runs:
-            units.append((self._guaranteed(a, primary, float(run[0][0]), float(run[-1][1]), y_lo, y_hi), (a, run)))
+        for a in sorted({b[0] for b, _ in branches} | {a for a, _ in runs}):
+            items = [((float(b[1]), float(b[2])), None) for b, _ in branches if b[0] == a]
+            items += [((float(run[0][0]), float(run[-1][1])), (a, run)) for aa, run in runs if aa == a]
+            items.sort(key=lambda x: x[0])
+            groups = []
+            for (lo, hi), member in items:
+                if groups and lo <= groups[-1][1]:
+                    groups[-1][1] = max(groups[-1][1], hi)
+                    groups[-1][2].append(member)
+                else:
+                    groups.append([lo, hi, [member]])
+            for lo, hi, members in groups:
+                units.append((self._guaranteed(a, primary, lo, hi, y_lo, y_hi), [x for x in members if x is not None]))
         units = [(g, u) for g, u in units if g[0] <= g[1]]
         if not units:
             return None
-        start = min(g[0] for g, u in units if u is None)
+        start = min(g[0] for g, _ in units)
         ext = units + [((g[0] + 2 * math.pi + 1e-9, g[1] + 2 * math.pi - 1e-9), u) for g, u in units]
         cur, target, picked = start, start + 2 * math.pi + 1e-9, []
         while cur < target:
@@ -560,8 +572,7 @@ class _CoverSearch:
             if best is None or best[0] <= cur:
                 return None
             cur = best[0]
-            if best[1] is not None and best[1] not in picked:
-                picked.append(best[1])
+            picked += [x for x in best[1] if x not in picked]
         return picked
 
     def _guaranteed(self, a, primary, lo, hi, y_lo, y_hi):

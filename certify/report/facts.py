@@ -74,6 +74,8 @@ def fmt(v, limit: int = 8) -> str:
         items = [f"{humanise(str(k))}: {fmt(x, limit)}" for k, x in v.items()]
         return "; ".join(items[:limit]) + (f"; ... ({len(items)} entries)" if len(items) > limit else "")
     if isinstance(v, (list, tuple)):
+        if not v:
+            return "none"
         items = [fmt(x, limit) for x in v[:limit]]
         tail = f", ... ({len(v)} items)" if len(v) > limit else ""
         return "[" + ", ".join(items) + tail + "]"
@@ -174,7 +176,7 @@ def _declares_chi(system) -> bool:
 
 
 def critical_points(results: list[Result]) -> tuple[list[CriticalPoint], bool]:
-    """The critical points listed by navigation.morse (certified only when it is PROVED or REFUTED)."""
+    """The critical points listed by navigation.morse, and whether the kernel checked the list."""
     for r in results:
         if r.id != "navigation.morse":
             continue
@@ -195,7 +197,8 @@ def critical_points(results: list[Result]) -> tuple[list[CriticalPoint], bool]:
             idx = idx if isinstance(idx, int) and not isinstance(idx, bool) else None
             kind = item.get("kind") or PLANAR_KINDS.get(idx, "critical point")
             out.append(CriticalPoint(coords, idx, str(kind), number(item.get("phi"))))
-        return out, r.verdict in (Verdict.PROVED, Verdict.REFUTED)
+        # Kernel-checked only when a certificate was accepted: PROVED, or REFUTED from a certificate.
+        return out, r.verdict is Verdict.PROVED or (r.verdict is Verdict.REFUTED and bool(r.certificate))
     return [], False
 
 

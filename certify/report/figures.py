@@ -372,11 +372,13 @@ def _coarsen(decoded: DecodedTree, max_rects: int):
         if np.all(lhi - llo >= width * 0.999):
             big.append((tuple(llo), tuple(lhi), fam))
             continue
-        centre = (llo + lhi) / 2
-        i, j = (np.clip(((centre - lo) / width).astype(int), 0, side - 1))
-        key = (int(i), int(j))
-        prev = cells.get(key)
-        cells[key] = fam if prev in (None, fam) else "*"
+        # Every cell the leaf overlaps takes its tag, so thin leaves leave no holes.
+        i0, j0 = np.clip(np.floor((llo - lo) / width + 1e-9).astype(int), 0, side - 1)
+        i1, j1 = np.clip(np.ceil((lhi - lo) / width - 1e-9).astype(int) - 1, 0, side - 1)
+        for i in range(int(i0), int(max(i0, i1)) + 1):
+            for j in range(int(j0), int(max(j0, j1)) + 1):
+                prev = cells.get((i, j))
+                cells[(i, j)] = fam if prev in (None, fam) else "*"
     rects = list(big)
     for (i, j), fam in sorted(cells.items()):
         clo = lo + width * np.array([i, j])

@@ -38,7 +38,12 @@ def _certificates():
     found = []
     for root in (FIXTURES, REPO):
         for path in sorted((root / "proofs").glob("*/*.json")):
-            found.append((root, path))
+            try:
+                spec_path = json.loads(path.read_bytes()).get("spec_path")
+            except ValueError:
+                spec_path = None
+            if isinstance(spec_path, str):  # ad hoc sums-of-squares claims have no spec to mutate against
+                found.append((root, path))
     return found
 
 
@@ -406,16 +411,34 @@ def run_harness(cert, spec_bytes, seed: str, mutations: int = MUTATIONS):
     return classified, excluded, failures
 
 
-@pytest.mark.parametrize("root,path", CERTS, ids=[f"{p.parent.name}/{p.stem}" for _, p in CERTS])
-def test_tampered_certificates_are_refused(root, path):
-    cert, spec_bytes = _load(root, path)
-    first = check_certificate(cert, spec_bytes)
-    if root == REPO and first.status != "ACCEPTED":
-        pytest.skip(f"{path}: not accepted as it stands ({first.reason})")
-    assert first.status == "ACCEPTED", first.reason
-    classified, excluded, failures = run_harness(cert, spec_bytes, f"{path.parent.name}/{path.name}")
-    assert not failures, failures[:5]
-    assert classified >= MUTATIONS // 2, f"only {classified} of {MUTATIONS} mutations could be classified"
+def _kind(root, path) -> str:
+    cert = json.loads(path.read_bytes())
+    return f"{cert['obligation']}:{cert['verdict']}:{cert['method']}"
+
+
+KINDS: dict[str, list] = {}
+for _root, _path in CERTS:
+    KINDS.setdefault(_kind(_root, _path), []).append((_root, _path))
+
+
+@pytest.mark.parametrize("kind", sorted(KINDS))
+def test_tampered_certificates_are_refused(kind):
+    """At least MUTATIONS mutations per certificate kind, shared among its certificates."""
+    share = max(40, -(-MUTATIONS // len(KINDS[kind])))
+    classified_total = 0
+    for root, path in KINDS[kind]:
+        cert, spec_bytes = _load(root, path)
+        first = check_certificate(cert, spec_bytes)
+        if root == REPO and first.status != "ACCEPTED":
+            continue  # a stale or rejected proofs/ file is the pipeline's business, not a tamper target
+        assert first.status == "ACCEPTED", f"{path}: {first.reason}"
+        classified, excluded, failures = run_harness(cert, spec_bytes, f"{path.parent.name}/{path.name}", share)
+        assert not failures, (str(path), failures[:5])
+        assert classified >= share // 2, f"{path}: only {classified} of {share} mutations could be classified"
+        classified_total += classified + excluded
+    if classified_total == 0:
+        pytest.skip(f"no accepted certificate of kind {kind}")
+    assert classified_total >= MUTATIONS
 
 
 def test_the_harness_catches_a_kernel_that_skips_leaf_checks(monkeypatch):

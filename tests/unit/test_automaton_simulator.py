@@ -145,3 +145,16 @@ def test_coupled_inputs_are_refused(tmp_path):
     system = _variant(tmp_path, "coupled", 'delta = "u0"', 'delta = "u0 + u1"')
     with pytest.raises(ValueError, match="STEER and DONE would move b"):
         simulate(system, sample_starts(system, 2, 0))
+
+
+def test_without_hysteresis_the_automaton_chatters(unicycle):
+    """One threshold for entering and leaving DRIVE gives zero-length modes, and they are counted."""
+    from certify.automaton import Thresholds
+
+    th = Thresholds.from_system(unicycle)
+    single = Thresholds(align_enter=0.9, align_leave=0.9, log_done_phi=th.log_done_phi, nest_tol=th.nest_tol)
+    starts = sample_starts(unicycle, 4, 0)
+    runs = simulate(unicycle, starts, Options(horizon=3.0, thresholds=single, max_rounds=40))
+    assert sum(runs.zero_length.values()) > 0
+    hysteresis = simulate(unicycle, starts, Options(horizon=3.0))
+    assert sum(hysteresis.zero_length.values()) == 0

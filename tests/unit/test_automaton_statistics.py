@@ -27,7 +27,8 @@ def test_rates_times_and_counts(unicycle):
     assert s["runs"] == 10 and s["successes"] == 7 and s["success_rate"] == 0.7
     assert s["median_time"] == 4.0 and s["p95_time"] == pytest.approx(np.percentile(np.arange(1, 8), 95))
     assert s["left_free_space"] == 1
-    assert s["failure_counts"] == {"horizon reached": 1, "stalled near a saddle": 1, "left B": 1}
+    assert s["failure_counts"] == {"horizon reached": 1, "stalled near a saddle": 1, "left B": 1,
+                                   "round budget exhausted": 0}
     assert s["max_switches"] == 9 and s["zero_length_modes"] == 3
     assert [f["reason"] for f in s["failures"]] == ["horizon reached", "stalled near a saddle", "left B"]
     assert s["failures"][2]["start"] == [1.0, 2.0, 3.0] and s["failures"][2]["run"] == 9
