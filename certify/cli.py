@@ -168,6 +168,40 @@ def check(paths, root, as_json):
     sys.exit(EXIT_OK if not bad else EXIT_REFUTED)
 
 
+@main.command()
+@click.argument("spec", type=click.Path(dir_okay=False))
+@click.option("--k-min", type=click.IntRange(min=1, max=200), default=1, show_default=True)
+@click.option("--k-max", type=click.IntRange(min=1, max=200), default=12, show_default=True)
+@click.option("--json", "as_json", is_flag=True)
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
+@click.option("--samples", type=click.IntRange(min=16, max=10_000_000), default=4096, show_default=True)
+@click.option("--seconds", type=click.FloatRange(min=0.1), default=30.0, show_default=True)
+def tune(spec, k_min, k_max, as_json, seed, samples, seconds):
+    """Sweep [navigation] k and say, per k, whether phi is a navigation function (kernel-checked)."""
+    if k_min > k_max:
+        raise UsageFailure(f"--k-min {k_min} > --k-max {k_max}")
+    _load_all([spec])
+    from certify import pipeline
+    from certify.tune import sweep
+    from certify.ui import Progress
+
+    opts = pipeline.RunOptions(samples=samples, seed=seed, seconds=seconds)
+    with Progress(enabled=not as_json) as bar:
+        points = _guard(lambda: sweep(spec, range(k_min, k_max + 1), opts,
+                                      progress=lambda k: bar.obligation(spec, f"k = {k}")))
+    rows = [{"k": p.k, "verdict": p.result.verdict.value, "detail": p.result.detail,
+             "witness": p.result.witness.to_json() if p.result.witness else None} for p in points]
+    if as_json:
+        click.echo(json.dumps({"spec": spec, "obligation": "navigation.morse", "sweep": rows}, indent=2))
+    else:
+        for row in rows:
+            w = row["witness"]
+            where = f"  witness {w['kind']} at ({', '.join(f'{x:.4f}' for x in w['point'])})" if w else ""
+            click.echo(f"k = {row['k']:3d}  {row['verdict']:8}{where}")
+    verdicts = {r["verdict"] for r in rows}
+    sys.exit(EXIT_REFUTED if "REFUTED" in verdicts else EXIT_UNKNOWN if "UNKNOWN" in verdicts else EXIT_OK)
+
+
 def _attach_optional():
     for module, name in (("certify.sos_cli", "sos"), ("certify.simulate_cli", "simulate"),
                          ("certify.report.cli", "report")):

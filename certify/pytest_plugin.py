@@ -1,15 +1,16 @@
-"""pytest plugin: `pytest systems/` turns every spec under a folder named systems into 14 test items.
+"""pytest plugin: `pytest systems/` turns every spec under the systems folder into 14 test items.
 
 Each item is one obligation of the spec: PROVED passes, REFUTED fails with its witness,
 UNKNOWN fails with its reason (or xfails with `--certify-unknown=xfail`), NOT_APPLICABLE
 is skipped with its reason.  The pipeline runs once per spec file, on the obligations
 selected for the session.  A spec error fails the file's collection with its one-line
-message.  `--junitxml` then gives the JUnit file; see docs/ci.md.
+message.  `--junitxml` then gives the JUnit file; see docs/ci.md.  Specs are collected
+from the rootdir's systems/ folder, and from a deeper folder named systems only when the
+command line names it.
 """
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import pytest
@@ -29,16 +30,36 @@ def pytest_addoption(parser):
     parser.addini("certify_unknown", "fail or xfail: what an UNKNOWN obligation does", default="fail")
 
 
-def _under_systems(file_path: Path, rootpath: Path) -> bool:
-    try:
-        parts = file_path.resolve().relative_to(rootpath.resolve()).parts
-    except ValueError:
-        parts = file_path.parts
-    return SYSTEMS_FOLDER in parts[:-1]
+def _arg_paths(config) -> list[Path]:
+    """The paths named on the command line (node ids cut at "::"), resolved."""
+    base = Path(config.invocation_params.dir)
+    return [(base / str(arg).split("::", 1)[0]).resolve() for arg in config.args]
+
+
+def wanted(file_path: Path, config) -> bool:
+    """A spec to collect: a .toml under a folder named systems that is top-level in the rootdir or was asked for.
+
+    A systems folder deeper in the tree (test fixtures, say) is collected only when the
+    command line names it or something inside it, so `pytest tests/` never runs specs.
+    """
+    if file_path.suffix != ".toml":
+        return False
+    path = file_path.resolve()
+    folders = [p for p in path.parents if p.name == SYSTEMS_FOLDER]
+    if not folders:
+        return False
+    root = config.rootpath.resolve()
+    if any(f.parent == root for f in folders):
+        return True
+    for arg in _arg_paths(config):
+        inside_systems = any(arg == f or f in arg.parents for f in folders)
+        if inside_systems and (arg == path or arg in path.parents):
+            return True
+    return False
 
 
 def pytest_collect_file(file_path: Path, parent):
-    if file_path.suffix == ".toml" and _under_systems(file_path, parent.config.rootpath):
+    if wanted(file_path, parent.config):
         return SpecFile.from_parent(parent, path=file_path)
     return None
 

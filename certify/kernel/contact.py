@@ -152,11 +152,13 @@ def covers_period(items) -> bool:
     items = [(l, r) for l, r in items if l <= r]
     if not items:
         return False
-    two_lo, two_hi = endpoints(2 * arb.pi())
     start = min(l for l, _ in items)
-    # a shifted copy is shrunk to what it certainly covers
-    ext = items + [(l + two_hi, r + two_lo) for l, r in items]
-    target, cur = start + two_hi, start
+    ext = []
+    for k in range(-2, 3):
+        lo, hi = endpoints(2 * k * arb.pi())
+        # a shifted copy is shrunk to what it certainly covers
+        ext += [(l + hi, r + lo) for l, r in items if l + hi <= r + lo]
+    target, cur = start + endpoints(2 * arb.pi())[1], start
     while cur < target:
         best = max((r for l, r in ext if l <= cur), default=None)
         if best is None or best <= cur:

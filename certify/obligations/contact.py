@@ -565,7 +565,8 @@ class _CoverSearch:
         if not units:
             return None
         start = min(g[0] for g, _ in units)
-        ext = units + [((g[0] + 2 * math.pi + 1e-9, g[1] + 2 * math.pi - 1e-9), u) for g, u in units]
+        ext = [((g[0] + k * 2 * math.pi + 1e-9 * abs(k), g[1] + k * 2 * math.pi - 1e-9 * abs(k)), u)
+               for g, u in units for k in range(-2, 3)]
         cur, target, picked = start, start + 2 * math.pi + 1e-9, []
         while cur < target:
             best = max(((g[1], u) for g, u in ext if g[0] <= cur), default=None, key=lambda x: x[0])
@@ -618,7 +619,8 @@ class _CoverSearch:
         if not items:
             return False
         start = min(l for l, _ in items)
-        ext = items + [(l + 2 * math.pi + 1e-9, r + 2 * math.pi - 1e-9) for l, r in items]
+        ext = [(l + k * 2 * math.pi + 1e-9 * abs(k), r + k * 2 * math.pi - 1e-9 * abs(k))
+               for l, r in items for k in range(-2, 3)]
         cur, target = start, start + 2 * math.pi + 1e-9
         while cur < target:
             best = max((r for l, r in ext if l <= cur), default=None)

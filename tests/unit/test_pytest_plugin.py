@@ -122,8 +122,18 @@ def test_junitxml_records_each_obligation(pytester):
     assert 'name="verdict" value="PROVED"' in xml
 
 
-@pytest.mark.parametrize("folder", ["tests", "tests/specs"])
-def test_toml_files_outside_systems_are_not_collected(pytester, folder):
+@pytest.mark.parametrize("folder", ["tests", "tests/specs", "tests/fixtures/systems"])
+def test_toml_files_outside_the_systems_folder_are_not_collected(pytester, folder):
     _spec(pytester, "x", _unicycle(), folder)
     result = pytester.runpytest("--collect-only", "-q", *FAST)
+    assert "::" not in result.stdout.str()
+
+
+def test_a_deeper_systems_folder_is_collected_when_named(pytester):
+    _spec(pytester, "x", _unicycle(), "tests/fixtures/systems")
+    for arg in ("tests/fixtures/systems", "tests/fixtures/systems/x.toml"):
+        result = pytester.runpytest("--collect-only", "-q", arg, *FAST)
+        assert sum("x.toml::" in l for l in result.outlines) == 14
+    # Naming a folder above it does not reach in.
+    result = pytester.runpytest("--collect-only", "-q", "tests", *FAST)
     assert "::" not in result.stdout.str()
