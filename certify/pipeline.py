@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import importlib
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Callable
 
@@ -102,9 +102,8 @@ def _run_one(system, oid: str, options: RunOptions, start: float) -> Result:
             fn = _prover(module, name)
             if fn is None:
                 continue
+            # every method runs: the JSON and the report list each one that proved the claim
             tried.append(_safe(lambda: _call_prover(fn, system, options), name))
-            if tried[-1].claim == "PROVED" and tried[-1].certificate is not None:
-                break
     return _decide(system, oid, tried, options, start)
 
 
@@ -140,10 +139,10 @@ def _decide(system, oid, tried: list[Evidence], options, start) -> Result:
                 if verdict == "PROVED":
                     proved_by.append(ev.method)
                     accepted = accepted or (ev, path)
-                    continue
+                    continue  # the first accepted certificate is the one stored under proofs/
                 if verdict == "REFUTED":
                     return _result(oid, Verdict.REFUTED, ev, ev.reason, start, witness=ev.witness,
-                                   certificate=path)
+                                   certificate=_store(path, options))
             reasons.append(f"{ev.method}: {ev.reason}; {why}")
         elif ev.claim == "REFUTED" and ev.witness is not None:
             _drop_certificate(system, oid, options)
@@ -152,8 +151,13 @@ def _decide(system, oid, tried: list[Evidence], options, start) -> Result:
             reasons.append(f"{ev.method}: {ev.reason}")
     if accepted:
         ev, path = accepted
-        return _result(oid, Verdict.PROVED, ev, ev.reason + " (re-checked by the kernel)", start,
-                       certificate=path, methods=tuple(proved_by))
+        result = _result(oid, Verdict.PROVED, ev, ev.reason + " (re-checked by the kernel)", start,
+                         certificate=_store(path, options), methods=tuple(proved_by))
+        facts = {}
+        for other in tried:
+            facts.update(other.detail)
+        facts.update(ev.detail)
+        return replace(result, facts=facts)
     _drop_certificate(system, oid, options)
     if not tried:
         reasons.append("no method is available for this obligation yet")
@@ -182,9 +186,14 @@ def _kernel(system, oid, ev: Evidence, options) -> tuple[str, str | None, str, s
     verdict = check_certificate(cert, Path(system.spec_path).read_bytes())
     if verdict.status != "ACCEPTED":
         return verdict.status, None, f"the kernel rejected the certificate ({verdict.reason})", None
+    return "ACCEPTED", verdict.verdict, verdict.reason, (path, cert)
+
+
+def _store(path_and_cert, options) -> str:
+    path, cert = path_and_cert
     if options.write:
         certificates.write(path, cert)
-    return "ACCEPTED", verdict.verdict, verdict.reason, path.as_posix()
+    return path.as_posix()
 
 
 def _drop_certificate(system, oid, options) -> None:

@@ -22,6 +22,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import sympy
 
 from certify.expr.numeric import Compiled
 from certify.expr.program import Program
@@ -113,11 +114,10 @@ class Plans:
 
     @classmethod
     def from_system(cls, system, grid: int = 64) -> "Plans":
+        """Compile the plans; `grid` steering samples seed the numeric search for branches."""
         if len(system.steer_syms) != 1:
             raise ValueError(f"the simulator handles one steering coordinate (the paper's dim S = 1); "
                              f"{system.name} has {len(system.steer_syms)}")
-        import sympy
-
         s = system.steer_syms[0]
         body_exprs = [*system.obstacles, *[d for row in system.grad_obstacles for d in row], system.gamma,
                       *system.grad_gamma]

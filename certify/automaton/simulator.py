@@ -108,7 +108,7 @@ def sample_starts(system, runs: int, seed: int) -> np.ndarray:
 class _Recorder:
     """Keeps the trajectories of the first few runs (for the pictures)."""
 
-    def __init__(self, count: int, n: int):
+    def __init__(self, count: int):
         self.rows: list[list] = [[] for _ in range(count)]
         self.count = count
 
@@ -138,8 +138,7 @@ def simulate(system, starts: np.ndarray, options: Options = Options(),
                          f"(inputs.decoupled fails); the automaton cannot be simulated")
     tol = options.tolerances
     horizon = float(options.horizon)
-    N, d = starts.shape
-    n = d - 1
+    N = starts.shape[0]
     Y = starts.T.astype(float).copy()
     t = np.zeros(N)
     h = np.full(N, tol.h_initial)
@@ -152,7 +151,7 @@ def simulate(system, starts: np.ndarray, options: Options = Options(),
     fsal_ok = np.zeros(N, dtype=bool)
     mode_start = np.zeros(N)
     counters = {"drive_steps": 0, "rejected": 0, "residual": 0.0}
-    rec = _Recorder(min(options.record, N), n)
+    rec = _Recorder(min(options.record, N))
 
     body = plans.body(Y[1:])
     lp = body.log_phi.copy()

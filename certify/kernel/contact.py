@@ -22,7 +22,7 @@ from fractions import Fraction
 
 from flint import arb, fmpq
 
-from certify.kernel.balls import ENCLOSE, SMOOTH, DomainError, Tape, ball, endpoints, interval, nonzero, to_fmpq
+from certify.kernel.balls import ENCLOSE, SMOOTH, DomainError, Tape, bounds, box_value, make, nonzero, to_fmpq
 from certify.kernel.boxes import CertError, box, is_int, keys, leaves, rational, tag, vector
 from certify.kernel.calculus import add, call, derivative, div, mul, neg, num, simplify, sub
 from certify.kernel.calculus import periodic as is_periodic
@@ -131,15 +131,22 @@ def hints(spec) -> tuple:
 
 
 def lt(a, b) -> bool:
-    """a < b for certain (fmpq or arb)."""
-    if isinstance(a, fmpq) and isinstance(b, fmpq):
-        return a < b
-    return ball(a) < ball(b)
+    """a < b for certain (points, exact-endpoint intervals or arb balls)."""
+    return bounds(a)[1] < bounds(b)[0]
+
+
+def is_zero(v) -> bool:
+    return isinstance(v, fmpq) and v == 0
+
+
+def hull(values):
+    los, his = zip(*(bounds(v) for v in values))
+    return make(min(los), max(his))
 
 
 def lower_abs(v) -> fmpq:
     """An exact lower bound of |v| (0 when v may vanish)."""
-    lo, hi = endpoints(v)
+    lo, hi = bounds(v)
     if lo > 0:
         return lo
     if hi < 0:
@@ -155,10 +162,10 @@ def covers_period(items) -> bool:
     start = min(l for l, _ in items)
     ext = []
     for k in range(-2, 3):
-        lo, hi = endpoints(2 * k * arb.pi())
+        lo, hi = bounds(2 * k * arb.pi())
         # a shifted copy is shrunk to what it certainly covers
         ext += [(l + hi, r + lo) for l, r in items if l + hi <= r + lo]
-    target, cur = start + endpoints(2 * arb.pi())[1], start
+    target, cur = start + bounds(2 * arb.pi())[1], start
     while cur < target:
         best = max((r for l, r in ext if l <= cur), default=None)
         if best is None or best <= cur:
@@ -181,7 +188,7 @@ def _evaluate(tape: Tape, env: dict, mode=ENCLOSE, which=None):
 
 
 def _env(names, bx) -> dict:
-    return {name: interval(lo, hi) for name, (lo, hi) in zip(names, bx)}
+    return {name: box_value(lo, hi) for name, (lo, hi) in zip(names, bx)}
 
 
 def _int_matrix(raw, n: int):
@@ -267,18 +274,18 @@ def _definite(upper: list, n: int) -> bool:
     pos = 0
     for j in range(n):
         for k in range(j, n):
-            a[j, k] = a[k, j] = ball(upper[pos])
+            a[j, k] = a[k, j] = upper[pos]
             pos += 1
     if n == 1:
-        return a[0, 0] > 0
+        return lt(0, a[0, 0])
     if n == 2:
-        return a[0, 0] > 0 and a[0, 0] * a[1, 1] - a[0, 1] * a[0, 1] > 0
+        return lt(0, a[0, 0]) and lt(0, a[0, 0] * a[1, 1] - a[0, 1] * a[0, 1])
     for j in range(n):
-        rest = arb(0)
+        rest = fmpq(0)
         for k in range(n):
             if k != j:
-                rest += abs(a[j, k])
-        if not a[j, j] - rest > 0:
+                rest += max(abs(x) for x in bounds(a[j, k]))
+        if not bounds(a[j, j])[0] - rest > 0:
             return False
     return True
 
@@ -378,21 +385,21 @@ def _check_cell(cover: _Cover, raw, q: int, leaf) -> None:
         # [lo, hi] in `parts` equal parts: the union of their enclosures encloses [lo, hi]
         for j in range(parts):
             left, right = lo + (hi - lo) * j / parts, lo + (hi - lo) * (j + 1) / parts
-            p, _, d2j = _evaluate(tape, base | {SIGMA: interval(left, right)}, SMOOTH)
+            p, _, d2j = _evaluate(tape, base | {SIGMA: box_value(left, right)}, SMOOTH)
             here = 1 if (lt(0, p) and lt(d2j, 0)) else -1 if (lt(p, 0) and lt(0, d2j)) else None
             if here is None or (sign is not None and here != sign):
                 raise CertError("cover", f"cell {q} branch {i}: P D_s^2 P < 0 is not certified on part {j}")
-            sign, d2 = here, ball(d2j) if d2 is None else d2.union(ball(d2j))
+            sign, d2 = here, d2j if d2 is None else hull([d2, d2j])
         pm, dpm = _evaluate(tape, base | {SIGMA: to_fmpq(m)}, ENCLOSE, (0, 1))
-        k = to_fmpq(m) - to_fmpq(y) * ball(dpm) + (1 - to_fmpq(y) * ball(d2)) * interval(lo - m, hi - m)
-        if not (k > to_fmpq(lo) and k < to_fmpq(hi)):
+        k = to_fmpq(m) - to_fmpq(y) * dpm + (1 - to_fmpq(y) * d2) * box_value(lo - m, hi - m)
+        if not (lt(to_fmpq(lo), k) and lt(k, to_fmpq(hi))):
             raise CertError("krawczyk", f"cell {q} branch {i}: K is not inside the interior of [lo, hi]")
         # the zero s* maximises the strictly concave |P| on [lo, hi]: |P(s*)| >= |P(m)|
         level = max(level, lower_abs(pm))
     if not level > 0:
         raise CertError("cover", f"cell {q}: no branch value is certified > 0")
     for i, (a, lo, hi) in enumerate(pieces):
-        p = _evaluate(cover.tapes[a][0], base | {SIGMA: interval(lo, hi)}, ENCLOSE, (0,))[0]
+        p = _evaluate(cover.tapes[a][0], base | {SIGMA: box_value(lo, hi)}, ENCLOSE, (0,))[0]
         if not (lt(p, level) and lt(-level, p)):
             raise CertError("cover", f"cell {q} piece {i}: |P| is not certified below the branch value {level}")
     groups: dict = {}
@@ -401,7 +408,7 @@ def _check_cell(cover: _Cover, raw, q: int, leaf) -> None:
     guaranteed = []
     yenv = {name: base[name] for name in cover.ys}
     for a, spans in groups.items():
-        shift_lo, shift_hi = endpoints(cover.offset(a, primary, yenv))
+        shift_lo, shift_hi = bounds(cover.offset(a, primary, yenv))
         for lo, hi in _merge(spans):
             guaranteed.append((shift_hi + to_fmpq(lo), shift_lo + to_fmpq(hi)))
     if not covers_period(guaranteed):
@@ -500,7 +507,7 @@ def _check_flat(cert: dict, spec) -> str:
     m = len(spec.entries)
     if not all(lt(fmpq(0), v) for v in values[:m + 1]):
         raise CertError("flat", "the point is not certified inside int B with gamma > 0")
-    g = [ball(v) for v in values[m + 1:]]
+    g = values[m + 1:]
     if not any(nonzero(v) for v in g):
         raise CertError("flat", "grad phi is not certified nonzero at the point")
     if ev["anchor"] is not None:
@@ -523,24 +530,24 @@ def _check_flat(cert: dict, spec) -> str:
         return [out[j * n:(j + 1) * n] for j in range(order + 1)]
 
     def combine(row):
-        total = arb(0)
+        total = fmpq(0)
         for gi, ci in zip(g, row):
-            if not (isinstance(ci, fmpq) and ci == 0):
-                total += gi * ball(ci)
+            if not is_zero(ci):
+                total = total + gi * ci
         return total
 
     exact = at(s0)
     for j in range(1, order):
-        if not all((isinstance(c, fmpq) and c == 0) or (isinstance(c, arb) and c.is_zero()) for c in exact[j]):
+        if not all(is_zero(c) for c in exact[j]):
             raise CertError("flat", f"D_s^{j} c(s0, b) is not exactly 0")
     p0 = combine(exact[0])
     if not nonzero(p0):
         raise CertError("flat", "pi(s0, b) is not certified nonzero")
-    sign = 1 if p0 > 0 else -1
+    sign = 1 if lt(0, p0) else -1
     level = lower_abs(p0)
     s0f = Fraction(int(s0.p), int(s0.q))
-    near = at(interval(s0f - radius, s0f + radius), SMOOTH)
-    if not (sign * combine(near[order]) < 0 and sign * combine(near[0]) > -level):
+    near = at(box_value(s0f - radius, s0f + radius), SMOOTH)
+    if not (lt(sign * combine(near[order]), 0) and lt(-level, sign * combine(near[0]))):
         raise CertError("flat", "near s0 the Taylor remainder does not keep |pi| below |pi(s0)|")
     raw = ev["pieces"]
     if not isinstance(raw, list) or len(raw) > 4096:
@@ -552,8 +559,8 @@ def _check_flat(cert: dict, spec) -> str:
         lo, hi = rational(item[0], f"pieces[{i}]"), rational(item[1], f"pieces[{i}]")
         if not lo < hi:
             raise CertError("format", f"pieces[{i}]: lo must be < hi")
-        value = combine(at(interval(lo, hi))[0])
-        if not (value < level and value > -level):
+        value = combine(at(box_value(lo, hi))[0])
+        if not (lt(value, level) and lt(-level, value)):
             raise CertError("flat", f"piece {i}: |pi| is not certified below |pi(s0, b)|")
         spans.append((to_fmpq(lo), to_fmpq(hi)))
     if not covers_period(spans):

@@ -331,7 +331,7 @@ class _CoverSearch:
     """Batched classification of (alpha, y) boxes into cells of the cover certificate."""
 
     H = (0.5, 0.35, 0.25, 0.15, 0.1, 0.06)
-    PARTS = 8
+    PARTS = 16
     GRID = 96
 
     def __init__(self, model: CoverModel):
@@ -366,7 +366,7 @@ class _CoverSearch:
             return tags
         idx = idx[keep]
         branches = [branches[k] for k in keep]
-        levels = np.array([max(level for _, level in brs) for brs in branches]) * (1 - 1e-4)
+        levels = np.array([max(level for _, level in brs) for brs in branches]) * (1 - 1e-2)
         pieces = self._pieces(idx, a_lo, a_hi, y_lo, y_hi, levels, branches)
         for k, i in enumerate(idx):
             brs = [b for b, _ in branches[k]]
@@ -473,7 +473,7 @@ class _CoverSearch:
                     k = A.add(A.sub(mm, A.mul(yy, (dlo[mrow], dhi[mrow]))),
                               A.mul(A.sub(A.point(1.0), A.mul(yy, d2)), A.sub((float(lo), float(hi)), mm)))
                     width = float(hi - lo)
-                    if not (k[0] > float(lo) + 0.02 * width and k[1] < float(hi) - 0.02 * width):
+                    if not (k[0] > float(lo) + 0.2 * width and k[1] < float(hi) - 0.2 * width):
                         continue
                     level = min(abs(plo[mrow]), abs(phi[mrow])) if plo[mrow] * phi[mrow] > 0 else 0.0
                     if level > 0:

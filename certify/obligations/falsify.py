@@ -156,9 +156,15 @@ def gain_decrease(system, which: str, samples: int, seed: int) -> Evidence:
     s = np.linspace(-np.pi, np.pi, max(samples, 16))
     rate = 0.5 * np.sin(s) * (-gain * np.sin(s) / 2)
     bad = (rate > 0) | ((rate == 0) & (np.abs(np.sin(s)) > 1e-12))
+    lo, hi = (float(q) for q in system.U1)
+    asked = gain / 2  # the largest |u1| the plan requests
+    detail = {f"{which}_max_u1": asked, f"{which}_inputs_in_U": bool(-asked >= lo and asked <= hi)}
     if np.any(bad):
-        return Evidence("sampling", None, "candidate: no decrease somewhere, not yet certified")
-    return Evidence("sampling", None, f"sampling found no counterexample in {s.size} points")
+        return Evidence("sampling", None, "candidate: no decrease somewhere, not yet certified", detail=detail)
+    note = "" if detail[f"{which}_inputs_in_U"] else (
+        f"; note: the plan asks |u1| up to {asked:g}, outside U1 = [{lo:g}, {hi:g}] (it saturates; "
+        "the decrease claim is about the plan as written)")
+    return Evidence("sampling", None, f"sampling found no counterexample in {s.size} points{note}", detail=detail)
 
 
 def brockett(system, samples: int, seed: int) -> Evidence:

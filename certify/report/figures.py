@@ -275,8 +275,9 @@ def contact_branches(system, grid: int = 61) -> Picture | None:
            if tied > 0 else "")
     if lines:
         tie += f" White lines: the direction (cos {name}, sin {name}) of the maximiser."
-    caption = (f"For each b on a {grid} x {grid} grid, the {name} maximising |pi_log({name}, b)| (a positive multiple of "
-               f"|pi|, same contact set), by grid search and Newton refinement in floats.{tie}{hint}")
+    caption = (f"For each b on a {grid} x {grid} grid, the {name} maximising |pi_log({name}, b)| "
+               "(a positive multiple of |pi|, same contact set), by grid search and Newton refinement in floats."
+               f"{tie}{hint}")
     return Picture("contact", "Contact branches", caption, _svg(fig, f"{system.name}-contact"))
 
 

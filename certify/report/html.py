@@ -215,9 +215,9 @@ def _figures(system, results: list[Result], options, out_dir: Path, body_marks, 
         if svg is None:
             notes.append(f"Simulation picture not embedded: {why}.")
         else:
+            where = (Path(system.name) / path.name).as_posix()
             pictures.append(figures.Picture(f"simulation-{i}", f"Simulation: {path.stem}",
-                                            f"Written by certify simulate ({(Path(system.name) / path.name).as_posix()}).",
-                                            svg))
+                                            f"Written by certify simulate ({where}).", svg))
     if not sims:
         notes.append(f"No simulation pictures: certify simulate writes them to {(out_dir / system.name).as_posix()}/"
                      " (it runs only on certified systems).")

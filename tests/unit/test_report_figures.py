@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import re
 import shutil
 from fractions import Fraction
@@ -13,7 +12,7 @@ import pytest
 from certify.certificates import canonical_bytes
 from certify.pipeline import RunOptions
 from certify.report import figures, html
-from certify.report.tree import TreeError, decode, leaves, load
+from certify.report.tree import TreeError, decode, leaves
 from certify.system import load_system
 from certify.verdict import Result, Verdict
 
