@@ -103,7 +103,7 @@ def run(specs, only, as_json, seed, samples, proofs, seconds, max_boxes, reprodu
     if junit:
         from certify.report.junit import write_junit
 
-        write_junit(Path(junit), outputs)
+        write_junit(Path(junit), outputs, reproducible=reproducible)
     if github:
         from certify.report.github import annotations
 

@@ -711,6 +711,39 @@ def _flat_candidate(system, samples: int = 64):
     return None if best is None else (best[1], best[2])
 
 
+def _cover_rest(enclose, c_fn, s0, radius, level):
+    """Absolute intervals covering the circle outside [s0 - radius, s0 + radius] with |pi| < |pi(s0)|."""
+    two_pi = Fraction(2 * 314159266, 10 ** 8)  # a rational just above 2 pi
+    start, end = s0 + radius, s0 - radius + two_pi
+    pieces, stack = [], [(start, end)]
+    while stack:
+        lo, hi = stack.pop()
+        if len(pieces) > 2000 or hi - lo < Fraction(1, 2 ** 16):
+            return None
+        plo, phi = enclose(c_fn, np.array([float(lo)]), np.array([float(hi)]))
+        if phi[0] < level * (1 - SAFETY) and plo[0] > -level * (1 - SAFETY):
+            pieces.append([str(lo), str(hi)])
+        else:
+            mid = (lo + hi) / 2
+            stack += [(mid, hi), (lo, mid)]
+    return pieces
+
+
+def _kernel_accepts(system, evidence) -> bool:
+    """Whether the trusted checker accepts the refutation (the engine keeps the first that it does)."""
+    from pathlib import Path
+
+    from certify import certificates
+    from certify.kernel import check_certificate
+
+    cert = certificates.envelope(system, "contact.smooth_cover", "REFUTED", "interval", evidence, Path.cwd())
+    try:
+        verdict = check_certificate(cert, Path(system.spec_path).read_bytes())
+    except OSError:
+        return False
+    return verdict.status == "ACCEPTED" and verdict.verdict == "REFUTED"
+
+
 def _refute_flat(system, b_float, anchor):
     s, body = system.steer_syms[0], system.body_syms
     b = [dyadic(float(x), 2 ** 20) for x in b_float]
@@ -759,33 +792,25 @@ def _refute_flat(system, b_float, anchor):
         pad = 1e-9 * np.abs(gf).sum()
         return tlo - pad, thi + pad
 
-    radius = None
-    for r in (Fraction(1, 4), Fraction(1, 8), Fraction(1, 16), Fraction(1, 32)):
-        lo, hi = np.array([float(s0 - r)]), np.array([float(s0 + r)])
+    cert = None
+    for radius in (Fraction(1, 4), Fraction(1, 8), Fraction(1, 16), Fraction(1, 32), Fraction(1, 64), Fraction(1, 128)):
+        lo, hi = np.array([float(s0 - radius)]), np.array([float(s0 + radius)])
         dlo, dhi = enclose(dm_fn, lo, hi)
         plo, phi = enclose(c_fn, lo, hi)
-        if (sign * dhi[0] < 0 if sign > 0 else sign * dlo[0] < 0) and \
-                (plo[0] > -level * (1 - SAFETY) if sign > 0 else -phi[0] > -level * (1 - SAFETY)):
-            radius = r
+        signed_dm_hi = dhi[0] if sign > 0 else -dlo[0]
+        signed_p_lo = plo[0] if sign > 0 else -phi[0]
+        if not (signed_dm_hi < 0 and signed_p_lo > -level * (1 - SAFETY)):
+            continue
+        pieces = _cover_rest(enclose, c_fn, s0, radius, level)
+        if pieces is None:
+            continue
+        candidate = {"reason": "flat", "point": [str(q) for q in b], "anchor": anchor, "s0": None, "order": order,
+                     "radius": str(radius), "pieces": pieces}
+        if _kernel_accepts(system, candidate):
+            cert = candidate
             break
-    if radius is None:
+    if cert is None:
         return None
-    pieces, stack = [], [(s0 + radius, s0 + radius + (Fraction(2 * 314159265, 10 ** 8) - 2 * radius) / 2),
-                         (s0 + radius + (Fraction(2 * 314159265, 10 ** 8) - 2 * radius) / 2,
-                          s0 + Fraction(2 * 314159266, 10 ** 8) - radius)]
-    stack.reverse()
-    while stack:
-        lo, hi = stack.pop()
-        if len(pieces) > 2000 or hi - lo < Fraction(1, 2 ** 16):
-            return None
-        plo, phi = enclose(c_fn, np.array([float(lo)]), np.array([float(hi)]))
-        if phi[0] < level * (1 - SAFETY) and plo[0] > -level * (1 - SAFETY):
-            pieces.append([str(lo), str(hi)])
-        else:
-            mid = (lo + hi) / 2
-            stack += [(mid, hi), (lo, mid)]
-    cert = {"reason": "flat", "point": [str(q) for q in b], "anchor": anchor, "s0": None, "order": order,
-            "radius": str(radius), "pieces": pieces}
     where = ", ".join(f"{float(q):.4f}" for q in b)
     witness = Witness((float(s0),) + tuple(float(q) for q in b), system.steer_coords + system.body_coords,
                       "flat_contact", {"order": order, "pi_log": arb_float(p0)})
