@@ -24,7 +24,7 @@ from flint import arb, fmpq
 
 from certify.kernel.balls import ENCLOSE, SMOOTH, DomainError, Tape, bounds, box_value, make, nonzero, to_fmpq
 from certify.kernel.boxes import CertError, box, is_int, keys, leaves, rational, tag, vector
-from certify.kernel.calculus import add, call, derivative, div, mul, neg, num, simplify, sub
+from certify.kernel.calculus import add, call, derivative, div, mul, num, simplify, sub
 from certify.kernel.calculus import periodic as is_periodic
 from certify.kernel.expr import ExprError, free_vars, substitute
 from certify.kernel.navigation import check_domain
@@ -453,13 +453,11 @@ def check_smooth_cover(cert: dict, spec) -> str:
     if cover.body_dependent:
         check_domain(spec, root[1:])
         if spec.periodic:
-            s = spec.steering[0]
             for name in spec.body:
                 if not all(is_periodic(cj, name) for cj in spec.c):
                     raise CertError("domain", f"c is not visibly 2*pi-periodic in {name}")
                 if not all(_periodic_shift_ok(z, name) for z in cover.z_raw):
                     raise CertError("domain", f"a branch heading does not move by whole turns in {name}")
-            del s
     count = 0
     for pos, (leaf, text) in enumerate(leaves(ev["tree"], root)):
         kind, idx = tag(text, f"leaf {pos}")

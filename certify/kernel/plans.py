@@ -148,8 +148,8 @@ def check_drive_decrease(cert: dict, spec) -> str:
         raise CertError("decrease", f"projection {ev['projection']!r:.20} is not the spec's {projection!r:.20}")
     gain, _ = _realizes(spec, ev["pieces"])
     if projection == "phi":
-        return f"d/dt phi = -{gain} pi^2 / (1 + |pi|) <= 0, = 0 exactly where pi = 0"
-    return (f"d/dt phi = -{gain} h pi_log^2 / (1 + |pi_log|) with h = phi (1 - phi^k) / k > 0 inside B "
+        return f"d/dt phi = -{gain} * pi^2 / (1 + |pi|) <= 0, = 0 exactly where pi = 0"
+    return (f"d/dt phi = -{gain} * h * pi_log^2 / (1 + |pi_log|) with h = phi (1 - phi^k) / k > 0 inside B "
             "where gamma > 0: <= 0, = 0 exactly where pi = 0")
 
 

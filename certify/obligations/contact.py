@@ -431,7 +431,7 @@ class _CoverSearch:
             jobs = [(r, c) for r, cs in enumerate(cands) for aa, c in cs if aa == a]
             if not jobs:
                 continue
-            rows_a, rows_s_lo, rows_s_hi, box_of = [], [], [], []
+            rows_s_lo, rows_s_hi, box_of = [], [], []
             meta = []
             for r, c in jobs:
                 mid = dyadic(c, 2 ** 20)
@@ -453,8 +453,6 @@ class _CoverSearch:
                                                   self._rows(a, a_lo[bi], a_hi[bi], np.array(rows_s_lo),
                                                              np.array(rows_s_hi), y_lo[bi], y_hi[bi]))
             plo, phi, dlo, dhi, d2lo, d2hi = (v[:, 0] for v in (plo, phi, dlo, dhi, d2lo, d2hi))
-            ac = 0.5 * (a_lo[idx] + a_hi[idx])
-            yc = 0.5 * (y_lo[idx] + y_hi[idx])
             pos = 0
             for (r, c), info in zip(jobs, meta):
                 mid = info[-1]
@@ -516,28 +514,28 @@ class _CoverSearch:
         # compress each chosen run into as few spans as still pass (batched halving)
         out = [[[], 0.0] for _ in idx]
         for a in range(len(m.anchors)):
-            todo = [[run for aa, run in (chosen[r] or []) if aa == a] for r in range(len(idx))]
+            todo = [[members for aa, members in (chosen[r] or []) if aa == a] for r in range(len(idx))]
             for _ in range(8):
-                spans = [[(run[0][0], run[-1][1]) for run in todo[r]] for r in range(len(idx))]
+                spans = [[(span_run[0][0], span_run[-1][1]) for span_run in todo[r]] for r in range(len(idx))]
                 ok, top = self._test(a, idx, spans, a_lo, a_hi, y_lo, y_hi, levels)
                 nxt = [[] for _ in idx]
                 for r in range(len(idx)):
-                    for run, span, good, tp in zip(todo[r], spans[r], ok[r], top[r]):
+                    for members, span, good, tp in zip(todo[r], spans[r], ok[r], top[r]):
                         if good:
                             out[r][0].append((a, span[0], span[1]))
                             out[r][1] = max(out[r][1], tp)
-                        elif len(run) == 1:
+                        elif len(members) == 1:
                             raise AssertionError("an accepted piece failed its own test")
                         else:
-                            half = len(run) // 2
-                            nxt[r] += [run[:half], run[half:]]
+                            half = len(members) // 2
+                            nxt[r] += [members[:half], members[half:]]
                 todo = nxt
                 if not any(todo):
                     break
             for r in range(len(idx)):
-                for run in todo[r]:
-                    ok, top = self._test(a, idx[r:r + 1], [run], a_lo, a_hi, y_lo, y_hi, levels[r:r + 1])
-                    out[r][0] += [(a, lo, hi) for lo, hi in run]
+                for members in todo[r]:
+                    ok, top = self._test(a, idx[r:r + 1], [members], a_lo, a_hi, y_lo, y_hi, levels[r:r + 1])
+                    out[r][0] += [(a, lo, hi) for lo, hi in members]
                     out[r][1] = max([out[r][1]] + top[0])
         return [None if chosen[r] is None else out[r] for r in range(len(idx))]
 

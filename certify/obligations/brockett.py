@@ -1,0 +1,99 @@
+"""Brockett's necessary condition at (n, d) (paper, section 2): a witness velocity and its certified distance.
+
+f(q, u) = (u1, c(s, b) delta(u0, u1)).  Witness: w = (0, eps v) with v orthogonal to c(n, d)
+(any fixed direction when c(n, d) = 0, e.g. (1, -1) for the beads) and no steering part.
+Over a box N about (n, d) the interval engine certifies (|v|^2 - mu) |c|^2 >= (v . c)^2,
+so w stays at distance >= |eps| sqrt(mu) from f(N x U) for every eps: the image of a
+neighbourhood holds no neighbourhood of 0, and no continuous feedback stabilises (n, d).
+"""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+
+import numpy as np
+import sympy
+
+from certify.engines.interval.backend import IntervalFunction
+from certify.expr.numeric import run
+from certify.expr.program import Program
+from certify.obligations.contact import BudgetExceeded, subdivide
+from certify.verdict import Evidence
+
+EPS = Fraction(1, 10)  # the witness velocity's size; the bound scales with it
+
+
+def _direction(c0: np.ndarray) -> list[Fraction]:
+    """A short rational vector orthogonal to c(n, d) (or (1, -1, 0, ...) when c(n, d) = 0)."""
+    n = c0.size
+    if np.linalg.norm(c0) < 1e-12:
+        return [Fraction(1), Fraction(-1)] + [Fraction(0)] * (n - 2)
+    basis = np.eye(n)
+    j = int(np.argmin(np.abs(c0)))
+    w = basis[j] - c0 * c0[j] / float(c0 @ c0)
+    w /= np.linalg.norm(w)
+    return [Fraction(round(x * 2 ** 20), 2 ** 20) for x in w]
+
+
+def check_obstruction(system, budget=None, progress=None) -> Evidence:
+    n = len(system.body_syms)
+    if n < 2:
+        return Evidence("interval", None, "with dim B = 1 no velocity is orthogonal to c: the witness needs dim B >= 2")
+    syms = system.steer_syms + system.body_syms
+    centre = [float(x) for x in system.nest] + [float(x) for x in system.destination]
+    c0 = np.array([float(v[0]) if np.ndim(v) else float(v)
+                   for v in run(Program.from_sympy(list(system.c), syms), [np.array([x]) for x in centre])])
+    v = _direction(c0)
+    norm2 = sum(x * x for x in v)
+    if norm2 == 0:
+        return Evidence("interval", None, "no witness direction was found")
+    cc = sum(cj * cj for cj in system.c)
+    vc = sum(sympy.Rational(x.numerator, x.denominator) * cj for x, cj in zip(v, system.c))
+    reasons = []
+    for mu in (norm2 / 2, norm2 / 8):
+        gap = sympy.Rational((norm2 - mu).numerator, (norm2 - mu).denominator) * cc - vc * vc
+        fn = IntervalFunction([gap], syms)
+        for radius in (Fraction(1, 4), Fraction(1, 16), Fraction(1, 64), Fraction(1, 256)):
+            lo = [float(Fraction(x) - radius) for x in list(system.nest) + list(system.destination)]
+            hi = [float(Fraction(x) + radius) for x in list(system.nest) + list(system.destination)]
+
+            def classify(blo, bhi):
+                # the kernel's boxes have the spec's exact (n, d) and exact midpoints: these float
+                # boxes are within rounding of them, so test a slightly larger box
+                glo, _ = fn((blo - 1e-9)[None, :], (bhi + 1e-9)[None, :])
+                # outward rounding turns an exact 0 into -1 ulp of the smallest subnormal; the
+                # kernel's exact arithmetic decides the sign itself
+                return "d" if glo[0, 0] > -1e-300 else None
+
+            try:
+                tree, nodes = subdivide(lo, hi, classify, list(range(len(syms))),
+                                        budget=_small(budget), progress=progress)
+            except BudgetExceeded as exc:
+                reasons.append(f"radius {radius}: {exc}")
+                continue
+            bound = float(EPS) * math.sqrt(float(mu))
+            velocity = [0.0] * len(system.steer_syms) + [float(EPS * x) for x in v]
+            cert = {"v": [str(x) for x in v], "mu": str(mu), "radius": str(radius), "tree": tree}
+            return Evidence("interval", "PROVED", f"the velocity {_fmt(velocity)} is at distance >= {bound:.4g} from "
+                            f"f(N x U) on the box N of radius {float(radius):g} about (n, d) (and eps v at "
+                            f"|eps| sqrt(mu) for every eps): Brockett's condition fails, so switching is necessary",
+                            certificate=cert,
+                            detail={"velocity": velocity, "distance_bound": bound, "radius": float(radius),
+                                    "leaves": sum(isinstance(t, str) for t in tree)})
+    return Evidence("interval", None, "no certified distance: " + "; ".join(reasons[-2:]))
+
+
+def _small(budget):
+    from dataclasses import dataclass
+
+    @dataclass(frozen=True)
+    class _B:
+        max_boxes: int
+        seconds: float
+
+    return _B(min(getattr(budget, "max_boxes", 20000), 20000), min(getattr(budget, "seconds", 10.0), 10.0))
+
+
+def _fmt(p) -> str:
+    return "(" + ", ".join(f"{x:.4g}" for x in p) + ")"

@@ -1,0 +1,116 @@
+"""The three plans of section 4: DRIVE realises delta and decreases phi; STEER and DONE decrease DIST.
+
+plan.drive.realizes: the [plans.drive] inputs give delta(u0(v), u1(v)) = v (an exact
+polynomial identity in v) and lie in U = U0 x U1 for |v| <= drive_gain.
+plan.drive.decrease: with that identity, DRIVE (v = -drive_gain p / (1 + |p|)) gives
+d/dt phi = -drive_gain pi p / (1 + |p|): -drive_gain pi^2 / (1 + |pi|) for p = pi, and
+-drive_gain h pi_log^2 / (1 + |pi_log|), h = phi (1 - phi^k) / k > 0, for p = pi_log.
+plan.steer.decrease, plan.done.decrease: u0 = 0 fixes b (inputs.decoupled) and
+s' = -gain sin(s - t) / 2 gives d/dt DIST(s - t) = -gain DIST(s - t) (1 - DIST(s - t)).
+Every claim is decided by the kernel from the spec; these functions only propose.
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+import sympy
+
+from certify.engines.arb_eval import arb_float, run_arb, sign_of, to_arb
+from certify.expr.program import Program
+from certify.verdict import Evidence, Witness
+
+
+def _composed(system):
+    return sympy.sympify(system.delta).xreplace({system.u0: system.plans.drive_u0, system.u1: system.plans.drive_u1})
+
+
+def _is_poly(expr, v) -> bool:
+    try:
+        return sympy.Poly(sympy.expand(expr), v) is not None and not (sympy.sympify(expr).free_symbols - {v})
+    except sympy.PolynomialError:
+        return False
+
+
+def _range_pieces(system) -> int:
+    v = system.v
+    degree = max(sympy.Poly(sympy.expand(e), v).degree() for e in (system.plans.drive_u0, system.plans.drive_u1))
+    return 1 if degree <= 1 else 64
+
+
+def _range_witness(system):
+    """A rational v in [-g, g] where u(v) leaves U for certain (endpoints and critical points)."""
+    v, g = system.v, system.plans.drive_gain
+    candidates = {-g, g, Fraction(0)}
+    for e in (system.plans.drive_u0, system.plans.drive_u1):
+        for root in sympy.real_roots(sympy.Poly(sympy.diff(sympy.expand(e), v), v)) if sympy.diff(e, v) != 0 else []:
+            q = Fraction(float(root)).limit_denominator(10 ** 6)
+            if -g <= q <= g:
+                candidates.add(q)
+    for q in sorted(candidates):
+        for kind, e, (lo, hi) in (("u0", system.plans.drive_u0, system.U0), ("u1", system.plans.drive_u1, system.U1)):
+            val = run_arb(Program.from_sympy([e], (v,)), [q])[0]
+            if val < to_arb(lo) or val > to_arb(hi):
+                return q, kind, arb_float(val)
+    return None
+
+
+def check_drive_realizes(system) -> Evidence:
+    v = system.v
+    composed = _composed(system)
+    if not (_is_poly(composed, v) and _is_poly(system.plans.drive_u0, v) and _is_poly(system.plans.drive_u1, v)):
+        return Evidence("exact", None, "the [plans.drive] inputs or delta(u0(v), u1(v)) are not polynomial in v: "
+                        "no exact identity can be checked")
+    residual = sympy.expand(composed - v)
+    g = system.plans.drive_gain
+    if residual != 0:
+        for q in (g, -g, g / 2, -g / 2, g / 3):
+            val = run_arb(Program.from_sympy([residual], (v,)), [q])[0]
+            if sign_of(val) in (1, -1):
+                return Evidence("exact", "REFUTED", f"delta(u0(v), u1(v)) = {arb_float(val) + float(q):.6g} != v "
+                                f"at v = {float(q):g}: DRIVE does not realise the requested driving value",
+                                certificate={"v": str(q), "kind": "identity"},
+                                witness=Witness((float(q),), ("v",), "drive_mismatch", {"residual": arb_float(val)}))
+        return Evidence("exact", None, "delta(u0(v), u1(v)) - v is not identically 0, but no v certified it")
+    bad = _range_witness(system)
+    if bad is not None:
+        q, kind, val = bad
+        return Evidence("exact", "REFUTED", f"{kind}({float(q):g}) = {val:.6g} lies outside U", certificate={
+            "v": str(q), "kind": kind}, witness=Witness((float(q),), ("v",), "drive_outside_U", {kind: val}))
+    pieces = _range_pieces(system)
+    return Evidence("exact", "PROVED", f"delta(u0(v), u1(v)) = v exactly, and u(v) lies in U for |v| <= {float(g):g}",
+                    certificate={"pieces": pieces}, detail={"drive_gain": float(g)})
+
+
+def check_drive_decrease(system, budget=None, progress=None) -> Evidence:
+    """DRIVE: d/dt phi = -drive_gain h p^2 / (1 + |p|) by the realising identity (h = 1 for p = pi)."""
+    realizes = check_drive_realizes(system)
+    if realizes.claim != "PROVED":
+        return Evidence("exact", None, f"needs plan.drive.realizes, which is not established: {realizes.reason}")
+    g, proj = float(system.plans.drive_gain), system.plans.projection
+    rate = (f"-{g:g} * pi^2 / (1 + |pi|)" if proj == "phi"
+            else f"-{g:g} * h * pi_log^2 / (1 + |pi_log|), h = phi (1 - phi^k) / k > 0")
+    return Evidence("exact", "PROVED", f"d/dt phi = {rate} <= 0 under DRIVE, = 0 exactly where pi = 0",
+                    certificate={"projection": proj, "pieces": realizes.certificate["pieces"]},
+                    detail={"rate": f"d/dt phi = {rate}", "projection": proj})
+
+
+def _gain_decrease(system, which: str) -> Evidence:
+    gain = system.plans.steer_gain if which == "steer" else system.plans.nest_gain
+    if len(system.steer_syms) != 1:
+        return Evidence("exact", None, "the plan claim is stated for one steering coordinate")
+    at_zero = sympy.simplify(sympy.sympify(system.delta).xreplace({system.u0: sympy.Integer(0)}))
+    if at_zero != 0:
+        return Evidence("exact", None, "delta(0, u1) is not identically 0: u0 = 0 does not fix b (inputs.decoupled)")
+    target = "z(b)" if which == "steer" else "n"
+    return Evidence("exact", "PROVED", f"{which.upper()}: d/dt DIST(s - {target}) = -{float(gain):g} DIST (1 - DIST) "
+                    f"< 0 away from s - {target} in {{0, pi}}, b fixed", certificate={"plan": which},
+                    detail={"rate": f"-{float(gain):g} gamma (1 - gamma)", "gain": float(gain)})
+
+
+def check_steer_decrease(system) -> Evidence:
+    return _gain_decrease(system, "steer")
+
+
+def check_done_decrease(system) -> Evidence:
+    return _gain_decrease(system, "done")
