@@ -9,7 +9,7 @@ from __future__ import annotations
 import importlib
 import importlib.util
 
-from certify.kernel import exact, navigation
+from certify.kernel import brockett, contact, exact, navigation, plans
 
 
 def uses(method: str, checker):
@@ -25,6 +25,13 @@ CHECKERS = {
     "inputs.full_steering_range": uses("exact", exact.check_steering_range),
     "inputs.full_driving_range": uses("exact", exact.check_driving_range),
     "navigation.destination": uses("exact", exact.check_destination),
+    "contact.complete": uses("interval", contact.check_complete),
+    "contact.smooth_cover": uses("interval", contact.check_smooth_cover),
+    "plan.drive.realizes": uses("exact", plans.check_drive_realizes),
+    "plan.drive.decrease": uses("exact", plans.check_drive_decrease),
+    "plan.steer.decrease": uses("exact", plans.check_steer_decrease),  # method "sos" goes to sos.py
+    "plan.done.decrease": uses("exact", plans.check_done_decrease),
+    "brockett.obstruction": uses("interval", brockett.check_obstruction),
 }
 
 

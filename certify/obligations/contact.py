@@ -366,14 +366,15 @@ class _CoverSearch:
             return tags
         idx = idx[keep]
         branches = [branches[k] for k in keep]
-        levels = np.array([max(level for _, level in brs) for brs in branches]) * (1 - 1e-2)
+        values = np.array([max(level for _, level in brs) for brs in branches])
+        levels = values * (1 - 1e-2)  # room for the kernel's own enclosures
         pieces = self._pieces(idx, a_lo, a_hi, y_lo, y_hi, levels, branches)
         for k, i in enumerate(idx):
             brs = [b for b, _ in branches[k]]
             primary = brs[0][0]
             if pieces[k] is None or not self._covers(brs, pieces[k][0], primary, y_lo[i], y_hi[i]):
                 continue
-            self.gaps.append(1 - pieces[k][1] / levels[k])
+            self.gaps.append(1 - pieces[k][1] / values[k])
             self.cells.append({"primary": primary,
                                "branches": [[b[0]] + [str(v) for v in b[1:5]] + [b[5]] for b in brs],
                                "pieces": [[a, str(lo_), str(hi_)] for a, lo_, hi_ in pieces[k][0]]})
@@ -640,6 +641,9 @@ def check_smooth_cover(system, budget=None, progress=None) -> Evidence:
         refuted = _refute_flat(system, *flat)
         if refuted is not None:
             return refuted
+        where = ", ".join(f"{x:.4f}" for x in flat[0])
+        return Evidence("interval", None, f"the maximiser of |pi(., b)| is flat at the sample b = ({where}) (pi D_s^2 pi "
+                        "~ 0 there), so no cover exists to certify, but the refutation was not certified")
     model = CoverModel(system)
     search = _CoverSearch(model)
     dims = [0] + model.relevant
@@ -668,7 +672,7 @@ def check_smooth_cover(system, budget=None, progress=None) -> Evidence:
     cert = {"anchors": model.anchors, "transform": model.T,
             "domain": {"lo": _frac_str(root_lo), "hi": _frac_str(root_hi)}, "tree": tree, "cells": search.cells}
     leaves = sum(isinstance(t, str) for t in tree)
-    detail = {"cells": len(search.cells), "leaves": leaves, "boxes": nodes, "margin": round(margin, 6),
+    detail = {"cells": len(search.cells), "leaves": leaves, "boxes": nodes, "margin": round(float(margin), 6),
               "excluded": [], "seconds": round(time.monotonic() - t0, 3),
               "note": "certified for every direction of dphi, so no neighbourhood of E_phi is excluded"}
     return Evidence("interval", "PROVED", f"every maximiser of |pi(., b)| is a nondegenerate branch for every b in B "
@@ -731,15 +735,20 @@ def _kernel_accepts(system, evidence) -> bool:
     """Whether the trusted checker accepts the refutation (the engine keeps the first that it does)."""
     from pathlib import Path
 
-    from certify import certificates
-    from certify.kernel import check_certificate
+    from certify.kernel import contact as kernel_contact
+    from certify.kernel.spec import read_spec
 
-    cert = certificates.envelope(system, "contact.smooth_cover", "REFUTED", "interval", evidence, Path.cwd())
+    from flint import ctx
+
+    from certify.kernel import PRECISION
+
+    cert = {"verdict": "REFUTED", "obligation": "contact.smooth_cover", "evidence": evidence}
     try:
-        verdict = check_certificate(cert, Path(system.spec_path).read_bytes())
-    except OSError:
+        with ctx.workprec(PRECISION):
+            kernel_contact.check_smooth_cover(cert, read_spec(Path(system.spec_path).read_bytes()))
+    except Exception:  # a rejection of any kind: try the next candidate
         return False
-    return verdict.status == "ACCEPTED" and verdict.verdict == "REFUTED"
+    return True
 
 
 def _refute_flat(system, b_float, anchor):
