@@ -59,7 +59,7 @@ def _best(fn, repeat: int) -> float:
 
 def _baselines(cert, spec_bytes, repeat):
     ev = cert["evidence"]
-    if not ev.get("tree"):
+    if not ev.get("tree") or "domain" not in ev:  # only navigation trees have these baselines
         return None, None, 0
     spec = read_spec(spec_bytes)
     with ctx.workprec(PRECISION):

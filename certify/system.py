@@ -173,13 +173,11 @@ def build_system(spec: Spec) -> System:
     constants = {k: sympy.Rational(q.numerator, q.denominator) for k, q in spec.constants.items()}
 
     functions = {}
-    base = Scope(constants=constants)
     for name, text in spec.functions.items():
         try:
             functions[name] = make_function(name, text, Scope(constants=constants, functions=dict(functions)))
         except ExprError as exc:
             raise spec.error("functions", name, exc.message, text) from None
-    del base
 
     def scope(*syms):
         return Scope(symbols={s.name: s for s in syms}, constants=constants, functions=functions)

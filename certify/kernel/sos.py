@@ -115,6 +115,8 @@ def certified_sum(evidence: dict, n: int, inequalities: list[P.Poly], equalities
         raise CertificateError(f"'sigma' must be a list of at most {MAX_BLOCKS} Gram blocks")
     total: P.Poly = {}
     for k, block in enumerate(blocks):
+        if not isinstance(block, dict) or set(block) != {"multiplier", "basis", "gram"}:
+            raise CertificateError(f"sigma[{k}] must have exactly the keys basis, gram, multiplier")
         mult = block.get("multiplier")
         if not isinstance(mult, list) or not all(isinstance(i, int) and 0 <= i < len(inequalities) for i in mult):
             raise CertificateError(f"sigma[{k}]: multiplier must list indices of inequality constraints")
@@ -145,8 +147,9 @@ def read_claim(claim: dict):
     """(coordinates, p, inequalities g_i, equalities h_j) from the claim's text (trig identities not included)."""
     from certify.kernel.expr import parse
 
-    if not isinstance(claim, dict):
-        raise CertificateError("'claim' must be an object")
+    if not isinstance(claim, dict) or not {"expression", "variables", "constraints"} <= set(claim) \
+            or not set(claim) <= {"expression", "variables", "constraints", "lower_bound"}:
+        raise CertificateError("'claim' must be an object with expression, variables, constraints (and lower_bound)")
     variables = claim.get("variables")
     if not isinstance(variables, list) or not all(isinstance(v, str) for v in variables) \
             or len(set(variables)) != len(variables) or not variables:
@@ -172,16 +175,25 @@ def read_claim(claim: dict):
     return coords, P.from_node(expr, coords), inequalities, equalities
 
 
-def _check_adhoc(cert: dict) -> str:
+def _evidence_keys(cert: dict, expected: set) -> dict:
     ev = cert.get("evidence")
-    if not isinstance(ev, dict):
-        raise CertificateError("'evidence' must be an object")
+    if not isinstance(ev, dict) or set(ev) != expected:
+        found = sorted(ev) if isinstance(ev, dict) else type(ev).__name__
+        raise CertificateError(f"evidence must have exactly the keys {sorted(expected)}, found {found}")
+    return ev
+
+
+def _check_adhoc(cert: dict) -> str:
+    refuted = cert.get("verdict") == "REFUTED"
+    ev = _evidence_keys(cert, {"claim", "point"} if refuted else {"claim", "coordinates", "sigma", "lambda"})
     claim = ev.get("claim")
     if cert.get("system") != "adhoc" or cert.get("spec_sha256") != claim_sha256(claim):
         raise CertificateError("the envelope does not identify this claim (system 'adhoc', spec_sha256 of the claim)")
     coords, p, ineqs, eqs = read_claim(claim)
     trig = P.trig_identities(coords)
     lower = cert["obligation"] == "sos.lower_bound"
+    if lower != ("lower_bound" in claim):
+        raise CertificateError("a claim has lower_bound exactly when the obligation is sos.lower_bound")
     if lower:
         bound = P.rational(claim.get("lower_bound"))
         p = P.sub(p, P.constant(bound, len(coords)))
@@ -265,8 +277,10 @@ def plan_gain(spec: object, key: str) -> Fraction:
 def _check_plan(cert: dict, spec: object, plan: str, key: str) -> str:
     if spec is None:
         raise CertificateError("plan obligations are re-derived from the spec; none was given")
-    ev = cert.get("evidence")
-    if not isinstance(ev, dict) or ev.get("plan") != plan:
+    if cert.get("verdict") != "PROVED":
+        raise CertificateError(f"{cert.get('obligation')} has no REFUTED form")
+    ev = _evidence_keys(cert, {"plan", "coordinates", "margin", "sigma", "lambda"})
+    if ev.get("plan") != plan:
         raise CertificateError(f"evidence must be an object with plan = {plan!r}")
     if ev.get("coordinates") != ["c", "w"]:
         raise CertificateError("coordinates must be ['c', 'w'] = (cos, sin) of s - target")

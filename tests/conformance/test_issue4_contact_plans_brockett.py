@@ -77,6 +77,16 @@ def test_flat_gripper_is_refuted(tmp_path):
     assert r.certificate is not None  # the kernel accepted the refutation certificate
 
 
+def test_a_short_time_budget_leaves_the_cover_unknown(tmp_path):
+    """--seconds bounds the engine: UNKNOWN naming the budget and the undecided boxes, no certificate."""
+    system = load_system(ROOT / "systems" / "beads.toml")
+    options = RunOptions(only=("contact.smooth_cover",), proofs=tmp_path / "proofs", samples=200, seconds=0.2)
+    r = run_system(system, options)[0]
+    assert r.verdict is Verdict.UNKNOWN, r.detail
+    assert "time budget of 0.2 s" in r.detail and "undecided" in r.detail
+    assert not (tmp_path / "proofs" / system.name / "contact.smooth_cover.json").exists()
+
+
 def test_same_input_same_certificate_bytes(tmp_path):
     """Determinism: two runs write byte-identical certificates."""
     system, _ = run(ROOT / "systems" / "unicycle.toml", ("contact.smooth_cover", "brockett.obstruction"), tmp_path / "a")

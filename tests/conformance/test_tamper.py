@@ -182,8 +182,6 @@ class Harness:
         ev = c["evidence"]
         if ev and rng.random() < 0.5:
             del ev[rng.choice(sorted(ev))]
-        elif c["method"] == "sos":
-            return None  # the sums-of-squares checker's schema is its own (certify/kernel/sos.py)
         else:
             ev[rng.choice(["extra", "note", "margin"])] = rng.choice(["1", 0, [], {}])
         return c, (None if self.known(c) else "REJECT")

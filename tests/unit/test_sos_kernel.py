@@ -1,13 +1,16 @@
 """The trusted SOS checker: exact polynomials from text, exact PSD, identities, tampering."""
 
 import copy
+import json
 from fractions import Fraction as F
+from pathlib import Path
 
 import pytest
 
 from certify.kernel import poly as P
 from certify.kernel.expr import parse
 from certify.kernel.sos import check, claim_sha256, is_psd
+from certify.kernel.spec import read_spec
 
 XY = frozenset({"x", "y"})
 
@@ -133,3 +136,40 @@ def test_trig_refutation_uses_balls():
     assert check(cert, None)[0]
     cert["evidence"]["point"] = {"x": "1"}       # cos(1) > 1/2
     assert not check(cert, None)[0]
+
+
+PLAN_FIXTURE = Path(__file__).resolve().parents[1] / "conformance" / "fixtures" / "proofs" / "disk1"
+
+
+def _plan(obligation):
+    cert = json.loads((PLAN_FIXTURE / f"{obligation}.json").read_bytes())
+    return cert, read_spec((PLAN_FIXTURE.parents[1] / cert["spec_path"]).read_bytes())
+
+
+@pytest.mark.parametrize("obligation", ["plan.steer.decrease", "plan.done.decrease"])
+def test_plan_certificate_checks_its_own_verdict_and_keys(obligation):
+    cert, spec = _plan(obligation)
+    assert check(cert, spec)[0]
+    relabelled = dict(cert, verdict="REFUTED")
+    ok, msg = check(relabelled, spec)
+    assert not ok and "REFUTED" in msg
+    for extra in ({"note": "1"}, {"reason": "spurious_minimum"}):
+        ok, msg = check(dict(cert, evidence=dict(cert["evidence"], **extra)), spec)
+        assert not ok and "keys" in msg
+    dropped = copy.deepcopy(cert)
+    del dropped["evidence"]["margin"]
+    assert not check(dropped, spec)[0]
+
+
+def test_adhoc_certificate_rejects_unknown_keys():
+    assert check(GOOD, None)[0]
+    extra = copy.deepcopy(GOOD)
+    extra["evidence"]["note"] = "trust me"
+    assert not check(extra, None)[0]
+    block = copy.deepcopy(GOOD)
+    block["evidence"]["sigma"][0]["scale"] = "2"
+    assert not check(block, None)[0]
+    claim = copy.deepcopy(GOOD)
+    claim["evidence"]["claim"]["lower_bound"] = "0"   # a lower bound on a nonnegativity claim
+    claim["spec_sha256"] = claim_sha256(claim["evidence"]["claim"])
+    assert not check(claim, None)[0]

@@ -1,0 +1,145 @@
+"""Adversarial inputs meant to exhaust time or memory: the kernel must reject or finish, never hang or crash.
+
+Each attack runs in a fresh interpreter with a wall-clock limit and an address-space
+cap.  A correct kernel answers each of these inputs in well under a second; the limits
+are many times that, so a failure means unbounded work, not a slow machine.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent / "adversarial"))
+import craft  # noqa: E402
+
+LIMIT = 3.0  # seconds; a correct answer takes well under one (interpreter start included)
+
+
+def _verdict_of(script: str, memory_mb: int = 1536, limit: float = LIMIT) -> tuple[bool, str]:
+    prelude = ("import sys, json, copy, hashlib\nsys.path.insert(0, 'tests/conformance/adversarial')\n"
+               "import craft\nfrom certify.kernel import check_certificate, check_file\n")
+    finished, code, out = craft.run_isolated(prelude + script, limit, memory_mb)
+    return finished and code == 0, out
+
+
+@pytest.mark.xfail(strict=True, reason='certify/kernel/navigation.py _check_disjoint compares every pair of zero boxes (quadratic) before any zero is checked and the number of zeros is not capped: 40000 boxes (a 3 MB file) take about 20 minutes')
+def test_a_long_list_of_zero_boxes_is_answered_quickly():
+    # 40000 pairwise disjoint boxes, none valid: the pairwise disjointness test is quadratic
+    script = """
+cert, spec = craft.fixture("disk1", "navigation.morse")
+z = cert["evidence"]["zeros"][1]
+cert["evidence"]["zeros"] = [dict(z, box={"lo": [str(2 * i), "0"], "hi": [str(2 * i + 1), "0"]})
+                             for i in range(40000)]
+v = check_certificate(cert, spec)
+print(v.status, v.reason[:60])
+"""
+    ok, out = _verdict_of(script)
+    assert ok and out.startswith("REJECTED"), out
+
+
+@pytest.mark.xfail(strict=True, reason='certify/kernel/boxes.py leaves() caps the item count but not the depth: a 200000-deep bisection keeps 200000 pending boxes with rationals of up to 200000 bits (quadratic time and memory, ~10 GB here; 250 GB at the 4-million-item cap)')
+def test_a_very_deep_tree_is_answered_without_exhausting_memory():
+    # bisecting one coordinate 200000 times: each pending box holds a 200000-bit rational
+    script = """
+cert, spec = craft.fixture("disk1", "navigation.boundary")
+depth = 200000
+cert["evidence"]["tree"] = [0] * depth + ["o:0"] * (depth + 1)
+v = check_certificate(cert, spec)
+print(v.status, v.reason[:80])
+"""
+    ok, out = _verdict_of(script)
+    assert ok and out.startswith("REJECTED") and "MemoryError" not in out, out
+
+
+@pytest.mark.xfail(strict=True, reason='certify/kernel/spec.py read_spec parses every TOML float with _float = Fraction(text), which builds 10**99999999 for "1e-99999999" (minutes); the kernel reads the whole file, so any table can carry it')
+def test_a_spec_number_with_a_huge_exponent_is_read_quickly():
+    # twenty bytes of TOML ("1e-99999999") make Fraction build 10^99999999
+    script = """
+cert, spec = craft.fixture("disk1", "navigation.destination")
+spec = spec + b"\\n[simulation]\\nhorizon = 1e-99999999\\n"
+v = check_certificate(craft.resealed(cert, spec), spec)
+print(v.status, v.reason[:80])
+"""
+    ok, out = _verdict_of(script)
+    assert ok and out.split()[0] in ("ACCEPTED", "REJECTED"), out
+
+
+@pytest.mark.xfail(strict=True, reason='certify/kernel/sos.py is_psd scales the Gram matrix by the lcm of all its denominators before the integer charpoly: 990 distinct 20-digit denominators give ~70000-bit entries and the check runs for minutes')
+def test_a_gram_matrix_with_many_distinct_denominators_is_answered_quickly():
+    # a 45 x 45 Gram block whose entries have distinct 20-digit denominators: scaling by
+    # their lcm gives integers of ~100000 bits before the characteristic polynomial
+    script = """
+from fractions import Fraction
+from sympy import nextprime
+n, p = 45, 10 ** 20
+basis = [[i, j] for i in range(9) for j in range(9) if i + j <= 8]
+rows = [[None] * n for _ in range(n)]
+for i in range(n):
+    for j in range(i, n):
+        p = nextprime(p)
+        rows[i][j] = rows[j][i] = str(Fraction(1, p) + (n * n if i == j else 0))
+claim = {"constraints": [], "expression": "x^2 + y^2", "variables": ["x", "y"]}
+from certify.kernel.sos import claim_sha256
+cert = {"format": 1, "certify_version": "0.1.0", "system": "adhoc", "spec_path": None,
+        "spec_sha256": claim_sha256(claim), "obligation": "sos.nonnegative", "verdict": "PROVED",
+        "method": "sos", "evidence": {"claim": claim, "coordinates": ["x", "y"], "lambda": [],
+        "sigma": [{"multiplier": [], "basis": basis, "gram": rows}]}}
+v = check_certificate(cert, None)
+print(v.status, v.reason[:80])
+"""
+    ok, out = _verdict_of(script)
+    assert ok and out.startswith("REJECTED"), out
+
+
+@pytest.mark.xfail(strict=True, reason='certify/kernel/__init__.py check_file catches only OSError and ValueError around json.loads; deeply nested JSON raises RecursionError out of check_file (certify check exits 4 "internal error" instead of REJECTED)')
+def test_deeply_nested_json_is_rejected_not_a_crash(tmp_path):
+    cert, spec = craft.fixture("disk1", "navigation.destination")
+    path = craft.write_tree(tmp_path, cert, spec, "disk1.toml")
+    path.write_bytes(b"[" * 200000 + b"]" * 200000)
+    script = f"""
+v = check_file({str(path)!r})
+print(v.status, v.reason[:80])
+"""
+    ok, out = _verdict_of(script)
+    assert ok and out.startswith("REJECTED"), out
+
+
+def test_rationals_at_the_length_cap_are_answered_quickly():
+    # every number of a Krawczyk box at 1999 digits: exact arithmetic on ~6600-bit numbers
+    script = """
+cert, spec = craft.fixture("disk1", "navigation.morse")
+big = "1" + "0" * 1998
+for z in cert["evidence"]["zeros"]:
+    z["Y"] = [[big, "1/" + big], ["-1/" + big, big]]
+    z["m"] = ["1/" + big, "-1/" + big]
+v = check_certificate(cert, spec)
+print(v.status, v.reason[:80])
+"""
+    ok, out = _verdict_of(script)
+    assert ok and out.startswith("REJECTED"), out
+
+
+def test_a_tree_past_the_item_cap_is_rejected_before_any_work():
+    script = """
+cert, spec = craft.fixture("disk1", "navigation.boundary")
+cert["evidence"]["tree"] = ["o:0"] * 4_000_001
+v = check_certificate(cert, spec)
+print(v.status, v.reason[:80])
+"""
+    ok, out = _verdict_of(script, limit=15.0)  # building and walking 4 million items is most of it
+    assert ok and out.startswith("REJECTED") and "more than" in out, out
+
+
+def test_a_spec_integer_past_the_digit_limit_is_rejected():
+    script = """
+cert, spec = craft.fixture("disk1", "navigation.destination")
+spec = spec + b"\\n[simulation]\\nruns = 1" + b"0" * 6000 + b"\\n"
+v = check_certificate(craft.resealed(cert, spec), spec)
+print(v.status, v.reason[:80])
+"""
+    ok, out = _verdict_of(script)
+    assert ok and out.split()[0] in ("ACCEPTED", "REJECTED"), out
