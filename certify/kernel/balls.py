@@ -72,16 +72,16 @@ class Iv:
         return Iv(-self.hi, -self.lo)
 
     def __add__(self, other):
-        return ball(self) + other if isinstance(other, arb) else iv_add(self, _lift(other))
+        return iv_add(self, _lift(other))
 
     def __sub__(self, other):
-        return ball(self) - other if isinstance(other, arb) else iv_add(self, -_lift(other))
+        return iv_add(self, -_lift(other))
 
     def __mul__(self, other):
-        return ball(self) * other if isinstance(other, arb) else iv_mul(self, _lift(other))
+        return iv_mul(self, _lift(other))
 
     def __truediv__(self, other):
-        return ball(self) / other if isinstance(other, arb) else iv_div(self, _lift(other))
+        return iv_div(self, _lift(other))
 
     __radd__ = __add__
     __rmul__ = __mul__
@@ -129,21 +129,6 @@ def make(lo: fmpq, hi: fmpq):
 def box_value(lo, hi):
     """The value of a variable ranging over [lo, hi] (rationals)."""
     return make(to_fmpq(lo), to_fmpq(hi))
-
-
-def interval(lo, hi):
-    """An arb ball containing [lo, hi]; a point when lo = hi (for callers that compute with arb)."""
-    if lo == hi:
-        return to_fmpq(lo)
-    return arb(to_fmpq(lo)).union(arb(to_fmpq(hi)))
-
-
-def ball(value) -> arb:
-    if isinstance(value, arb):
-        return value
-    if isinstance(value, Iv):
-        return arb(value.lo).union(arb(value.hi))
-    return arb(to_fmpq(value))
 
 
 def nonzero(v) -> bool:
@@ -258,9 +243,9 @@ def _poly_exp(u, coeffs) -> arb:
     return (1 - u).exp() * acc
 
 
-def bump_ball(n: int, x: arb) -> arb:
-    """An arb enclosure of bump^(n) over the ball x, finite even where x reaches 1."""
-    lower, upper = x.lower(), x.upper()
+def bump_ball(n: int, lo: fmpq, hi: fmpq) -> arb:
+    """An arb enclosure of bump^(n) over [lo, hi], finite even where the range reaches 1."""
+    lower, upper = arb(lo).lower(), arb(hi).upper()
     if lower >= 1:
         return arb(0)
     coeffs = bump_poly(n)
@@ -291,7 +276,7 @@ def _bump(n: int, a):
         return fmpq(0)
     if n == 0:  # bump decreases on (-inf, 1) and vanishes after
         return make(bounds(_bump(0, a.hi))[0], bounds(_bump(0, a.lo))[1])
-    value = bump_ball(n, ball(a))
+    value = bump_ball(n, a.lo, a.hi)
     return _from_arb(value, value)
 
 

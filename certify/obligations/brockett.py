@@ -18,6 +18,7 @@ import sympy
 from certify.engines.interval.backend import IntervalFunction
 from certify.expr.numeric import run
 from certify.expr.program import Program
+from certify.engines.subdivision import Deadline
 from certify.obligations.contact import BudgetExceeded, subdivide
 from certify.verdict import Evidence
 
@@ -51,6 +52,7 @@ def check_obstruction(system, budget=None, progress=None) -> Evidence:
     cc = sum(cj * cj for cj in system.c)
     vc = sum(sympy.Rational(x.numerator, x.denominator) * cj for x, cj in zip(v, system.c))
     reasons = []
+    deadline = Deadline.of(_small(budget))  # one clock for every radius and mu tried
     for mu in (norm2 / 2, norm2 / 8):
         gap = sympy.Rational((norm2 - mu).numerator, (norm2 - mu).denominator) * cc - vc * vc
         fn = IntervalFunction([gap], syms)
@@ -68,7 +70,7 @@ def check_obstruction(system, budget=None, progress=None) -> Evidence:
 
             try:
                 tree, nodes = subdivide(lo, hi, classify, list(range(len(syms))),
-                                        budget=_small(budget), progress=progress)
+                                        budget=_small(budget), progress=progress, deadline=deadline)
             except BudgetExceeded as exc:
                 reasons.append(f"radius {radius}: {exc}")
                 continue

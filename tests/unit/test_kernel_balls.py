@@ -88,8 +88,7 @@ def test_branch_cut_is_only_a_continuity_error():
 @pytest.mark.parametrize("n", range(5))
 def test_bump_derivatives_have_finite_enclosures_across_one(n):
     with ctx.workprec(128):
-        x = arb(fmpq(9, 10)).union(arb(fmpq(11, 10)))
-        enclosure = bump_ball(n, x)
+        enclosure = bump_ball(n, fmpq(9, 10), fmpq(11, 10))
         assert enclosure.is_finite()
         x_sym = sympy.Symbol("x")
         f = sympy.exp(1 - 1 / (1 - x_sym))

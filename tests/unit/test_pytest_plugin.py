@@ -69,19 +69,23 @@ def test_a_refuted_spec_fails_its_item_with_the_witness(pytester):
     assert "replay: certify run systems/bad.toml --only navigation.boundary" in out
 
 
+# A box budget of 20 leaves navigation.morse UNKNOWN (the budget runs out) on the unicycle.
+STARVED = (*FAST, "--certify-max-boxes=20")
+
+
 def test_unknown_fails_unless_xfail_is_asked_for(pytester):
     _spec(pytester, "unicycle", _unicycle())
-    plain = pytester.runpytest("-k", "brockett or decoupled_obstacles", *FAST)
+    plain = pytester.runpytest("-k", "morse or decoupled_obstacles", *STARVED)
     plain.assert_outcomes(passed=1, failed=1)
-    assert "brockett.obstruction UNKNOWN: " in plain.stdout.str()
-    soft = pytester.runpytest("-k", "brockett or decoupled_obstacles", "--certify-unknown=xfail", *FAST)
+    assert "navigation.morse UNKNOWN: " in plain.stdout.str()
+    soft = pytester.runpytest("-k", "morse or decoupled_obstacles", "--certify-unknown=xfail", *STARVED)
     soft.assert_outcomes(passed=1, xfailed=1)
 
 
 def test_xfail_can_be_set_in_the_ini_file(pytester):
     _spec(pytester, "unicycle", _unicycle())
     pytester.makeini("[pytest]\ncertify_unknown = xfail\n")
-    result = pytester.runpytest("-k", "brockett", *FAST)
+    result = pytester.runpytest("-k", "morse", *STARVED)
     result.assert_outcomes(xfailed=1)
 
 
