@@ -92,7 +92,7 @@ class Scope:
 
 
 _TOKEN = re.compile(
-    r"\s*(?:(?P<num>(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)|(?P<name>[A-Za-z_][A-Za-z_0-9]*)"
+    r"[ \t\r\n]*(?:(?P<num>(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?)|(?P<name>[A-Za-z_][A-Za-z_0-9]*)"
     r"|(?P<op>\*\*|[-+*/^(),]))"
 )
 
@@ -100,11 +100,11 @@ _TOKEN = re.compile(
 def _tokenize(text: str) -> list[tuple[str, str, int]]:
     tokens = []
     pos = 0
-    stripped_end = len(text.rstrip())
+    stripped_end = len(text.rstrip(" \t\r\n"))
     while pos < stripped_end:
         m = _TOKEN.match(text, pos)
         if not m or m.end() == pos:
-            bad = text[pos:].lstrip()[:20]
+            bad = text[pos:].lstrip(" \t\r\n")[:20]
             raise ExprError(f"unexpected character {bad[:1]!r}", bad)
         kind = m.lastgroup
         tokens.append((kind, m.group(kind), m.start(kind)))

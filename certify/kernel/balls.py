@@ -1,18 +1,10 @@
 """Rigorous evaluation of expression trees: exact rationals, exact-endpoint intervals, arb for functions.
 
-A `Tape` is the trees lowered once to a straight-line program with shared
-sub-expressions.  Running it on an environment (variable -> point or range) gives,
-for every output, a value containing the true value at every point of the ranges: an
-fmpq when the result is exactly known (so "N(d) = 0" is decided exactly), else an
-`Iv`, an interval with exact rational endpoints.  + - * / and integer powers are exact
-interval arithmetic; sin, cos, exp, log, ... use arb at the endpoints (with the extrema
-of sin and cos located rigorously) and round outward.  Anything outside a function's
-domain over the ranges (division by a range containing 0, log of a range not > 0, atan2
-at the origin, ...) raises DomainError, which makes the enclosing check fail.
-
-Modes: ENCLOSE asks only for enclosures; CONTINUOUS also rejects atan2's branch cut
-(x <= 0, y = 0); SMOOTH asks for a C^1 expression (sqrt, abs, fractional powers away
-from 0), which is what Krawczyk's mean-value argument needs.
+A value is an fmpq when exactly known (so "N(d) = 0" is decided exactly), else an `Iv` with rational
+endpoints containing every value over the ranges.  + - * / and integer powers are exact interval
+arithmetic; sin, cos, exp, log, ... use arb at the endpoints and round outward.  An operation outside
+its domain over the ranges raises DomainError.  Modes: ENCLOSE; CONTINUOUS also rejects atan2's branch
+cut; SMOOTH asks for a C^1 expression (no sqrt, abs or fractional power at 0), as Krawczyk needs.
 """
 
 from __future__ import annotations
@@ -20,13 +12,12 @@ from __future__ import annotations
 from fractions import Fraction
 from functools import lru_cache
 
-from flint import arb, fmpq
+from flint import arb, ctx, fmpq
 
 from certify.kernel.calculus import simplify
 
 ENCLOSE, CONTINUOUS, SMOOTH = 0, 1, 2
 EXACT_BITS = 1024  # past this an endpoint is rounded outward to a dyadic, to bound the work
-PI_LO, PI_HI = fmpq(314159, 100000), fmpq(314160, 100000)  # 3.14159 < pi < 3.14160
 
 
 class DomainError(ArithmeticError):
@@ -45,8 +36,18 @@ def _arf(exact: arb) -> fmpq:
     return fmpq(man) * fmpq(2) ** int(exp)
 
 
+def _arb_bounds(value: arb) -> tuple[fmpq, fmpq]:
+    if not value.is_finite():
+        raise DomainError("a non-finite value")
+    return _arf(value.lower()), _arf(value.upper())
+
+
+with ctx.workprec(160):
+    PI = _arb_bounds(arb.pi())  # exact rational bounds: PI[0] < pi < PI[1]
+
+
 class Iv:
-    """The interval [lo, hi] (fmpq endpoints, lo < hi); comparisons hold for every point."""
+    """The interval [lo, hi] (fmpq endpoints, lo < hi); a comparison holds for every point of both sides."""
 
     __slots__ = ("lo", "hi")
 
@@ -72,25 +73,24 @@ class Iv:
         return Iv(-self.hi, -self.lo)
 
     def __add__(self, other):
-        return iv_add(self, _lift(other))
+        return iv_add(self, other)
 
     def __sub__(self, other):
-        return iv_add(self, -_lift(other))
+        return iv_add(self, -lift(other))
 
     def __mul__(self, other):
-        return iv_mul(self, _lift(other))
+        return iv_mul(self, other)
 
     def __truediv__(self, other):
-        return iv_div(self, _lift(other))
+        return iv_div(self, other)
 
-    __radd__ = __add__
-    __rmul__ = __mul__
+    __radd__, __rmul__ = __add__, __mul__
 
     def __rsub__(self, other):
-        return (-self) + other
+        return iv_add(-self, other)
 
     def __rtruediv__(self, other):
-        return iv_div(_lift(other), self)
+        return iv_div(other, self)
 
 
 def bounds(value) -> tuple[fmpq, fmpq]:
@@ -98,18 +98,9 @@ def bounds(value) -> tuple[fmpq, fmpq]:
     if isinstance(value, Iv):
         return value.lo, value.hi
     if isinstance(value, arb):
-        if not value.is_finite():
-            raise DomainError("a non-finite value")
-        return _arf(value.lower()), _arf(value.upper())
+        return _arb_bounds(value)
     value = to_fmpq(value)
     return value, value
-
-
-endpoints = bounds
-
-
-def _lift(value):
-    return value if isinstance(value, (fmpq, Iv)) else make(*bounds(value))
 
 
 def _round(v: fmpq, up: bool) -> fmpq:
@@ -121,8 +112,8 @@ def _round(v: fmpq, up: bool) -> fmpq:
 
 def make(lo: fmpq, hi: fmpq):
     """The value for [lo, hi]: a point when lo = hi."""
-    if lo == hi:
-        return lo if lo.height_bits() <= EXACT_BITS else Iv(_round(lo, False), _round(hi, True))
+    if lo == hi and lo.height_bits() <= EXACT_BITS:
+        return lo
     return Iv(_round(lo, False), _round(hi, True))
 
 
@@ -131,41 +122,40 @@ def box_value(lo, hi):
     return make(to_fmpq(lo), to_fmpq(hi))
 
 
+def env(names, values) -> dict:
+    """name -> value over a box ((lo, hi) per name) or at a point (one rational per name)."""
+    return {n: box_value(*v) if isinstance(v, tuple) else box_value(v, v) for n, v in zip(names, values)}
+
+
+def lift(value):
+    return value if isinstance(value, (fmpq, Iv)) else make(*bounds(value))
+
+
 def nonzero(v) -> bool:
     return v > 0 or v < 0
 
 
+def lower_abs(v) -> fmpq:
+    """An exact lower bound of |v| (0 when v may vanish)."""
+    lo, hi = bounds(v)
+    return lo if lo > 0 else -hi if hi < 0 else fmpq(0)
+
+
 def iv_add(a, b):
-    if isinstance(a, fmpq) and isinstance(b, fmpq):
-        return make(a + b, a + b)
-    alo, ahi = bounds(a)
-    blo, bhi = bounds(b)
+    (alo, ahi), (blo, bhi) = bounds(a), bounds(b)
     return make(alo + blo, ahi + bhi)
-
-
-def iv_sub(a, b):
-    return iv_add(a, -b)
 
 
 def iv_mul(a, b):
     if (isinstance(a, fmpq) and a == 0) or (isinstance(b, fmpq) and b == 0):
         return fmpq(0)
-    if isinstance(a, fmpq) and isinstance(b, fmpq):
-        return make(a * b, a * b)
-    alo, ahi = bounds(a)
-    blo, bhi = bounds(b)
-    # the sign cases of interval multiplication: two products, four only when both straddle 0
-    if alo >= 0:
-        lo, hi = (alo * blo, ahi * bhi) if blo >= 0 else (ahi * blo, alo * bhi) if bhi <= 0 else (ahi * blo, ahi * bhi)
-    elif ahi <= 0:
-        lo, hi = (alo * bhi, ahi * blo) if blo >= 0 else (ahi * bhi, alo * blo) if bhi <= 0 else (alo * bhi, alo * blo)
-    elif blo >= 0:
-        lo, hi = alo * bhi, ahi * bhi
-    elif bhi <= 0:
-        lo, hi = ahi * blo, alo * blo
-    else:
-        lo, hi = min(alo * bhi, ahi * blo), max(alo * blo, ahi * bhi)
-    return make(lo, hi)
+    (alo, ahi), (blo, bhi) = bounds(a), bounds(b)
+    if alo >= 0 and blo >= 0:  # the common sign cases need two products, not four
+        return make(alo * blo, ahi * bhi)
+    if ahi <= 0 and bhi <= 0:
+        return make(ahi * bhi, alo * blo)
+    products = (alo * blo, alo * bhi, ahi * blo, ahi * bhi)
+    return make(min(products), max(products))
 
 
 def iv_div(a, b):
@@ -176,9 +166,7 @@ def iv_div(a, b):
 
 
 def _from_arb(lower: arb, upper: arb):
-    if not (lower.is_finite() and upper.is_finite()):
-        raise DomainError("a non-finite value")
-    return make(_arf(lower.lower()), _arf(upper.upper()))
+    return make(_arb_bounds(lower)[0], _arb_bounds(upper)[1])
 
 
 def _monotone(a, fn, increasing: bool = True):
@@ -187,39 +175,25 @@ def _monotone(a, fn, increasing: bool = True):
     return _from_arb(f_lo, f_hi) if increasing else _from_arb(f_hi, f_lo)
 
 
-def _may_hit(lo: fmpq, hi: fmpq, c: fmpq, step: int) -> bool:
-    """Whether [lo, hi] may contain (c + step k) pi for an integer k (certain when False)."""
-    t_lo = lo / (PI_HI if lo >= 0 else PI_LO)
-    t_hi = hi / (PI_LO if hi >= 0 else PI_HI)
-    k_lo, k_hi = _ceil((t_lo - c) / step), _floor((t_hi - c) / step)
-    for k in range(k_lo, k_hi + 1):
-        point = arb(c + step * k) * arb.pi()
-        if not (point < lo or point > hi):
+def may_hit(lo: fmpq, hi: fmpq, c, step: int) -> bool:
+    """Whether [lo, hi] may contain (c + step k) pi for an integer k (certainly not when False)."""
+    t_lo, t_hi = min(lo / PI[0], lo / PI[1]), max(hi / PI[0], hi / PI[1])
+    for k in range(int(((t_lo - c) / step).floor()), int(((t_hi - c) / step).ceil()) + 1):
+        t = c + step * k
+        if max(t * PI[0], t * PI[1]) >= lo and min(t * PI[0], t * PI[1]) <= hi:
             return True
     return False
 
 
-def _floor(v: fmpq) -> int:
-    return int(v.p) // int(v.q)
-
-
-def _ceil(v: fmpq) -> int:
-    return -(int(-v.p) // int(v.q))
-
-
 def _trig(a, name: str):
     lo, hi = bounds(a)
-    top, bottom = (fmpq(0), fmpq(1)) if name == "cos" else (fmpq(1, 2), fmpq(-1, 2))
     if hi - lo >= 6:
         return Iv(fmpq(-1), fmpq(1))
-    f_lo, f_hi = getattr(arb(lo), name)(), getattr(arb(hi), name)()
-    low = min(bounds(f_lo)[0], bounds(f_hi)[0])
-    high = max(bounds(f_lo)[1], bounds(f_hi)[1])
-    if _may_hit(lo, hi, top, 2):
-        high = fmpq(1)
-    if _may_hit(lo, hi, bottom, 2):
-        low = fmpq(-1)
-    return make(max(low, fmpq(-1)), min(high, fmpq(1)))
+    (l1, h1), (l2, h2) = (_arb_bounds(getattr(arb(x), name)()) for x in (lo, hi))
+    top, bottom = (fmpq(0), fmpq(1)) if name == "cos" else (fmpq(1, 2), fmpq(-1, 2))
+    high = fmpq(1) if may_hit(lo, hi, top, 2) else min(max(h1, h2), fmpq(1))
+    low = fmpq(-1) if may_hit(lo, hi, bottom, 2) else max(min(l1, l2), fmpq(-1))
+    return make(low, high)
 
 
 @lru_cache(maxsize=None)
@@ -227,10 +201,8 @@ def bump_poly(n: int) -> tuple[int, ...]:
     """P_n with bump^(n)(x) = exp(1 - u) P_n(u), u = 1/(1 - x): P_0 = 1, P_{n+1} = u^2 (P_n' - P_n)."""
     poly = [1]
     for _ in range(n):
-        deriv = [i * c for i, c in enumerate(poly)][1:]
-        width = max(len(deriv), len(poly))
-        diff = [(deriv[i] if i < len(deriv) else 0) - (poly[i] if i < len(poly) else 0) for i in range(width)]
-        poly = [0, 0] + diff
+        deriv = [i * c for i, c in enumerate(poly)][1:] + [0]
+        poly = [0, 0] + [d - c for d, c in zip(deriv, poly)]
         while len(poly) > 1 and poly[-1] == 0:
             poly.pop()
     return tuple(poly)
@@ -249,34 +221,30 @@ def bump_ball(n: int, lo: fmpq, hi: fmpq) -> arb:
     if lower >= 1:
         return arb(0)
     coeffs = bump_poly(n)
-    degree = len(coeffs) - 1
-    u_lo = 1 / (1 - lower)
-    # Past u* = max(u_lo, degree + 1) >= 1, |exp(1-u) P_n(u)| <= C u*^degree exp(1-u*),
-    # C = sum |c_i|, because u^degree exp(1-u) decreases there.
+    degree, u_lo = len(coeffs) - 1, 1 / (1 - lower)
+    # past u* = max(u_lo, degree + 1), |exp(1-u) P_n(u)| <= sum|c_i| u*^degree exp(1-u*): u^d exp(1-u) decreases
     u_star = u_lo.upper() if u_lo.upper() > degree + 1 else arb(degree + 1)
-    reaches_flat = not (upper < 1)
-    u_hi = None if reaches_flat else (1 / (1 - upper)).upper()
+    flat = not (upper < 1)
+    u_hi = None if flat else (1 / (1 - upper)).upper()
     if u_hi is not None and u_hi <= u_star:
         return _poly_exp(u_lo.union(u_hi), coeffs)
-    out = _poly_exp(u_lo.union(u_star), coeffs)
     tail = sum(abs(c) for c in coeffs) * u_star ** degree * (1 - u_star).exp()
-    out = out.union(tail).union(-tail)
-    return out.union(arb(0)) if reaches_flat else out
+    out = _poly_exp(u_lo.union(u_star), coeffs).union(tail).union(-tail)
+    return out.union(arb(0)) if flat else out
 
 
 def _bump(n: int, a):
+    lo, hi = bounds(a)
+    if lo >= 1:
+        return fmpq(0)
     if isinstance(a, fmpq):
-        if a >= 1:
-            return fmpq(0)
         if a == 0 and n == 0:
             return fmpq(1)
         value = _poly_exp(1 / (1 - arb(a)), bump_poly(n))
-        return _from_arb(value, value)
-    if a.lo >= 1:
-        return fmpq(0)
-    if n == 0:  # bump decreases on (-inf, 1) and vanishes after
-        return make(bounds(_bump(0, a.hi))[0], bounds(_bump(0, a.lo))[1])
-    value = bump_ball(n, a.lo, a.hi)
+    elif n == 0:  # bump decreases on (-inf, 1) and vanishes after
+        return make(bounds(_bump(0, hi))[0], bounds(_bump(0, lo))[1])
+    else:
+        value = bump_ball(n, lo, hi)
     return _from_arb(value, value)
 
 
@@ -292,42 +260,31 @@ def _pow_int(a, n: int):
     lo, hi = a.lo, a.hi
     if n % 2 == 1 or lo >= 0:
         return make(lo ** n, hi ** n)
-    if hi <= 0:
-        return make(hi ** n, lo ** n)
-    return make(fmpq(0), max(-lo, hi) ** n)
+    return make(hi ** n, lo ** n) if hi <= 0 else make(fmpq(0), max(-lo, hi) ** n)
 
 
 class Tape:
-    """Trees lowered to shared straight-line code; `run` evaluates chosen outputs rigorously."""
+    """Trees lowered once to shared straight-line code; `run` evaluates chosen outputs rigorously."""
 
     def __init__(self, outputs, variables):
-        self.variables = tuple(variables)
-        self.code: list[tuple] = []
-        self._index: dict = {}
+        self.variables, self.code, self._index, self._slices = tuple(variables), [], {}, {}
         memo: dict = {}
         self.outputs = tuple(self._lower(node, memo) for node in outputs)
-        self._slices: dict = {}
 
     def _emit(self, instr: tuple) -> int:
-        slot = self._index.get(instr)
-        if slot is None:
-            slot = self._index[instr] = len(self.code)
+        if instr not in self._index:
+            self._index[instr] = len(self.code)
             self.code.append(instr)
-        return slot
+        return self._index[instr]
 
     def _lower(self, node, memo) -> int:
-        key = id(node)
-        if key in memo:
-            return memo[key][1]
+        if id(node) in memo:
+            return memo[id(node)][1]
         op = node[0]
-        if op == "num":
-            slot = self._emit(("num", to_fmpq(node[1])))
-        elif op == "pi":
-            slot = self._emit(("pi",))
-        elif op == "var":
-            if node[1] not in self.variables:
-                raise DomainError(f"the expression mentions {node[1]!r}, not one of {list(self.variables)}")
-            slot = self._emit(("var", node[1]))
+        if op == "var" and node[1] not in self.variables:
+            raise DomainError(f"the expression mentions {node[1]!r}, not one of {list(self.variables)}")
+        if op in ("num", "pi", "var"):
+            slot = self._emit((op, to_fmpq(node[1])) if op == "num" else node)
         elif op == "pow" and simplify(node[2])[0] == "num":
             q = simplify(node[2])[1]
             base = self._lower(node[1], memo)
@@ -338,7 +295,7 @@ class Tape:
             slot = self._emit(("bumpd", self._lower(node[2], memo), node[1]))
         else:
             slot = self._emit((op,) + tuple(self._lower(a, memo) for a in node[1:]))
-        memo[key] = (node, slot)
+        memo[id(node)] = (node, slot)
         return slot
 
     def _slice(self, which: tuple[int, ...]) -> list[int]:
@@ -346,54 +303,39 @@ class Tape:
             need, stack = set(), [self.outputs[i] for i in which]
             while stack:
                 slot = stack.pop()
-                if slot in need:
-                    continue
-                need.add(slot)
-                instr = self.code[slot]
-                if instr[0] not in ("num", "pi", "var"):
-                    stack.extend(a for a in _operands(instr))
+                if slot not in need:
+                    need.add(slot)
+                    instr = self.code[slot]
+                    if instr[0] not in ("num", "pi", "var"):
+                        stack.extend(instr[1:2] if instr[0] in ("ipow", "qpow", "bumpd") else instr[1:])
             self._slices[which] = sorted(need)
         return self._slices[which]
 
-    def run(self, env: dict, mode: int = ENCLOSE, which: tuple[int, ...] | None = None) -> list:
-        """Values of the outputs `which` (default all) over env (name -> fmpq or arb)."""
+    def run(self, values: dict, mode: int = ENCLOSE, which=None) -> list:
+        """Values of the outputs `which` (default all) over values (name -> fmpq or Iv)."""
         which = tuple(range(len(self.outputs))) if which is None else tuple(which)
-        vals: dict[int, object] = {}
+        vals: dict = {}
         for slot in self._slice(which):
-            vals[slot] = _step(self.code[slot], vals, env, mode)
+            instr = self.code[slot]
+            op = instr[0]
+            if op == "num":
+                vals[slot] = instr[1]
+            elif op == "var":
+                vals[slot] = lift(values[instr[1]])
+            elif op == "pi":
+                vals[slot] = make(*PI)
+            else:
+                vals[slot] = _apply(op, instr, vals[instr[1]], vals, mode)
         return [vals[self.outputs[i]] for i in which]
-
-
-def _operands(instr: tuple):
-    op = instr[0]
-    if op in ("ipow", "qpow", "bumpd"):
-        return (instr[1],)
-    return instr[1:]
-
-
-def _step(instr: tuple, vals: dict, env: dict, mode: int):
-    op = instr[0]
-    if op == "num":
-        return instr[1]
-    if op == "var":
-        return _lift(env[instr[1]])
-    if op == "pi":
-        return _from_arb(arb.pi(), arb.pi())
-    return _apply(op, instr, vals[instr[1]], vals, mode)
 
 
 def _apply(op: str, instr: tuple, a, vals: dict, mode: int):
     exact = isinstance(a, fmpq)
+    if op in ("add", "sub", "mul", "div"):
+        b = vals[instr[2]]
+        return iv_add(a, -b) if op == "sub" else {"add": iv_add, "mul": iv_mul, "div": iv_div}[op](a, b)
     if op == "neg":
         return -a
-    if op == "add":
-        return iv_add(a, vals[instr[2]])
-    if op == "sub":
-        return iv_add(a, -vals[instr[2]])
-    if op == "mul":
-        return iv_mul(a, vals[instr[2]])
-    if op == "div":
-        return iv_div(a, vals[instr[2]])
     if op == "ipow":
         return _pow_int(a, instr[2])
     if op == "qpow":
@@ -408,28 +350,18 @@ def _apply(op: str, instr: tuple, a, vals: dict, mode: int):
     if op == "pow":
         if not a > 0:
             raise DomainError("power with a variable exponent of a base that may be <= 0")
-        return _apply("exp", ("exp",), iv_mul(vals[instr[2]], _apply("log", ("log",), a, vals, mode)), vals, mode)
-    if op == "sign":
-        if not nonzero(a):
-            raise DomainError("abs is not differentiable where its argument may be 0")
-        return fmpq(1) if a > 0 else fmpq(-1)
-    if op == "abs":
-        if mode >= SMOOTH and not nonzero(a):
+        return _apply("exp", (), iv_mul(vals[instr[2]], _apply("log", (), a, vals, mode)), vals, mode)
+    if op in ("sign", "abs"):
+        if (op == "sign" or mode >= SMOOTH) and not nonzero(a):
             raise DomainError("abs is not differentiable where its argument may be 0")
         lo, hi = bounds(a)
-        return make(max(lo, -hi, fmpq(0)), max(-lo, hi))
+        return (fmpq(1) if a > 0 else fmpq(-1)) if op == "sign" else make(max(lo, -hi, fmpq(0)), max(-lo, hi))
     if op == "atan2":
         return _atan2(a, vals[instr[2]], mode)
-    if op == "bumpd":
-        return _bump(instr[2], a)
-    if op == "bump":
-        return _bump(0, a)
-    if exact and a == 0 and op in ("sin", "tan", "DIST", "sqrt"):
-        if op == "sqrt" and mode >= SMOOTH:
-            raise DomainError("sqrt is not differentiable at 0")
-        return fmpq(0)
-    if exact and a == 0 and op in ("cos", "exp"):
-        return fmpq(1)
+    if op in ("bump", "bumpd"):
+        return _bump(instr[2] if op == "bumpd" else 0, a)
+    if exact and a == 0 and op in ("sin", "tan", "DIST", "cos", "exp"):
+        return fmpq(1) if op in ("cos", "exp") else fmpq(0)
     if op in ("sin", "cos"):
         return _trig(a, op)
     if op == "DIST":
@@ -449,14 +381,14 @@ def _apply(op: str, instr: tuple, a, vals: dict, mode: int):
         return _monotone(a, lambda x: arb(0) if x == 0 else x.sqrt())
     if op == "tan":
         lo, hi = bounds(a)
-        if hi - lo >= 3 or _may_hit(lo, hi, fmpq(1, 2), 1):
+        if hi - lo >= 3 or may_hit(lo, hi, fmpq(1, 2), 1):
             raise DomainError("tan over a range that may contain a pole")
         return _monotone(a, arb.tan)
     raise DomainError(f"unknown operation {op!r}")
 
 
 def _atan2(y, x, mode: int):
-    """atan2 over a box: atan(y/x) for x > 0, pi/2 - atan(x/y) for y > 0, -pi/2 - atan(x/y) for y < 0."""
+    """atan(y/x) for x > 0, pi/2 - atan(x/y) for y > 0, -pi/2 - atan(x/y) for y < 0."""
     if not (nonzero(y) or nonzero(x)):
         raise DomainError("atan2 at a box that may contain the origin")
     if isinstance(y, fmpq) and y == 0 and x > 0:
@@ -464,10 +396,8 @@ def _atan2(y, x, mode: int):
     if x > 0:
         return _monotone(iv_div(y, x), arb.atan)
     if nonzero(y):
-        sign = 1 if y > 0 else -1
-        inner = _monotone(iv_div(x, y), arb.atan)
-        half = _from_arb(arb.pi() / 2, arb.pi() / 2)
-        return iv_add(half, -inner) if sign > 0 else iv_add(-half, -inner)
+        half = iv_mul(make(*PI), fmpq(1 if y > 0 else -1, 2))
+        return iv_add(half, -_monotone(iv_div(x, y), arb.atan))
     if mode >= CONTINUOUS:
         raise DomainError("atan2 over a box that meets its branch cut (x <= 0, y = 0)")
-    return _from_arb(-arb.pi(), arb.pi())
+    return make(-PI[1], PI[1])

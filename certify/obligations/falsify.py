@@ -77,7 +77,7 @@ def boundary(system, samples: int, seed: int) -> Evidence:
         i = int(bad[np.argmin(gamma[bad])])
         point = _exact(pts[:, i])
         val = run_arb(Program.from_sympy([system.gamma], system.body_syms), point)[0]
-        if sign_of(val) == -1:
+        if sign_of(val) == -1 and _certainly_in_B(system, point):
             return Evidence("sampling", "REFUTED", f"gamma = {arb_float(val):.4g} < 0 inside B, so phi < 0 there",
                             witness=Witness(tuple(float(q) for q in point), system.body_coords, "gamma_negative",
                                             {"gamma": arb_float(val)}))
@@ -170,6 +170,15 @@ def gain_decrease(system, which: str, samples: int, seed: int) -> Evidence:
 def brockett(system, samples: int, seed: int) -> Evidence:
     return Evidence("sampling", None, "sampling does not decide the Brockett obstruction; it needs a witness "
                     "velocity and a certified distance bound")
+
+
+def _certainly_in_B(system, point) -> bool:
+    """Every obstacle entry is certainly >= 0 at the exact point (arb): the witness lies in B."""
+    try:
+        values = run_arb(Program.from_sympy(list(system.obstacles), system.body_syms), point)
+    except ValueError:
+        return False
+    return all(sign_of(v) in (0, 1) for v in values)
 
 
 def _np_expr(expr, sym, values):

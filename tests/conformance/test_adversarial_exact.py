@@ -62,7 +62,8 @@ def test_zero_times_s_is_decoupled_for_both_readers(tmp_path):
     assert craft.verdict(cert, spec).status == "REJECTED"
 
 
-@pytest.mark.parametrize("evidence", [{"entry": "gamma", "coordinate": "s"}, {"entry": "obstacles[1]", "coordinate": "s"},
+@pytest.mark.parametrize("evidence", [{"entry": "gamma", "coordinate": "s"},
+                                      {"entry": "obstacles[1]", "coordinate": "s"},
                                       {"entry": "obstacles[00]", "coordinate": "s"},
                                       {"entry": "obstacles[0]", "coordinate": "x"}])
 def test_a_refutation_naming_the_wrong_entry_or_coordinate_is_rejected(evidence):

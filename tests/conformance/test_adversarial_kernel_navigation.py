@@ -221,7 +221,8 @@ def test_a_torus_root_box_shorter_than_two_pi_is_rejected():
 
 def test_a_torus_obstacle_that_is_not_periodic_is_rejected():
     cert, spec = _beads()
-    edited = spec.replace(b'obstacles = ["DIST(t1 - t2) - rho^2"]', b'obstacles = ["DIST(t1 - t2) - rho^2 + t1 / 10^9"]')
+    edited = spec.replace(b'obstacles = ["DIST(t1 - t2) - rho^2"]',
+                          b'obstacles = ["DIST(t1 - t2) - rho^2 + t1 / 10^9"]')
     assert edited != spec
     _rejected(craft.resealed(cert, edited), edited, "domain")
 
@@ -364,3 +365,56 @@ def test_a_certificate_for_another_system_is_rejected():
     _rejected(craft.resealed(cert, trap), trap, "envelope")  # the names differ
     renamed = trap.replace(b'name = "trap"', b'name = "disk1"')
     _rejected(craft.resealed(cert, renamed), renamed)  # same name, other world: the leaves fail
+
+
+# -- a gamma that jumps inside B ----------------------------------------------------------------
+
+CUT_REASON = (
+    "certify/kernel/navigation.py _leaf_fails evaluates N on 'x' and 'b' leaves (and gamma on 'b'/'n' leaves) in "
+    "the ENCLOSE mode of certify/kernel/balls.py, where atan2 across its branch cut is enclosed by [-pi, pi]; N is "
+    "built from the derivative formula, which does not see the jump, so a gamma that is discontinuous inside B "
+    "(here along y = 0, x <= 2) gets navigation.morse and navigation.boundary accepted although phi is not even "
+    "continuous; leaves meeting B need the CONTINUOUS/SMOOTH mode (phi must be C^2 on B)")
+
+
+def _cut_certificates():
+    spec = craft.spec_bytes("cut_gamma.toml")
+    zero = craft.zero_at(spec, [0, Fraction(1, 2)], Fraction(1, 32))
+    root = [(-1, 1), (-1, 1)]
+    morse = {"domain": craft.box_json(root), "tree": craft.bisection_tree(spec, root, [zero], "oxz"),
+             "zeros": [zero], "euler_characteristic": 1}
+    boundary = {"domain": craft.box_json(root), "tree": craft.bisection_tree(spec, root, [], "obn")}
+    return spec, [craft.envelope(spec, "cut_gamma", oid, "PROVED", "interval", ev)
+                  for oid, ev in (("navigation.morse", morse), ("navigation.boundary", boundary))]
+
+
+def test_the_cut_gamma_really_jumps_inside_B():
+    from certify.kernel.balls import Tape, to_fmpq
+    from certify.kernel.spec import read_spec
+
+    spec = read_spec(craft.spec_bytes("cut_gamma.toml"))
+    tape = Tape([spec.gamma] + list(spec.entries), spec.body)
+    tiny = Fraction(1, 10 ** 12)
+    above = tape.run({"x": to_fmpq(0), "y": to_fmpq(tiny)})
+    below = tape.run({"x": to_fmpq(0), "y": to_fmpq(-tiny)})
+    assert above[1] > 0 and below[1] > 0  # both points inside B
+    assert above[0] - below[0] > Fraction(1, 100)  # gamma jumps by about pi / 200
+
+
+@pytest.mark.xfail(strict=True, reason=CUT_REASON)
+def test_a_gamma_discontinuous_inside_B_is_not_a_navigation_function_for_the_kernel():
+    spec, certs = _cut_certificates()
+    assert [craft.verdict(c, spec).status for c in certs] != ["ACCEPTED", "ACCEPTED"]
+
+
+@pytest.mark.xfail(strict=True, reason=CUT_REASON + "; the interval engine finds and stores both certificates")
+def test_a_gamma_discontinuous_inside_B_is_not_proved_by_the_pipeline(tmp_path):
+    from certify import pipeline
+    from certify.system import load_system
+    from certify.verdict import Verdict
+
+    system = load_system(craft.HERE / "cut_gamma.toml")
+    options = pipeline.RunOptions(only=("navigation.morse", "navigation.boundary"), write=False,
+                                  proofs=tmp_path / "proofs", seconds=20.0)
+    verdicts = [r.verdict for r in pipeline.run_system(system, options)]
+    assert verdicts != [Verdict.PROVED, Verdict.PROVED]

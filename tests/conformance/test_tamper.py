@@ -26,9 +26,10 @@ from certify.kernel import CHECKERS, canonical_bytes, check_certificate
 FIXTURES = Path(__file__).resolve().parent / "fixtures"
 REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(FIXTURES))
-from oracle import Oracle, box_of, rebuild  # noqa: E402
+from oracle import EvidenceOracle, box_of, rebuild  # noqa: E402
 
-MUTATIONS = 200
+MUTATIONS = 200  # classified mutations per certificate kind
+FLOOR = 6  # classified mutations of every certificate, however large
 EMPTY_EVIDENCE = {"structure.decoupled_obstacles", "inputs.decoupled", "inputs.full_steering_range",
                   "navigation.destination"}
 RATIONAL = re.compile(r"-?(0|[1-9][0-9]*)(/[1-9][0-9]*)?")
@@ -101,12 +102,17 @@ def _changed(rng, v: Fraction) -> Fraction:
 class Harness:
     def __init__(self, cert, spec_bytes):
         self.cert, self.spec_bytes = cert, spec_bytes
-        self.oracle = Oracle(spec_bytes)
+        self.oracle = EvidenceOracle(spec_bytes)
         self.doc = self.oracle.doc
-        ev = cert["evidence"]
-        self.navigation = cert["obligation"].startswith("navigation.") and "tree" in ev
-        if self.navigation:
+        ev, ob = cert["evidence"], cert["obligation"]
+        self.navigation = ob.startswith("navigation.") and "tree" in ev
+        self.root, self.leaves, self.zero_boxes = None, [], []
+        if self.navigation or (ob == "contact.complete" and ev["domain"] is not None) or (
+                ob == "contact.smooth_cover" and cert["verdict"] == "PROVED"):
             self.root = box_of(ev["domain"])
+        elif ob == "brockett.obstruction":
+            self.root = self.oracle.brockett_root(ev)
+        if self.root is not None:
             self.leaves = rebuild(ev["tree"], self.root) or []
             self.zero_boxes = [box_of(z["box"]) for z in ev.get("zeros", [])]
 
@@ -222,6 +228,14 @@ class Harness:
                 return "REJECT" if self.leaves_false(ev) else None
             return "REJECT" if self.zero_false(ev, path[1]) else None
         o = self.oracle
+        if ob == "contact.complete":
+            return "REJECT" if o.complete_false(ev) else None
+        if ob == "contact.smooth_cover":
+            return "REJECT" if o.cover_false(ev, path[1] if path[0] == "cells" else None) else None
+        if ob == "brockett.obstruction":
+            return "REJECT" if o.brockett_false(ev) else None
+        if c["method"] == "sos":
+            return "REJECT" if o.sos_plan_false(ev, ob) else None
         if ob == "inputs.decoupled":
             u1 = float(Fraction(ev["u1"]))
             return "REJECT" if not o.U[1][0] <= u1 <= o.U[1][1] or abs(o.delta_at(0.0, u1)) < 1e-12 else None
@@ -243,7 +257,7 @@ class Harness:
         return None
 
     def m_tree_structure(self, rng, c):
-        tree = c["evidence"].get("tree") if self.navigation else None
+        tree = c["evidence"].get("tree") if self.root is not None else None
         if not tree:
             return None
         i = rng.randrange(len(tree))
@@ -256,6 +270,8 @@ class Harness:
             tree.insert(i, rng.choice(["x:0", "o:0", "n", 0, 1]))
         elif how == "bad_coord":
             splits = [j for j, t in enumerate(tree) if type(t) is int]
+            if not splits:
+                return None
             tree[rng.choice(splits)] = rng.choice([len(self.root), -1, True, 1.0, "0"])
         elif how == "bad_tag":
             leaves = [j for j, t in enumerate(tree) if type(t) is str]
@@ -266,7 +282,7 @@ class Harness:
         return c, "REJECT"
 
     def m_tag(self, rng, c):
-        if not self.navigation or not self.leaves:
+        if not self.leaves or c["obligation"] == "brockett.obstruction":
             return None
         tree = c["evidence"]["tree"]
         positions = [j for j, t in enumerate(tree) if type(t) is str]
@@ -274,6 +290,12 @@ class Harness:
         k = positions.index(j)
         leaf_box, old = self.leaves[k]
         n, m, z = len(self.root), self.oracle.m, len(self.zero_boxes)
+        if not self.navigation:
+            cells = len(c["evidence"].get("cells", []))
+            tags = [f"o:{i}" for i in range(m)] + (["p"] if c["obligation"] == "contact.complete" else
+                                                   [f"c:{rng.randrange(cells)}"])
+            tree[j] = rng.choice([t for t in tags if t != old])
+            return c, self.classify_tree(c)
         if c["obligation"] == "navigation.boundary":
             tags = [f"o:{i}" for i in range(m)] + [f"b:{i}" for i in range(n)] + ["n"]
         else:
@@ -283,7 +305,7 @@ class Harness:
         return c, ("REJECT" if self.oracle.tag_false(leaf_box, tree[j], self.zero_boxes) else None)
 
     def m_split(self, rng, c):
-        if not self.navigation:
+        if self.root is None or len(self.root) < 2:
             return None
         tree = c["evidence"]["tree"]
         splits = [j for j, t in enumerate(tree) if type(t) is int]
@@ -291,7 +313,15 @@ class Harness:
             return None
         j = rng.choice(splits)
         tree[j] = rng.choice([d for d in range(len(self.root)) if d != tree[j]])
-        return c, ("REJECT" if self.leaves_false(c["evidence"]) else None)
+        return c, self.classify_tree(c)
+
+    def classify_tree(self, c):
+        ev, ob = c["evidence"], c["obligation"]
+        if self.navigation:
+            return "REJECT" if self.leaves_false(ev) else None
+        if ob == "contact.complete":
+            return "REJECT" if self.oracle.complete_false(ev) else None
+        return "REJECT" if self.oracle.cover_false(ev) else None
 
     def m_zeros(self, rng, c):
         zeros = c["evidence"].get("zeros") if self.navigation else None
@@ -363,6 +393,44 @@ class Harness:
         if ob == "inputs.full_driving_range" and "side" in ev:
             ev["side"] = "+" if ev["side"] == "-" else "-"
             return c, self.classify_number(c, ("bound",))
+        if "pieces" in ev and ob.startswith("plan.drive") and (ob.endswith("realizes") or rng.random() < 0.5):
+            ev["pieces"] = rng.choice([0, -1, 4097, True, "4", 1.5, None, [ev["pieces"]]])
+            return c, "REJECT"
+        if ob == "plan.drive.decrease":
+            ev["projection"] = rng.choice([p for p in ("log", "phi", "pi", "", None) if p != ev["projection"]])
+            return c, "REJECT"
+        if "plan" in ev:
+            ev["plan"] = rng.choice([p for p in ("steer", "done", "drive", "", None) if p != ev["plan"]])
+            return c, "REJECT"
+        if ob == "contact.complete":
+            probes = ev["probes"]
+            i = rng.randrange(len(probes))
+            how = rng.choice(["drop", "branch", "both", "empty"])
+            if how == "drop" and len(probes) > 1:
+                del probes[i]
+                return c, ("REJECT" if self.oracle.complete_false(ev) else None)
+            if how == "branch":
+                probes[i] = {"branch": rng.choice([-1, len(self.oracle.branches), True, "0"])}
+            elif how == "both":
+                probes[i] = {"branch": 0, "s": "0"}
+            else:
+                ev["probes"] = []
+            return c, "REJECT"
+        if ob == "contact.smooth_cover" and "cells" in ev:
+            q = rng.randrange(len(ev["cells"]))
+            cell = ev["cells"][q]
+            how = rng.choice(["parts", "anchor", "primary", "drop"])
+            if how == "parts":
+                rng.choice(cell["branches"])[5] = rng.choice([0, 65, True, "4", -1])
+                return c, "REJECT"
+            if how == "drop":
+                which = rng.choice([w for w in ("branches", "pieces") if cell[w]])
+                del cell[which][rng.randrange(len(cell[which]))]
+            elif how == "anchor":
+                rng.choice(cell["branches"] + cell["pieces"])[0] = rng.randrange(len(ev["anchors"]) + 1)
+            else:
+                cell["primary"] = rng.randrange(len(ev["anchors"]) + 1)
+            return c, ("REJECT" if self.oracle.cover_false(ev, q) else None)
         return None
 
     def _mentions(self, entry, coordinate) -> bool:
@@ -385,12 +453,12 @@ def _lin(bounds, count: int = 9):
 
 
 def run_harness(cert, spec_bytes, seed: str, mutations: int = MUTATIONS):
-    """(classified, excluded, failures) for `mutations` seeded mutations of one certificate."""
+    """(classified, excluded, failures): seeded mutations of one certificate until `mutations` are classified."""
     harness = Harness(cert, spec_bytes)
     rng = random.Random(seed)
     classified = excluded = 0
     failures = []
-    while classified + excluded < mutations:
+    while classified < mutations and excluded < 4 * mutations:
         name = rng.choice(Harness.MUTATORS)
         made = getattr(harness, name)(rng, copy.deepcopy(cert))
         if made is None:
@@ -419,24 +487,49 @@ for _root, _path in CERTS:
     KINDS.setdefault(_kind(_root, _path), []).append((_root, _path))
 
 
-@pytest.mark.parametrize("kind", sorted(KINDS))
-def test_tampered_certificates_are_refused(kind):
-    """At least MUTATIONS mutations per certificate kind, shared among its certificates."""
-    share = max(40, -(-MUTATIONS // len(KINDS[kind])))
-    classified_total = 0
+def shares(sizes: list[int], total: int = MUTATIONS, floor: int = FLOOR) -> list[int]:
+    """Classified mutations per certificate: `floor` each, the rest of `total` on the smallest certificate.
+
+    A mutation of a large certificate may cost a full re-check, so the smallest certificate of a kind carries
+    most of its mutations (every certificate's full share runs in the slow test below).
+    """
+    out = [floor] * len(sizes)
+    out[sizes.index(min(sizes))] = max(floor, total - floor * (len(sizes) - 1))
+    return out
+
+
+def _tamper_kind(kind, total, floor):
+    accepted = []
     for root, path in KINDS[kind]:
         cert, spec_bytes = _load(root, path)
         first = check_certificate(cert, spec_bytes)
         if root == REPO and first.status != "ACCEPTED":
             continue  # a stale or rejected proofs/ file is the pipeline's business, not a tamper target
         assert first.status == "ACCEPTED", f"{path}: {first.reason}"
+        accepted.append((path, cert, spec_bytes))
+    if not accepted:
+        pytest.skip(f"no accepted certificate of kind {kind}")
+    classified_total = 0
+    for (path, cert, spec_bytes), share in zip(accepted, shares([len(canonical_bytes(c)) for _, c, _ in accepted],
+                                                                total, floor)):
         classified, excluded, failures = run_harness(cert, spec_bytes, f"{path.parent.name}/{path.name}", share)
         assert not failures, (str(path), failures[:5])
-        assert classified >= share // 2, f"{path}: only {classified} of {share} mutations could be classified"
-        classified_total += classified + excluded
-    if classified_total == 0:
-        pytest.skip(f"no accepted certificate of kind {kind}")
-    assert classified_total >= MUTATIONS
+        assert classified >= share, f"{path}: only {classified} of {share} mutations could be classified"
+        assert excluded <= 2 * classified, f"{path}: {excluded} mutations left out, {classified} classified"
+        classified_total += classified
+    assert classified_total >= total
+
+
+@pytest.mark.parametrize("kind", sorted(KINDS))
+def test_tampered_certificates_are_refused(kind):
+    """At least MUTATIONS classified mutations per certificate kind, shared among its certificates."""
+    _tamper_kind(kind, MUTATIONS, FLOOR)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", sorted(KINDS))
+def test_every_certificate_takes_its_full_share_of_mutations(kind):
+    _tamper_kind(kind, MUTATIONS * len(KINDS[kind]), MUTATIONS)
 
 
 def test_the_harness_catches_a_kernel_that_skips_leaf_checks(monkeypatch):
@@ -446,4 +539,25 @@ def test_the_harness_catches_a_kernel_that_skips_leaf_checks(monkeypatch):
     monkeypatch.setattr(navigation, "_leaf_fails", lambda *args: None)
     cert, spec_bytes = _load(FIXTURES, FIXTURES / "proofs/disk1/navigation.morse.json")
     _, _, failures = run_harness(cert, spec_bytes, "broken-kernel", 120)
+    assert failures and all(f[1] == "ACCEPTED" for f in failures)
+
+
+@pytest.mark.parametrize("obligation,target", [("contact.smooth_cover", "_check_cell"), ("contact.complete", "_definite")])
+def test_the_harness_catches_a_kernel_that_skips_contact_checks(monkeypatch, obligation, target):
+    """A kernel that believed every cover cell (or every probe Gramian) would accept shifted numbers."""
+    from certify.kernel import contact
+
+    monkeypatch.setattr(contact, target, (lambda *args: True))
+    root, path = next((r, p) for r, p in CERTS if p.stem == obligation)
+    cert, spec_bytes = _load(root, path)
+    _, _, failures = run_harness(cert, spec_bytes, "broken-kernel", 60)
+    assert failures and all(f[1] == "ACCEPTED" for f in failures)
+
+
+def test_the_harness_catches_a_sos_kernel_that_skips_the_identity(monkeypatch):
+    from certify.kernel import sos
+
+    monkeypatch.setattr(sos, "certified_sum", lambda *args: sos.plan_claim(1, sos.P.rational(args[0]["margin"])))
+    cert, spec_bytes = _load(FIXTURES, FIXTURES / "proofs/disk1/plan.steer.decrease.json")
+    _, _, failures = run_harness(cert, spec_bytes, "broken-kernel", 60)
     assert failures and all(f[1] == "ACCEPTED" for f in failures)

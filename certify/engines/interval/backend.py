@@ -5,10 +5,15 @@ every point x of it, each output value of the program at x lies in the returned
 [lo, hi] (NaN: no information, for instance outside the domain of a sqrt or log).
 Derivatives are formed symbolically (sympy objects, never strings) and lowered with
 Program.from_sympy, so gradients and Jacobians get the same guarantee.
+
+Each register is an exact real function of the inputs (SSA), so an operation whose
+arguments are one register twice, x * x, is the square of one value and is enclosed
+as X^2 (>= 0, tighter and cheaper than the product of two independent intervals).
 """
 
 from __future__ import annotations
 
+from functools import lru_cache
 from typing import Callable, Sequence
 
 import numpy as np
@@ -19,6 +24,8 @@ from certify.engines.interval import elementary as T
 from certify.engines.interval.bump import bump_n
 from certify.expr.program import Program
 
+# boxes per chunk: with registers freed after their last use, a chunk's live arrays
+# stay in the caches (measured with benchmarks/bench_interval.py)
 CHUNK = 16384
 
 _UNARY: dict[str, Callable] = {
@@ -35,37 +42,95 @@ _UNARY: dict[str, Callable] = {
 }
 
 
+def _mul_args(regs, args):
+    """The product of the registers `args`; a register met twice is squared."""
+    out = None
+    rest = list(args)
+    while rest:
+        a = rest.pop(0)
+        if a in rest:
+            rest.remove(a)
+            term = A.sqr(regs[a])
+        else:
+            term = regs[a]
+        out = term if out is None else A.mul(out, term)
+    return out
+
+
+def _step(ins) -> Callable:
+    """The interval meaning of one instruction, as a function of the register list."""
+    op, args = ins.op, ins.args
+    if op == "rat":
+        value = A.rational(ins.param)
+        return lambda regs, lo, hi: value
+    if op == "pi":
+        return lambda regs, lo, hi: A.PI
+    if op == "e":
+        return lambda regs, lo, hi: A.E
+    if op == "var":
+        i = ins.param
+        return lambda regs, lo, hi: (lo[i], hi[i])
+    if op == "add":
+        first, *others = args
+        return lambda regs, lo, hi: _add_args(regs, first, others)
+    if op == "mul":
+        return lambda regs, lo, hi: _mul_args(regs, args)
+    if op == "ipow":
+        n = int(ins.param)
+        a = args[0]
+        return lambda regs, lo, hi: A.ipow(regs[a], n)
+    if op == "qpow":
+        q = ins.param
+        a = args[0]
+        return lambda regs, lo, hi: T.qpow(regs[a], q)
+    if op == "pow":
+        a, b = args
+        return lambda regs, lo, hi: T.pow_(regs[a], regs[b])
+    if op == "atan2":
+        a, b = args
+        return lambda regs, lo, hi: T.atan2(regs[a], regs[b])
+    if op == "bump":
+        n = int(ins.param)
+        a = args[0]
+        return lambda regs, lo, hi: bump_n(regs[a], n)
+    fn = _UNARY[op]
+    a = args[0]
+    return lambda regs, lo, hi: fn(regs[a])
+
+
+def _add_args(regs, first, others):
+    out = regs[first]
+    for b in others:
+        out = A.add(out, regs[b])
+    return out
+
+
+@lru_cache(maxsize=512)
+def _compiled(program: Program) -> tuple[tuple[Callable, tuple[int, ...]], ...]:
+    """Each instruction's step, with the registers whose last use it is (freed after it,
+    so that numpy reuses their memory while it is still in cache)."""
+    last: dict[int, int] = {}
+    for i, ins in enumerate(program.code):
+        for a in ins.args:
+            last[a] = i
+    keep = set(program.outputs)
+    dead: list[list[int]] = [[] for _ in program.code]
+    for reg, i in last.items():
+        if reg not in keep:
+            dead[i].append(reg)
+    return tuple((_step(ins), tuple(sorted(dead[i]))) for i, ins in enumerate(program.code))
+
+
 def run_interval(program: Program, lo_list: Sequence, hi_list: Sequence) -> list[tuple[np.ndarray, np.ndarray]]:
     """Enclose every output of `program` over the boxes [lo_list[i], hi_list[i]] (broadcasting)."""
+    lo_in = [np.asarray(v, dtype=float) for v in lo_list]
+    hi_in = [np.asarray(v, dtype=float) for v in hi_list]
     regs: list = []
     with np.errstate(all="ignore"):
-        for ins in program.code:
-            op, args = ins.op, ins.args
-            if op == "var":
-                r = (np.asarray(lo_list[ins.param], dtype=float), np.asarray(hi_list[ins.param], dtype=float))
-            elif op == "rat":
-                r = A.rational(ins.param)
-            elif op == "pi":
-                r = A.PI
-            elif op == "e":
-                r = A.E
-            elif op == "add":
-                r = A.add_many(regs[a] for a in args)
-            elif op == "mul":
-                r = A.mul_many(regs[a] for a in args)
-            elif op == "ipow":
-                r = A.ipow(regs[args[0]], int(ins.param))
-            elif op == "qpow":
-                r = T.qpow(regs[args[0]], ins.param)
-            elif op == "pow":
-                r = T.pow_(regs[args[0]], regs[args[1]])
-            elif op == "atan2":
-                r = T.atan2(regs[args[0]], regs[args[1]])
-            elif op == "bump":
-                r = bump_n(regs[args[0]], int(ins.param))
-            else:
-                r = _UNARY[op](regs[args[0]])
-            regs.append(r)
+        for step, dead in _compiled(program):
+            regs.append(step(regs, lo_in, hi_in))
+            for d in dead:
+                regs[d] = None
     shapes = [np.shape(v) for v in lo_list] + [np.shape(v) for v in hi_list]
     shape = np.broadcast_shapes(*shapes) if shapes else ()
     out = []
@@ -96,11 +161,12 @@ class IntervalFunction:
         n = lo.shape[0]
         out_lo = np.empty((n, self.n_out))
         out_hi = np.empty((n, self.n_out))
-        # chunks that stay in cache: numpy temporaries of a few hundred kB are reused,
-        # where megabyte temporaries cost a fresh mapping (and page faults) per operation
+        # columns as contiguous arrays: every operation then streams unit-stride memory
+        lo_cols = np.ascontiguousarray(lo.T)
+        hi_cols = np.ascontiguousarray(hi.T)
         for start in range(0, n, CHUNK):
             stop = min(n, start + CHUNK)
-            outs = run_interval(self.program, list(lo[start:stop].T), list(hi[start:stop].T))
+            outs = run_interval(self.program, list(lo_cols[:, start:stop]), list(hi_cols[:, start:stop]))
             for j, (olo, ohi) in enumerate(outs):
                 out_lo[start:stop, j] = olo
                 out_hi[start:stop, j] = ohi

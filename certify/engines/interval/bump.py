@@ -20,7 +20,7 @@ from functools import lru_cache
 import numpy as np
 import sympy
 
-from certify.engines.interval.arith import add, hull, mul, point, rational, sub
+from certify.engines.interval.arith import add, hi_round, hi_sum, hull, lo_round, lo_sum, mul, point, rational, sub
 from certify.engines.interval.elementary import exp
 from certify.expr.functions import bump_poly
 
@@ -95,9 +95,11 @@ def bump_n(a, n: int):
     xh = np.asarray(xh, dtype=float)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         # u = 1 / (1 - x) is increasing in x on x < 1
-        ul = np.nextafter(1.0 / np.nextafter(1.0 - xl, np.inf), -np.inf)
-        den = np.nextafter(1.0 - xh, -np.inf)
-        uh = np.where(den > 0, np.nextafter(1.0 / np.where(den > 0, den, 1.0), np.inf), np.inf)
+        ul = lo_round(np.divide(1.0, hi_sum(np.subtract(1.0, xl))))
+        den = lo_sum(np.subtract(1.0, xh))
+        # den <= 0 (the box reaches x = 1): u is unbounded; max(den, 0) + 0.0 is +0 there
+        # (never -0), and 1 / +0 = +inf
+        uh = hi_round(np.divide(1.0, np.maximum(den, 0.0) + 0.0))
     ul = np.maximum(ul, 0.0)
     inside = xl < 1  # some x < 1 in the box
     ul_c = np.minimum(ul, U_TAIL)

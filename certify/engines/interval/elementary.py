@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 
-from certify.engines.interval.arith import MAX_FLOAT, NINF, PI, PINF, down, ipow, mul, rational, up
+from certify.engines.interval.arith import NINF, PI, PINF, cap_hi, cap_lo, hi_round, ipow, lo_round, mul, rational
 
 MARGIN_REL = 2.0 ** -46
 MARGIN_ABS_TINY = 2.0 ** -1064
@@ -35,12 +35,13 @@ _TAYLOR = 2.0 ** -6
 
 def widen(lo, hi, abs_margin=MARGIN_ABS_TINY):
     """[lo, hi] widened by MARGIN_REL relative plus abs_margin; finite bounds stay finite."""
+    # an exact value is finite: an overflowed lower bound (+inf) is first replaced by
+    # MAX (and an upper bound -inf by -MAX), so the widening never meets inf - inf
+    lo = cap_lo(lo)
+    hi = cap_hi(hi)
     with np.errstate(invalid="ignore", over="ignore"):
         wlo = lo - (np.abs(lo) * MARGIN_REL + abs_margin)
         whi = hi + (np.abs(hi) * MARGIN_REL + abs_margin)
-    # an exact value is finite: an overflowed lower bound (+inf) becomes MAX_FLOAT
-    wlo = np.where(lo == PINF, MAX_FLOAT, wlo)
-    whi = np.where(hi == NINF, -MAX_FLOAT, whi)
     return wlo, whi
 
 
@@ -55,9 +56,13 @@ def log(a):
     """log over the part of X in (0, inf); X entirely <= 0 gives NaN."""
     lo, hi = a
     with np.errstate(divide="ignore", invalid="ignore"):
-        vlo = np.where(lo > 0, np.log(np.where(lo > 0, lo, 1.0)), NINF)
-        vhi = np.log(np.where(hi > 0, hi, 1.0))
+        # log(max(lo, 0)) is -inf for lo <= 0: the part of X near 0 is unbounded below
+        vlo = np.log(np.maximum(lo, 0.0))
+        vhi = np.log(hi)
     wlo, whi = widen(vlo, vhi, MARGIN_ABS_LOG)
+    # the elementwise test runs only when some hi is <= 0 or NaN (min propagates NaN)
+    if np.minimum.reduce(hi, axis=None, initial=PINF) > 0:
+        return wlo, whi
     empty = ~(hi > 0)
     return np.where(empty, np.nan, wlo), np.where(empty, np.nan, whi)
 
@@ -101,8 +106,8 @@ def cos(a):
     small = (np.abs(xl) <= _TAYLOR) & (np.abs(xh) <= _TAYLOR)
     if np.any(small):
         m2, M2 = ipow(a, 2)
-        t_lo = down(1.0 - M2 * 0.5)
-        t_hi = up(up(1.0 - m2 * 0.5) + up(up(m2 * m2) / 24.0))
+        t_lo = lo_round(np.subtract(1.0, M2 * 0.5))
+        t_hi = hi_round(hi_round(np.subtract(1.0, m2 * 0.5)) + hi_round(np.divide(hi_round(m2 * m2), 24.0)))
         lo = np.where(small, np.maximum(lo, t_lo), lo)
         hi = np.where(small, np.minimum(hi, t_hi), hi)
     return lo, hi
