@@ -4,7 +4,10 @@
    evaluation of the same program at 10^6 points (aim: at most 30x slower).
 2. The same enclosures against python-flint arb balls, box by box on a sample
    (extrapolated per box; aim: at least 100x faster).
-3. Wall time to produce the navigation.morse and navigation.boundary certificates for
+3. The same enclosures against a reference backend with np.nextafter outward rounding
+   after every operation and a TwoSum exactness mask on every sum (the engine's
+   previous rounding, kept here as the baseline of the padded rounding).
+4. Wall time to produce the navigation.morse and navigation.boundary certificates for
    each of the paper's systems, from a freshly loaded spec (aim: under 10 s).
 
 Run: python benchmarks/bench_interval.py [--boxes N] [--arb-sample N]
@@ -71,6 +74,53 @@ def arb_box_eval(program, lo, hi):
     return [regs[o] for o in program.outputs]
 
 
+def _next_sum(s, a, b, direction):
+    exact = (s - a == b) & (s - b == a)
+    return np.where(exact, s, np.nextafter(s, direction))
+
+
+def _next_mul(a, b):
+    al, ah = a
+    bl, bh = b
+    p = (al * bl, al * bh, ah * bl, ah * bh)
+    lo = np.nextafter(np.fmin(np.fmin(p[0], p[1]), np.fmin(p[2], p[3])), -np.inf)
+    hi = np.nextafter(np.fmax(np.fmax(p[0], p[1]), np.fmax(p[2], p[3])), np.inf)
+    return lo, hi
+
+
+def nextafter_reference(program, lo_list, hi_list):
+    """The program's ops that N uses (rat, var, add, mul, neg, ipow 2) with one
+    np.nextafter step per rounded result; timing baseline only."""
+    regs = []
+    for ins in program.code:
+        op, args = ins.op, ins.args
+        if op == "var":
+            r = (lo_list[ins.param], hi_list[ins.param])
+        elif op == "rat":
+            f = np.float64(float(ins.param))
+            r = (np.nextafter(f, -np.inf), np.nextafter(f, np.inf))
+        elif op == "add":
+            r = regs[args[0]]
+            for i in args[1:]:
+                b = regs[i]
+                r = (_next_sum(r[0] + b[0], r[0], b[0], -np.inf), _next_sum(r[1] + b[1], r[1], b[1], np.inf))
+        elif op == "mul":
+            r = regs[args[0]]
+            for i in args[1:]:
+                r = _next_mul(r, regs[i])
+        elif op == "neg":
+            r = (-regs[args[0]][1], -regs[args[0]][0])
+        elif op == "ipow" and ins.param == 2:
+            lo, hi = regs[args[0]]
+            m = np.maximum(np.maximum(lo, -hi), 0.0)
+            big = np.maximum(-lo, hi)
+            r = (np.maximum(np.nextafter(m * m, -np.inf), 0.0), np.nextafter(big * big, np.inf))
+        else:
+            raise NotImplementedError(op)
+        regs.append(r)
+    return [regs[o] for o in program.outputs]
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--boxes", type=int, default=1_000_000)
@@ -92,6 +142,17 @@ def main() -> None:
     print(f"N of {system.name} ({len(f.program)} instructions), {n} boxes / points")
     print(f"  float evaluation at {n} points   : {t_float:8.3f} s")
     print(f"  interval enclosures over {n} boxes: {t_iv:8.3f} s   ratio {t_iv / t_float:6.1f}x slower (aim <= 30x)")
+
+    chunk = 16384
+    lo_cols, hi_cols = np.ascontiguousarray(lo.T), np.ascontiguousarray(hi.T)
+
+    def reference():
+        with np.errstate(all="ignore"):
+            for s in range(0, n, chunk):
+                nextafter_reference(f.program, list(lo_cols[:, s:s + chunk]), list(hi_cols[:, s:s + chunk]))
+
+    t_ref = best(reference)
+    print(f"  nextafter reference over {n} boxes : {t_ref:8.3f} s   padded rounding is {t_ref / t_iv:5.1f}x faster")
 
     ctx.prec = 53
     k = args.arb_sample

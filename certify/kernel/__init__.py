@@ -1,7 +1,6 @@
 """The trusted kernel: the only code that turns a certificate into PROVED (or a certified REFUTED).
 
-Standard library and python-flint only; it imports nothing else of certify and re-derives
-every claim from the spec file with its own reader (docs/certificates.md).
+Standard library and python-flint only; it re-derives every claim from the spec file with its own reader.
 """
 
 from __future__ import annotations
@@ -14,15 +13,16 @@ from pathlib import Path, PurePosixPath
 
 from flint import ctx
 
+from certify.kernel import sos
 from certify.kernel.balls import DomainError
-from certify.kernel.boxes import CertError, is_int, rational
-from certify.kernel.checkers import CHECKERS, sos_checker
+from certify.kernel.boxes import CertError, rational
+from certify.kernel.checkers import CHECKERS
 from certify.kernel.spec import SpecError, read_spec
 
-SOS_REFUTABLE = {"sos.nonnegative"}  # docs/certificates.md: the only sums-of-squares claim with a REFUTED form
 PRECISION = 128  # bits of the arb balls; enclosures are rigorous at any precision
-ENVELOPE = {"format", "certify_version", "system", "spec_path", "spec_sha256", "obligation", "verdict",
-            "method", "evidence"}
+ENVELOPE = {"format", "certify_version", "system", "spec_path", "spec_sha256", "obligation", "verdict", "method",
+            "evidence"}
+_NUMBER_LIKE = re.compile(r"[ \t]*[-+]?[0-9]*\.?[0-9]+([eE][-+]?[0-9]+)?([ \t]*/[ \t]*[-+]?[0-9]+)?[ \t]*")
 
 __all__ = ["KernelVerdict", "check_certificate", "check_file", "canonical_bytes", "CHECKERS"]
 
@@ -44,48 +44,36 @@ def canonical_bytes(cert: dict) -> bytes:
     return (json.dumps(cert, sort_keys=True, separators=(",", ":"), ensure_ascii=True) + "\n").encode("ascii")
 
 
+def _adhoc(cert: dict) -> bool:
+    """An ad hoc sums-of-squares claim: no spec; spec_sha256 is the hash of evidence.claim (sos.py checks it)."""
+    return cert.get("system") == "adhoc" and cert.get("method") == "sos" and cert.get("spec_path") is None
+
+
 def _envelope(cert) -> None:
+    """Exactly the nine keys, format 1, strings, a verdict; every number-like evidence string canonical."""
     if not isinstance(cert, dict) or set(cert) != ENVELOPE:
         found = sorted(cert) if isinstance(cert, dict) else type(cert).__name__
         raise CertError("envelope", f"expected the keys {sorted(ENVELOPE)}, found {found}")
-    if not is_int(cert["format"]) or cert["format"] != 1:
+    if type(cert["format"]) is not int or cert["format"] != 1:
         raise CertError("envelope", f"format {cert['format']!r:.20} is not 1")
     for key in ENVELOPE - {"format", "evidence"}:
         if not isinstance(cert[key], str) and not (key == "spec_path" and _adhoc(cert)):
             raise CertError("envelope", f"{key} is not a string")
-    if cert["verdict"] not in ("PROVED", "REFUTED"):
-        raise CertError("envelope", f"verdict {cert['verdict']!r:.20} is not PROVED or REFUTED")
-    if not isinstance(cert["evidence"], dict):
-        raise CertError("envelope", "evidence is not an object")
-    _canonical_numbers(cert["evidence"])
-
-
-_NUMBER_LIKE = re.compile(r"[ \t]*[-+]?[0-9]*\.?[0-9]+([eE][-+]?[0-9]+)?([ \t]*/[ \t]*[-+]?[0-9]+)?[ \t]*")
-
-
-def _canonical_numbers(evidence) -> None:
-    """Every string of the evidence that reads as a number is a canonical rational (one spelling per value)."""
-    stack = [evidence]
+    if cert["verdict"] not in ("PROVED", "REFUTED") or not isinstance(cert["evidence"], dict):
+        raise CertError("envelope", f"verdict {cert['verdict']!r:.20} is not PROVED or REFUTED, or no evidence object")
+    stack = [cert["evidence"]]
     while stack:
         item = stack.pop()
-        if isinstance(item, dict):
-            stack.extend(item.values())
-        elif isinstance(item, list):
-            stack.extend(item)
+        if isinstance(item, (dict, list)):
+            stack.extend(item.values() if isinstance(item, dict) else item)
         elif isinstance(item, str) and _NUMBER_LIKE.fullmatch(item):
             rational(item, "evidence")
 
 
 def _verdict(cert, path: str, status: str, reason: str) -> KernelVerdict:
-    get = (lambda key: cert.get(key) if isinstance(cert.get(key), str) else "") if isinstance(cert, dict) else (
-        lambda key: "")
-    return KernelVerdict(path=path, system=get("system"), obligation=get("obligation"), status=status,
-                         verdict=get("verdict") if status == "ACCEPTED" else None, reason=reason)
-
-
-def _adhoc(cert: dict) -> bool:
-    """An ad hoc sums-of-squares claim: no spec; spec_sha256 is the hash of evidence.claim (sos.py checks it)."""
-    return cert.get("system") == "adhoc" and cert.get("method") == "sos" and cert.get("spec_path") is None
+    get = (lambda k: cert.get(k) if isinstance(cert, dict) and isinstance(cert.get(k), str) else "")
+    return KernelVerdict(path, get("system"), get("obligation"), status, get("verdict") if status == "ACCEPTED" else None,
+                         reason)
 
 
 def _check(cert: dict, spec_bytes: bytes | None) -> str:
@@ -93,12 +81,7 @@ def _check(cert: dict, spec_bytes: bytes | None) -> str:
     if spec is not None and cert["system"] != spec.name:
         raise CertError("envelope", f"system {cert['system']!r:.40} is not the spec's {spec.name!r}")
     if cert["method"] == "sos":
-        check = sos_checker()
-        if check is None:
-            raise CertError("envelope", "no checker for sums-of-squares certificates")
-        if cert["verdict"] == "REFUTED" and cert["obligation"] not in SOS_REFUTABLE:
-            raise CertError("envelope", f"{cert['obligation']} has no REFUTED form")
-        ok, reason = check(cert, spec)
+        ok, reason = sos.check(cert, spec)
         if not ok:
             raise CertError("sos", str(reason))
         return str(reason)
@@ -119,14 +102,11 @@ def check_certificate(cert: dict, spec_bytes: bytes | None, path: str = "") -> K
             return _verdict(cert, path, "STALE", f"stale: spec_sha256 {cert['spec_sha256'][:16]:.16}... is not the"
                                                  f" spec's {actual[:16]}...")
         with ctx.workprec(PRECISION):
-            summary = _check(cert, spec_bytes)
-        return _verdict(cert, path, "ACCEPTED", f"{cert['obligation']}: {summary}")
+            return _verdict(cert, path, "ACCEPTED", f"{cert['obligation']}: {_check(cert, spec_bytes)}")
     except CertError as err:
         return _verdict(cert, path, "REJECTED", str(err))
-    except SpecError as err:
-        return _verdict(cert, path, "REJECTED", f"spec: {err}")
-    except DomainError as err:
-        return _verdict(cert, path, "REJECTED", f"domain: {err}")
+    except (SpecError, DomainError) as err:
+        return _verdict(cert, path, "REJECTED", f"{'spec' if isinstance(err, SpecError) else 'domain'}: {err}")
     except RecursionError:
         return _verdict(cert, path, "REJECTED", "kernel: an expression is too deeply nested for the checker")
     except Exception as err:  # a kernel fault must never turn into an acceptance
@@ -142,47 +122,44 @@ def _no_duplicates(pairs):
     return out
 
 
-def _reject_constant(name):
+def _no_constant(name):
     raise ValueError(f"{name} is not a JSON number")
 
 
 def check_file(path, root=None) -> KernelVerdict:
-    """Check the certificate file `path`: proofs/<system>/<obligation>.json under `root`.
+    """Check proofs/<system>/<obligation>.json; spec_path is resolved against `root` (default: the folder of proofs/).
 
-    root defaults to the parent of the proofs/ folder the file lies in; spec_path is
-    resolved against it.  The file must be in canonical form; a missing spec or an
-    unreadable certificate is REJECTED.
+    The file must be canonical JSON in its own place; a missing spec or an unreadable certificate is REJECTED.
     """
     path = Path(path)
     shown = str(path)
     try:
         data = path.read_bytes()
-        cert = json.loads(data.decode("ascii"), object_pairs_hook=_no_duplicates, parse_constant=_reject_constant)
+        cert = json.loads(data.decode("ascii"), object_pairs_hook=_no_duplicates, parse_constant=_no_constant)
     except (OSError, ValueError) as err:
         return KernelVerdict(shown, "", "", "REJECTED", None, f"format: cannot read the certificate: {err}")
+    reject = lambda reason: _verdict(cert, shown, "REJECTED", reason)  # noqa: E731
     if not isinstance(cert, dict):
-        return _verdict(cert, shown, "REJECTED", "format: the certificate is not a JSON object")
+        return reject("format: the certificate is not a JSON object")
     if canonical_bytes(cert) != data:
-        return _verdict(cert, shown, "REJECTED", "format: the file is not in canonical JSON form")
+        return reject("format: the file is not in canonical JSON form")
     if root is None:
         proofs = next((p for p in path.resolve().parents if p.name == "proofs"), None)
         if proofs is None:
-            return _verdict(cert, shown, "REJECTED", "envelope: the file is not inside a proofs/ folder")
+            return reject("envelope: the file is not inside a proofs/ folder")
         root = proofs.parent
-    root = Path(root)
     system, obligation, spec_path = (cert.get(k) for k in ("system", "obligation", "spec_path"))
     if _adhoc(cert):
         expected = f"{obligation}-{str(cert.get('spec_sha256'))[:16]}.json"
         if path.name != expected or path.parent.name != "adhoc":
-            return _verdict(cert, shown, "REJECTED", f"envelope: an ad hoc certificate stored as {path.name}, not adhoc/{expected}")
+            return reject(f"envelope: an ad hoc certificate stored as {path.name}, not adhoc/{expected}")
         return check_certificate(cert, None, shown)
     if path.name != f"{obligation}.json" or path.parent.name != system:
-        return _verdict(cert, shown, "REJECTED",
-                        f"envelope: a certificate for {system}/{obligation} stored as {path.parent.name}/{path.name}")
-    if not isinstance(spec_path, str) or "\\" in spec_path or PurePosixPath(spec_path).is_absolute() or not spec_path:
-        return _verdict(cert, shown, "REJECTED", f"envelope: spec_path {spec_path!r:.60} is not a relative POSIX path")
+        return reject(f"envelope: a certificate for {system}/{obligation} stored as {path.parent.name}/{path.name}")
+    if not isinstance(spec_path, str) or "\\" in spec_path or not spec_path or PurePosixPath(spec_path).is_absolute():
+        return reject(f"envelope: spec_path {spec_path!r:.60} is not a relative POSIX path")
     try:
-        spec_bytes = (root / PurePosixPath(spec_path)).read_bytes()
+        spec_bytes = (Path(root) / PurePosixPath(spec_path)).read_bytes()
     except OSError as err:
-        return _verdict(cert, shown, "REJECTED", f"envelope: cannot read the spec {spec_path}: {err.strerror}")
+        return reject(f"envelope: cannot read the spec {spec_path}: {err.strerror}")
     return check_certificate(cert, spec_bytes, shown)

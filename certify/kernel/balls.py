@@ -44,6 +44,7 @@ def _arb_bounds(value: arb) -> tuple[fmpq, fmpq]:
 
 with ctx.workprec(160):
     PI = _arb_bounds(arb.pi())  # exact rational bounds: PI[0] < pi < PI[1]
+COARSE_PI = (fmpq(314159, 100000), fmpq(314160, 100000))
 
 
 class Iv:
@@ -150,12 +151,17 @@ def iv_mul(a, b):
     if (isinstance(a, fmpq) and a == 0) or (isinstance(b, fmpq) and b == 0):
         return fmpq(0)
     (alo, ahi), (blo, bhi) = bounds(a), bounds(b)
-    if alo >= 0 and blo >= 0:  # the common sign cases need two products, not four
-        return make(alo * blo, ahi * bhi)
-    if ahi <= 0 and bhi <= 0:
-        return make(ahi * bhi, alo * blo)
-    products = (alo * blo, alo * bhi, ahi * blo, ahi * bhi)
-    return make(min(products), max(products))
+    if alo >= 0:  # the sign cases: two products, four only when both straddle 0
+        lo, hi = (alo * blo, ahi * bhi) if blo >= 0 else (ahi * blo, alo * bhi) if bhi <= 0 else (ahi * blo, ahi * bhi)
+    elif ahi <= 0:
+        lo, hi = (alo * bhi, ahi * blo) if blo >= 0 else (ahi * bhi, alo * blo) if bhi <= 0 else (alo * bhi, alo * blo)
+    elif blo >= 0:
+        lo, hi = alo * bhi, ahi * bhi
+    elif bhi <= 0:
+        lo, hi = ahi * blo, alo * blo
+    else:
+        lo, hi = min(alo * bhi, ahi * blo), max(alo * blo, ahi * bhi)
+    return make(lo, hi)
 
 
 def iv_div(a, b):
@@ -177,10 +183,16 @@ def _monotone(a, fn, increasing: bool = True):
 
 def may_hit(lo: fmpq, hi: fmpq, c, step: int) -> bool:
     """Whether [lo, hi] may contain (c + step k) pi for an integer k (certainly not when False)."""
-    t_lo, t_hi = min(lo / PI[0], lo / PI[1]), max(hi / PI[0], hi / PI[1])
+    t_lo, t_hi = min(lo / COARSE_PI[0], lo / COARSE_PI[1]), max(hi / COARSE_PI[0], hi / COARSE_PI[1])
     for k in range(int(((t_lo - c) / step).floor()), int(((t_hi - c) / step).ceil()) + 1):
         t = c + step * k
-        if max(t * PI[0], t * PI[1]) >= lo and min(t * PI[0], t * PI[1]) <= hi:
+        p_lo, p_hi = sorted((t * COARSE_PI[0], t * COARSE_PI[1]))
+        if p_hi < lo or p_lo > hi:
+            continue
+        if lo <= p_lo and p_hi <= hi:
+            return True
+        p_lo, p_hi = sorted((t * PI[0], t * PI[1]))  # the tight bounds only where the cheap ones straddle an end
+        if p_hi >= lo and p_lo <= hi:
             return True
     return False
 

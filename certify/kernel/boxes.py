@@ -1,17 +1,13 @@
-"""Certificate data the kernel reads: canonical rationals, boxes, the subdivision tree."""
+"""Certificate data the kernel reads: canonical rationals, evidence objects, boxes, the subdivision tree."""
 
 from __future__ import annotations
 
 import re
 from fractions import Fraction
 
-MAX_RATIONAL_CHARS = 2000
-MAX_TREE_ITEMS = 4_000_000
-
+MAX_RATIONAL_CHARS, MAX_TREE_ITEMS = 2000, 4_000_000
 _RATIONAL = re.compile(r"-?(0|[1-9][0-9]*)(/[1-9][0-9]*)?")
 _TAG = re.compile(r"([a-z])(?::(0|[1-9][0-9]*))?")
-
-Box = tuple  # ((lo, hi), ...) with Fraction endpoints
 
 
 class CertError(ValueError):
@@ -24,6 +20,12 @@ class CertError(ValueError):
 
 def is_int(value) -> bool:
     return type(value) is int
+
+
+def integer(value, lo: int, hi: int, where: str) -> int:
+    if not is_int(value) or not lo <= value <= hi:
+        raise CertError("format", f"{where}: expected an integer in [{lo}, {hi}], got {value!r:.20}")
+    return value
 
 
 def rational(value, where: str) -> Fraction:
@@ -48,16 +50,22 @@ def matrix(value, n: int, where: str) -> tuple[tuple[Fraction, ...], ...]:
     return tuple(vector(row, n, f"{where}[{i}]") for i, row in enumerate(value))
 
 
-def keys(obj, required: set[str], where: str, optional: set[str] = frozenset()) -> dict:
-    if not isinstance(obj, dict):
-        raise CertError("format", f"{where}: expected an object")
-    missing, extra = required - set(obj), set(obj) - required - set(optional)
-    if missing or extra:
-        raise CertError("format", f"{where}: missing {sorted(missing)}, unexpected {sorted(extra)}")
+def keys(obj, required: set[str], where: str) -> dict:
+    """obj is an object with exactly the keys `required`."""
+    if not isinstance(obj, dict) or set(obj) != set(required):
+        found = sorted(obj) if isinstance(obj, dict) else type(obj).__name__
+        raise CertError("format", f"{where}: expected exactly the keys {sorted(required)}, found {found}")
     return obj
 
 
-def box(value, n: int, where: str) -> Box:
+def evidence(cert: dict, proved: set[str], refuted: set[str] | None = None) -> dict:
+    """The evidence object with exactly the keys of the certificate's verdict (None: no REFUTED form)."""
+    if cert["verdict"] == "REFUTED" and refuted is None:
+        raise CertError("format", f"{cert['obligation']} has no REFUTED form")
+    return keys(cert["evidence"], proved if cert["verdict"] == "PROVED" else refuted, "evidence")
+
+
+def box(value, n: int, where: str) -> tuple:
     keys(value, {"lo", "hi"}, where)
     lo, hi = vector(value["lo"], n, f"{where}.lo"), vector(value["hi"], n, f"{where}.hi")
     if any(a > b for a, b in zip(lo, hi)):
@@ -65,11 +73,11 @@ def box(value, n: int, where: str) -> Box:
     return tuple(zip(lo, hi))
 
 
-def inside(inner: Box, outer: Box) -> bool:
+def inside(inner, outer) -> bool:
     return all(o[0] <= i[0] and i[1] <= o[1] for i, o in zip(inner, outer))
 
 
-def contains_point(b: Box, point) -> bool:
+def contains_point(b, point) -> bool:
     return all(lo <= p <= hi for (lo, hi), p in zip(b, point))
 
 
@@ -81,35 +89,37 @@ def tag(text, where: str) -> tuple[str, int | None]:
     return m.group(1), (int(m.group(2)) if m.group(2) is not None else None)
 
 
-def leaves(tree, root: Box) -> list[tuple[Box, str]]:
-    """The leaves of the pre-order bisection tree over root, as (box, tag) in order.
+def leaves(tree, root, allowed: str | None = None) -> list:
+    """The (box, tag) leaves of the pre-order bisection tree over root; with `allowed`, (box, kind, index).
 
-    An integer d bisects the current box at the midpoint of coordinate d (left child's
-    subtree first); a string is a leaf.  The leaves tile the root by construction; the
-    list must be consumed exactly.
+    An integer d bisects the current box at the midpoint of coordinate d, left subtree first; the leaves
+    tile the root by construction and the list must be consumed exactly.  `allowed` lists the leaf kinds
+    that take an index ("o:j") followed, after "|", by those that take none ("p").
     """
-    if not isinstance(tree, list):
-        raise CertError("tree", "the tree is not a list")
-    if len(tree) > MAX_TREE_ITEMS:
-        raise CertError("tree", f"more than {MAX_TREE_ITEMS} items")
+    if not isinstance(tree, list) or len(tree) > MAX_TREE_ITEMS:
+        raise CertError("tree", f"the tree is not a list of at most {MAX_TREE_ITEMS} items")
     n, out, stack = len(root), [], [root]
     for pos, item in enumerate(tree):
         if not stack:
             raise CertError("tree", f"item {pos} follows a complete tree (trailing items)")
         current = stack.pop()
-        if is_int(item):
-            if not 0 <= item < n:
-                raise CertError("tree", f"item {pos}: no coordinate {item}")
+        if is_int(item) and 0 <= item < n:
             lo, hi = current[item]
             mid = (lo + hi) / 2
-            left = current[:item] + ((lo, mid),) + current[item + 1:]
-            right = current[:item] + ((mid, hi),) + current[item + 1:]
-            stack.append(right)
-            stack.append(left)
+            stack += [current[:item] + ((mid, hi),) + current[item + 1:], current[:item] + ((lo, mid),) + current[item + 1:]]
         elif isinstance(item, str):
             out.append((current, item))
         else:
             raise CertError("tree", f"item {pos}: {item!r:.40} is neither a coordinate nor a tag")
     if stack:
         raise CertError("tree", f"the tree ends with {len(stack)} box(es) not covered")
-    return out
+    if allowed is None:
+        return out
+    indexed, _, plain = allowed.partition("|")
+    found = []
+    for pos, (leaf, text) in enumerate(out):
+        kind, idx = tag(text, f"leaf {pos}")
+        if kind not in (indexed if idx is not None else plain):
+            raise CertError("tree", f"leaf {pos}: tag {text!r:.20} not allowed here")
+        found.append((leaf, kind, idx))
+    return found

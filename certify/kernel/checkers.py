@@ -1,18 +1,12 @@
-"""The dispatch table: one checker per obligation id (and the sums-of-squares checker by method).
-
-A checker is `check(cert, spec) -> summary` raising CertError on failure; its `method`
-attribute (set with `uses`) is the method its certificates must state.
-"""
+"""The dispatch table: one checker `check(cert, spec) -> summary` (raising CertError) per obligation id."""
 
 from __future__ import annotations
-
-import importlib
-import importlib.util
 
 from certify.kernel import brockett, contact, exact, navigation, plans
 
 
 def uses(method: str, checker):
+    """Mark the method the checker's certificates must state."""
     checker.method = method
     return checker
 
@@ -29,14 +23,7 @@ CHECKERS = {
     "contact.smooth_cover": uses("interval", contact.check_smooth_cover),
     "plan.drive.realizes": uses("exact", plans.check_drive_realizes),
     "plan.drive.decrease": uses("exact", plans.check_drive_decrease),
-    "plan.steer.decrease": uses("exact", plans.check_steer_decrease),  # method "sos" goes to sos.py
+    "plan.steer.decrease": uses("exact", plans.check_steer_decrease),  # method "sos" goes to certify.kernel.sos
     "plan.done.decrease": uses("exact", plans.check_done_decrease),
     "brockett.obstruction": uses("interval", brockett.check_obstruction),
 }
-
-
-def sos_checker():
-    """certify.kernel.sos.check(cert, spec) -> (ok, reason), or None while that module does not exist."""
-    if importlib.util.find_spec("certify.kernel.sos") is None:
-        return None
-    return getattr(importlib.import_module("certify.kernel.sos"), "check", None)

@@ -1,10 +1,4 @@
-"""The kernel's own reading of a spec file: what the certificates are checked against.
-
-Every number is read exactly as written (TOML floats become the Fraction of their
-decimal text).  Derived, as docs/certificates.md states: obstacle entries e_j (with
-the `[body.sphere_world]` sugar), gamma (default by space), k, d, U, delta, c and
-chi(B).  Only what the kernel needs is read; the loader of certify.spec validates the rest.
-"""
+"""The kernel's own reading of a spec file (numbers exact as written): e_j, gamma, k, d, U, delta, c, chi(B)."""
 
 from __future__ import annotations
 
@@ -14,6 +8,7 @@ import tomllib
 from dataclasses import dataclass
 from fractions import Fraction
 
+from certify.kernel.boxes import CertError
 from certify.kernel.calculus import add, call, num, power, sub
 from certify.kernel.expr import ExprError, Node, parse
 
@@ -36,7 +31,7 @@ class SphereWorld:
 
 @dataclass(frozen=True)
 class KernelSpec:
-    """A spec as the kernel reads it.  `toml` is the whole file (numbers exact)."""
+    """A spec as the kernel reads it; `toml` is the whole file (numbers exact)."""
 
     name: str
     sha256: str
@@ -64,15 +59,42 @@ class KernelSpec:
     def periodic(self) -> bool:
         return self.body_space == "torus"
 
-    def parse(self, text: str, variables) -> Node:
-        """Read another of the spec's expressions with its constants and functions."""
-        return parse(text, set(variables), self.constants, self.functions)
+    def parse(self, text: str, variables, where: str = "expression") -> Node:
+        """Another of the spec's expressions, with its constants and functions (CertError if unreadable)."""
+        try:
+            return parse(text, set(variables), self.constants, self.functions)
+        except ExprError as err:
+            raise CertError("spec", f"{where}: {err}") from None
+
+    def steering_coordinate(self) -> str:
+        if len(self.steering) != 1:
+            raise CertError("spec", f"the claim is stated for one steering coordinate, the spec has {len(self.steering)}")
+        return self.steering[0]
+
+    def plans(self) -> dict:
+        table = self.toml.get("plans", {})
+        if not isinstance(table, dict):
+            raise CertError("plans", "[plans] is not a table")
+        return table
+
+    def gain(self, key: str) -> Fraction:
+        """[plans] key, exact, > 0 (default 1)."""
+        value = self.plans().get(key, 1)
+        if not (type(value) is int or isinstance(value, Fraction)) or value <= 0:
+            raise CertError("plans", f"[plans] {key} = {value!r:.40} is not an exact number > 0")
+        return Fraction(value)
+
+    def branches(self) -> tuple[Node, ...]:
+        """The [contact] branches z_i(b) (empty when absent)."""
+        table = self.toml.get("contact", {})
+        texts = table.get("branches", []) if isinstance(table, dict) else None
+        if not isinstance(texts, list) or not all(isinstance(t, str) for t in texts):
+            raise CertError("contact", "[contact] branches is not a list of expressions")
+        return tuple(self.parse(t, self.body, "[contact] branches") for t in texts)
 
 
 def _table(doc: dict, name: str, required: bool = True) -> dict:
-    value = doc.get(name)
-    if value is None and not required:
-        return {}
+    value = doc.get(name, None if required else {})
     if not isinstance(value, dict):
         raise SpecError(f"[{name}] is missing or not a table")
     return value
@@ -119,28 +141,28 @@ def _float(text: str) -> Fraction:
         raise SpecError(f"non-finite number {text!r}") from None
 
 
-def _squared_distance(coords, point) -> Node:
+def _sum(terms) -> Node:
     out = None
-    for name, p in zip(coords, point):
-        term = power(sub(("var", name), num(p)), num(2))
+    for term in terms:
         out = term if out is None else add(out, term)
     return out
 
 
-def _sphere_world(table: dict, coords: tuple[str, ...]) -> SphereWorld:
-    n = len(coords)
-    ws = table.get("workspace")
+def _squared_distance(coords, point) -> Node:
+    return _sum(power(sub(("var", name), num(p)), num(2)) for name, p in zip(coords, point))
+
+
+def _sphere_world(table: dict, n: int) -> SphereWorld:
+    ws, disks = table.get("workspace"), []
     if not isinstance(ws, dict):
         raise SpecError("[body.sphere_world] workspace: expected {center, radius}")
-    disks = []
     for i, disk in enumerate(table.get("disks", [])):
         if not isinstance(disk, dict):
             raise SpecError(f"[body.sphere_world] disks[{i}]: expected {{center, radius}}")
-        disks.append((_numbers(disk.get("center"), f"disks[{i}].center", n),
-                      _number(disk.get("radius"), f"disks[{i}].radius")))
+        disks.append((_numbers(disk.get("center"), f"disks[{i}].center", n), _number(disk.get("radius"), f"disks[{i}].radius")))
     rho = _number(table.get("robot_radius", 0), "robot_radius")
-    world = SphereWorld(_numbers(ws.get("center"), "workspace.center", n),
-                        _number(ws.get("radius"), "workspace.radius"), tuple(disks), rho)
+    world = SphereWorld(_numbers(ws.get("center"), "workspace.center", n), _number(ws.get("radius"), "workspace.radius"),
+                        tuple(disks), rho)
     if world.radius - rho <= 0 or rho < 0 or any(r + rho <= 0 for _, r in disks):
         raise SpecError("[body.sphere_world]: radii must stay positive after the robot radius")
     return world
@@ -149,10 +171,8 @@ def _sphere_world(table: dict, coords: tuple[str, ...]) -> SphereWorld:
 def sphere_entries(world: SphereWorld, coords) -> tuple[Node, ...]:
     """e_0 = (R - rho)^2 - |b - c0|^2, e_i = |b - c_i|^2 - (r_i + rho)^2."""
     rho = world.robot_radius
-    out = [sub(num((world.radius - rho) ** 2), _squared_distance(coords, world.center))]
-    for center, radius in world.disks:
-        out.append(sub(_squared_distance(coords, center), num((radius + rho) ** 2)))
-    return tuple(out)
+    return (sub(num((world.radius - rho) ** 2), _squared_distance(coords, world.center)),) + tuple(
+        sub(_squared_distance(coords, center), num((radius + rho) ** 2)) for center, radius in world.disks)
 
 
 def read_spec(data: bytes) -> KernelSpec:
@@ -164,15 +184,13 @@ def read_spec(data: bytes) -> KernelSpec:
     name = _table(doc, "system").get("name")
     if not isinstance(name, str) or not re.fullmatch(r"[a-z0-9_-]+", name):
         raise SpecError("[system] name: expected [a-z0-9_-]+")
-    constants = {}
-    for key, value in _table(doc, "constants", False).items():
-        constants[key] = _number(value, f"[constants] {key}")
+    constants = {key: _number(value, f"[constants] {key}") for key, value in _table(doc, "constants", False).items()}
     functions: dict = {}
     for key, text in _table(doc, "functions", False).items():
         if not _NAME.fullmatch(key):
             raise SpecError(f"[functions] {key}: not a name")
         functions[key] = ("x", _expr(text, f"[functions] {key}", {"x"}, constants, dict(functions)))
-    steering_t, body_t = _table(doc, "steering"), _table(doc, "body")
+    steering_t, body_t, task, nav = (_table(doc, t) for t in ("steering", "body", "task", "navigation"))
     steering, body = _names(steering_t.get("coords"), "[steering] coords"), _names(body_t.get("coords"), "[body] coords")
     space = body_t.get("space")
     if space not in ("plane", "torus"):
@@ -180,42 +198,34 @@ def read_spec(data: bytes) -> KernelSpec:
     if set(steering) & set(body):
         raise SpecError("a coordinate is both steering and body")
     n, q = len(body), set(steering) | set(body)
-    task, nav = _table(doc, "task"), _table(doc, "navigation")
     destination = _numbers(task.get("destination"), "[task] destination", n)
-    world = None
+    world, chi = None, nav.get("euler_characteristic")
     if "sphere_world" in body_t:
         if "obstacles" in body_t or space != "plane":
             raise SpecError("[body.sphere_world] is for a plane without `obstacles`")
-        world = _sphere_world(body_t["sphere_world"], body)
+        world = _sphere_world(body_t["sphere_world"], n)
         entries = sphere_entries(world, body)
     else:
         texts = body_t.get("obstacles")
         if not isinstance(texts, list) or not texts:
             raise SpecError("[body] obstacles: expected a non-empty list of expressions")
         entries = tuple(_expr(t, f"[body] obstacles[{j}]", q, constants, functions) for j, t in enumerate(texts))
-    bounds = None
-    if "bounds" in body_t:
-        raw = body_t["bounds"]
-        if not isinstance(raw, list) or len(raw) != n:
+    bounds = body_t.get("bounds")
+    if bounds is not None:
+        if not isinstance(bounds, list) or len(bounds) != n:
             raise SpecError("[body] bounds: expected one [lo, hi] per body coordinate")
-        bounds = tuple(_interval(b, f"[body] bounds[{i}]") for i, b in enumerate(raw))
+        bounds = tuple(_interval(b, f"[body] bounds[{i}]") for i, b in enumerate(bounds))
     if "gamma" in nav:
         gamma = _expr(nav["gamma"], "[navigation] gamma", q, constants, functions)
     elif space == "plane":
         gamma = _squared_distance(body, destination)
     else:
-        gamma = None
-        for name_i, d_i in zip(body, destination):
-            term = call("DIST", sub(("var", name_i), num(d_i)))
-            gamma = term if gamma is None else add(gamma, term)
+        gamma = _sum(call("DIST", sub(("var", b), num(d))) for b, d in zip(body, destination))
     k = nav.get("k")
     if type(k) is not int or k < 1:
         raise SpecError("[navigation] k: expected an integer >= 1")
-    chi = nav.get("euler_characteristic")
     if chi is not None and type(chi) is not int:
         raise SpecError("[navigation] euler_characteristic: expected an integer")
-    if chi is None and world is not None:
-        chi = 1 - len(world.disks)
     inputs, dyn = _table(doc, "inputs"), _table(doc, "dynamics")
     c_texts = dyn.get("c")
     if not isinstance(c_texts, list) or len(c_texts) != n:
@@ -228,4 +238,4 @@ def read_spec(data: bytes) -> KernelSpec:
         u0=_interval(inputs.get("u0"), "[inputs] u0"), u1=_interval(inputs.get("u1"), "[inputs] u1"),
         c=tuple(_expr(t, f"[dynamics] c[{i}]", q, constants, functions) for i, t in enumerate(c_texts)),
         delta=_expr(dyn.get("delta"), "[dynamics] delta", {"u0", "u1"}, constants, functions),
-        chi=chi, toml=doc)
+        chi=1 - len(world.disks) if chi is None and world is not None else chi, toml=doc)

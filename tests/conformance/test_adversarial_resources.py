@@ -144,7 +144,7 @@ v = check_certificate(cert, spec)
 print(v.status, v.reason[:80])
 """
     ok, out = _verdict_of(script, limit=15.0)  # building and walking 4 million items is most of it
-    assert ok and out.startswith("REJECTED") and "more than" in out, out
+    assert ok and out.startswith("REJECTED") and "4000000" in out, out
 
 
 def test_a_spec_integer_past_the_digit_limit_is_rejected():

@@ -175,11 +175,6 @@ def test_multipliers_must_name_inequalities(multiplier):
     assert _status(cert) == "REJECTED"
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "certify/kernel/poly.py rational() reads entries with the pattern \\d (any Unicode digit) and takes JSON "
-    "integers, and certify/kernel/__init__.py _canonical_numbers only screens ASCII spellings: an SOS Gram "
-    "entry written '\u0661' (Arabic-Indic one) or as the JSON number 1 is accepted, so one value has several "
-    "spellings"))
 @pytest.mark.parametrize("spelling", ["\u0661", "\uff11", 1])
 def test_sos_entries_have_one_spelling(spelling):
     cert = _adhoc("x^2 + 2*x*y + y^2", "xy", "xy", [_block(XY, [[spelling, "1"], ["1", "1"]])], [])

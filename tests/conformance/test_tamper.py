@@ -536,7 +536,7 @@ def test_the_harness_catches_a_kernel_that_skips_leaf_checks(monkeypatch):
     """A kernel that believed every leaf tag would accept tampered trees; the harness must notice."""
     from certify.kernel import navigation
 
-    monkeypatch.setattr(navigation, "_leaf_fails", lambda *args: None)
+    monkeypatch.setattr(navigation, "check_leaves", lambda field, spec, zeros, tree, root, allowed: len(tree))
     cert, spec_bytes = _load(FIXTURES, FIXTURES / "proofs/disk1/navigation.morse.json")
     _, _, failures = run_harness(cert, spec_bytes, "broken-kernel", 120)
     assert failures and all(f[1] == "ACCEPTED" for f in failures)
@@ -557,7 +557,7 @@ def test_the_harness_catches_a_kernel_that_skips_contact_checks(monkeypatch, obl
 def test_the_harness_catches_a_sos_kernel_that_skips_the_identity(monkeypatch):
     from certify.kernel import sos
 
-    monkeypatch.setattr(sos, "certified_sum", lambda *args: sos.plan_claim(1, sos.P.rational(args[0]["margin"])))
+    monkeypatch.setattr(sos, "certified_sum", lambda *args: sos.plan_claim(1, Fraction(args[0]["margin"])))
     cert, spec_bytes = _load(FIXTURES, FIXTURES / "proofs/disk1/plan.steer.decrease.json")
     _, _, failures = run_harness(cert, spec_bytes, "broken-kernel", 60)
     assert failures and all(f[1] == "ACCEPTED" for f in failures)

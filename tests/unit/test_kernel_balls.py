@@ -111,3 +111,22 @@ def test_interval_products_are_exact_hulls():
         value = iv_mul(box_value(*a), box_value(*b))
         products = [x * y for x in a for y in b]
         assert bounds(value) == (min(products), max(products))
+
+
+def test_ranges_keep_their_exact_endpoints():
+    """A variable over [-53/2, -67/10] is that interval exactly (no ball rounding), and so is x * 1 + 0."""
+    lo, hi = fmpq(-53, 2), fmpq(-67, 10)
+    value = box_value(Fraction(-53, 2), Fraction(-67, 10))
+    assert bounds(value) == (lo, hi)
+    assert bounds(tape("x * 1 + 0", ("x",)).run({"x": value})[0]) == (lo, hi)
+    assert bounds(tape("2 * x", ("x",)).run({"x": value})[0]) == (2 * lo, 2 * hi)
+
+
+def test_pi_bounds_are_exact_and_tight():
+    from certify.kernel.balls import PI, may_hit
+
+    assert fmpq(314159265358979323846264338327950288419, 10**38) < PI[0] < PI[1] < fmpq(314159265358979323846264338327950288420, 10**38)
+    assert PI[1] - PI[0] < fmpq(1, 2**150)
+    assert may_hit(PI[1] + fmpq(1, 2**200), fmpq(4), fmpq(1), 2) is False   # pi lies just below the range
+    assert may_hit(PI[0], PI[1], fmpq(1), 2) is True
+    assert may_hit(fmpq(-1), fmpq(1), fmpq(0), 2) is True      # 0 = (0 + 2 * 0) pi

@@ -6,7 +6,7 @@ from fractions import Fraction as F
 import numpy as np
 import pytest
 
-from certify.kernel.inertia import inertia
+from certify.kernel.poly import inertia
 
 
 @pytest.mark.parametrize("matrix,expected", [

@@ -173,3 +173,12 @@ def test_adhoc_certificate_rejects_unknown_keys():
     claim["evidence"]["claim"]["lower_bound"] = "0"   # a lower bound on a nonnegativity claim
     claim["spec_sha256"] = claim_sha256(claim["evidence"]["claim"])
     assert not check(claim, None)[0]
+
+
+def test_plan_certificate_needs_b_fixed():
+    """The SOS plan identity holds for any spec; the claim needs delta(0, u1) = 0 on U1 (u0 = 0 holds b fixed)."""
+    cert, _ = _plan("plan.steer.decrease")
+    coupled = (PLAN_FIXTURE.parents[1] / "systems" / "disk1.toml").read_text().replace('delta = "u0"', 'delta = "u0 + u1"')
+    assert 'u0 + u1' in coupled
+    ok, msg = check(cert, read_spec(coupled.encode()))
+    assert not ok and "decoupled" in msg

@@ -11,20 +11,24 @@ the neighbours of r in F.  fl is monotone and fixes F, which gives:
 
 (R0) If r = fl(x) is finite, then pred(r) <= x <= succ(r).  (x < pred(r) would give
      fl(x) <= fl(pred(r)) = pred(r) < r.)
-(R1) For finite r let e = fl(fl(|r| 2^-52) + eta).  Then fl(r - e) <= pred(r) and
-     fl(r + e) >= succ(r).  Proof: if 2^k <= |r| < 2^(k+1) with k >= -1022, the gaps
-     r - pred(r) and succ(r) - r are 2^(k-52) or 2^(k-53); 2^(k-52) is in F, so
-     monotonicity gives fl(|r| 2^-52) >= 2^(k-52) and e >= 2^(k-52).  If |r| < 2^-1022
-     the gaps are eta <= fl(0 + eta) <= e.  So r - e <= pred(r), which is in F, and
+(R1) For finite r let e = fl(|r| 2^-52) if |r| >= 2^-1022 and e = eta otherwise.
+     Then fl(r - e) <= pred(r) and fl(r + e) >= succ(r).  Proof: if 2^k <= |r| <
+     2^(k+1) with k >= -1022, the gaps r - pred(r) and succ(r) - r are 2^(k-52) or
+     2^(k-53); 2^(k-52) is in F, so monotonicity gives e >= fl(2^(k-52)) = 2^(k-52).
+     If |r| < 2^-1022 both gaps are eta = e.  So r - e <= pred(r), which is in F, and
      fl(r - e) <= pred(r); the upper side is the mirror image.  (Rump, Zimmermann,
      Boldo, Melquiond, "Computing predecessor and successor in rounding to nearest",
-     BIT 2009, use 2^-53 (1 + 2^-52) where this uses the simpler, wider 2^-52.)
+     BIT 2009, pad by fl(fl(2^-53 (1 + 2^-52) |r|) + eta), mostly the exact neighbour;
+     the wider 2^-52 keeps the common case to one product.)  For r = +-0 the bounds
+     are -eta and eta exactly, and for no other r: the mark of a zero product.
 (R2) If r = fl(a + b) has |r| < 2^-1022 (zero or subnormal), then a + b = r exactly:
      a + b is an integer multiple of eta, and |a + b| < 2^-1022 (else |r| >= 2^-1022
      by monotonicity), and every such multiple is in F.  So a sum needs no eta:
-     fl(s -+ fl(|s| 2^-52)) bounds a + b, and a sum that rounds to 0 stays exactly 0
-     (1 - 1 = [0, 0]; a sum of lower bounds >= 0 is >= 0).  This is what lets
-     gamma >= 0 be shown on boxes that contain d.
+     fl(s -+ fl(|s| 2^-52)) bounds a + b.  Better, a float sum that Fast2Sum shows to
+     lie on the right side of the exact sum (every exact sum, and about half of the
+     others) is not padded at all (see _on_side): 1 - 1/2 - 1/2 stays [0, 0], sums of
+     lower bounds >= 0 stay >= 0, and gamma = 1 - cos(t1)/2 - cos(t2 - d2)/2 keeps the
+     lower bound 0 on boxes that contain d; this is what lets gamma >= 0 be shown there.
 (R3) For 0 <= r finite: fl(fl(r (1 - 2^-52)) - eta) <= pred(r) and
      fl(fl(r (1 + 2^-52)) + eta) >= succ(r) (1 -+ 2^-52 are in F; for r >= 2^-1022,
      r 2^-52 is at least the gap as in R1; below, the eta term is the gap).  Results
@@ -32,9 +36,9 @@ the neighbours of r in F.  fl is monotone and fixes F, which gives:
 (R4) If fl(x) = +inf then x > MAX (MAX is in F): an overflowed lower bound is replaced
      by MAX before it is padded, an overflowed upper bound -inf by -MAX.
 
-Every padded result is therefore at most one step beyond the nearest-rounding result
-from R0, and never needs np.nextafter (about 20 times slower than a multiplication on
-numpy arrays).  Each element's result depends on that element's operands only: the
+Every padded bound lies at or a step beyond the neighbour pred(r) or succ(r) of R0,
+and none needs np.nextafter (about 20 times slower than a multiplication on numpy
+arrays).  Each element's result depends on that element's operands only: the
 array-wide tests below (maxima, "any zero?") only choose between two computations of
 the same elementwise formula, so enclosures do not depend on how boxes are batched.
 
@@ -79,8 +83,9 @@ def up(x):
 
 
 # ---------------------------------------------------------------------------------
-# padding (R1-R4).  Each helper takes a freshly computed float result that it may
-# overwrite (in place for float arrays, rebinding for scalars) and returns the bound.
+# padding (R1-R4).  Each helper takes a freshly computed float result that it
+# OVERWRITES (in place for float arrays, rebinding for scalars) and returns the bound:
+# pass np.subtract(...) and the like, never an array that is still needed.
 
 
 def _fresh(x) -> bool:
@@ -115,41 +120,98 @@ def _pad_hi(r, t):
     return r + t
 
 
-def _gap(r, with_eta: bool):
-    """fl(|r| 2^-52) (+ eta): at least the gap from r to its neighbours (R1)."""
-    t = np.abs(r)
-    if _fresh(t):
+def _on_side(s, a, b, minus: bool, lower: bool):
+    """Elementwise: s = fl(a + b) (fl(a - b) if minus) is already a lower bound
+    (s <= a + b; an upper bound s >= a + b if not lower) of the exact sum.
+
+    Fast2Sum (Dekker): for |a| >= |b|, z = fl(s - a) equals s - a exactly, so z <= b
+    decides s <= a + b; for |b| >= |a|, w = fl(s - b) = s - b decides it by w <= a.
+    When s <= a + b holds, monotone rounding gives z <= b and w <= a both, so asking
+    both is exact: true precisely when s <= a + b.  (For a - b read -b: z <= -b is
+    fl(a - s) >= b, and w = fl(s + b) <= a.)  Every exact sum passes both sides, so
+    1 - 1/2 - 1/2 stays [0, 0]; inf - inf and NaN fail."""
+    if minus:
+        z = np.subtract(a, s)
+        ok = np.greater_equal(z, b) if lower else np.less_equal(z, b)
+        w = np.add(s, b, out=z) if _fresh(z) and z.shape == np.shape(s) else np.add(s, b)
+    else:
+        z = np.subtract(s, a)
+        ok = np.less_equal(z, b) if lower else np.greater_equal(z, b)
+        w = np.subtract(s, b, out=z) if _fresh(z) and z.shape == np.shape(s) else np.subtract(s, b)
+    ok &= np.less_equal(w, a) if lower else np.greater_equal(w, a)
+    return ok
+
+
+def _sum_bound(s, kept, lower: bool):
+    """s -+ fl(|s| 2^-52), except s itself where kept (None: nowhere), and s capped (R4).
+    When no |s| is inf or NaN (one array-wide maximum) the cap is void and the mask is
+    applied as an exact 0/1 factor; otherwise the same formula goes through np.where."""
+    t = np.abs(s)
+    k = 0 if kept is None else np.count_nonzero(kept)
+    if _fresh(t) and _fresh(s) and _max_reduce(t, axis=None, initial=0.0) < PINF:
         np.multiply(t, ULP1, out=t)
-        if with_eta:
-            np.add(t, ETA, out=t)
-        return t
-    t = t * ULP1
-    return t + ETA if with_eta else t
+        if k == t.size:
+            return s
+        if k:
+            np.multiply(t, np.logical_not(kept), out=t)
+        return np.subtract(s, t, out=s) if lower else np.add(s, t, out=s)
+    s = cap_lo(s) if lower else cap_hi(s)
+    e = np.abs(s) * ULP1
+    if k:
+        e = np.where(kept, 0.0, e)
+    return s - e if lower else s + e
 
 
-def lo_sum(s):
-    """A lower bound of a + b from s = fl(a + b) (R2, R4): exact when s is 0 or subnormal."""
-    s = cap_lo(s)
-    return _pad_lo(s, _gap(s, False))
+def lo_sum(s, a=None, b=None, minus: bool = False):
+    """A lower bound of a + b (a - b if minus) from s = fl(a +- b), overwriting s: s
+    itself where it is no more than the exact sum (given a and b, by _on_side: every
+    exact sum, so every subnormal one, R2), else fl(s - fl(|s| 2^-52)) (R1, R2, R4);
+    0 stays 0 either way."""
+    return _sum_bound(s, None if a is None else _on_side(s, a, b, minus, True), True)
 
 
-def hi_sum(s):
-    """An upper bound of a + b from s = fl(a + b) (R2, R4)."""
-    s = cap_hi(s)
-    return _pad_hi(s, _gap(s, False))
+def hi_sum(s, a=None, b=None, minus: bool = False):
+    """An upper bound of a + b (a - b if minus) from s = fl(a +- b), as lo_sum."""
+    return _sum_bound(s, None if a is None else _on_side(s, a, b, minus, False), False)
+
+
+def _round_gap(r, cap):
+    """(r', e, zero): r' = cap(r) (R4), e >= the gaps from r' to its neighbours (R1),
+    with e = fl(|r'| 2^-52) where |r'| >= 2^-1022 (enough there, by R1's proof) and
+    e = eta below; zero tells whether some r is +-0.  Two array-wide extrema of |r| pick
+    the one-product formula when every |r| is normal and finite (no cap needed then);
+    the other path computes the same elementwise formula with masks."""
+    t = np.abs(r)
+    least = _fmin_reduce(t, axis=None, initial=PINF)
+    if least >= TINY and _max_reduce(t, axis=None, initial=0.0) < PINF:
+        if _fresh(t):
+            return r, np.multiply(t, ULP1, out=t), False
+        return r, t * ULP1, False
+    r = cap(r)
+    t = np.abs(r)
+    return r, np.where(t < TINY, ETA, t * ULP1), not (least > 0)
+
+
+def _lo_round_z(r):
+    """lo_round(r) and whether some r was +-0 (the bound is then -eta there, exactly)."""
+    r, e, zero = _round_gap(r, cap_lo)
+    return _pad_lo(r, e), zero
+
+
+def _hi_round_z(r):
+    r, e, zero = _round_gap(r, cap_hi)
+    return _pad_hi(r, e), zero
 
 
 def lo_round(r):
     """A lower bound of x from r = fl(x), for any correctly rounded operation (R1, R4).
     The result is -eta exactly when r is +-0, and never -eta otherwise."""
-    r = cap_lo(r)
-    return _pad_lo(r, _gap(r, True))
+    return _lo_round_z(r)[0]
 
 
 def hi_round(r):
     """An upper bound of x from r = fl(x) (R1, R4); eta exactly when r is +-0."""
-    r = cap_hi(r)
-    return _pad_hi(r, _gap(r, True))
+    return _hi_round_z(r)[0]
 
 
 def lo_nonneg(r):
@@ -168,11 +230,6 @@ def hi_nonneg(r):
         np.multiply(r, _GROW, out=r)
         return np.add(r, ETA, out=r)
     return r * _GROW + ETA
-
-
-def _has_zero(x) -> bool:
-    """Some element of x is +-0 (NaN elements are skipped: they carry no bound to fix)."""
-    return not (_fmin_reduce(np.abs(x), axis=None, initial=PINF) > 0)
 
 
 def _put(x, mask, value):
@@ -228,13 +285,15 @@ def neg(a):
 
 
 def add(a, b):
-    """A + B: the endpoint sums, padded by R2 (exact zeros stay exact)."""
-    return lo_sum(np.add(a[0], b[0])), hi_sum(np.add(a[1], b[1]))
+    """A + B: the endpoint sums, kept where Fast2Sum shows them on the right side of the
+    exact sum (every exact sum), else padded (R2)."""
+    return lo_sum(np.add(a[0], b[0]), a[0], b[0]), hi_sum(np.add(a[1], b[1]), a[1], b[1])
 
 
 def sub(a, b):
-    """A - B = [a_lo - b_hi, a_hi - b_lo], padded by R2."""
-    return lo_sum(np.subtract(a[0], b[1])), hi_sum(np.subtract(a[1], b[0]))
+    """A - B = [a_lo - b_hi, a_hi - b_lo], exact or padded as in add."""
+    return (lo_sum(np.subtract(a[0], b[1]), a[0], b[1], minus=True),
+            hi_sum(np.subtract(a[1], b[0]), a[1], b[0], minus=True))
 
 
 def add_many(items):
@@ -266,7 +325,9 @@ def _scale(c: float, b):
         lo_ok, hi_ok = (lambda: bh <= 0), (lambda: bl >= 0)
     if math.frexp(c)[0] in (0.5, -0.5):
         return _scaled_exact(pl, lo_ok, -1.0), _scaled_exact(ph, hi_ok, 1.0)
-    return _scaled_zero(lo_round(pl), lo_ok, -ETA), _scaled_zero(hi_round(ph), hi_ok, ETA)
+    lo, zl = _lo_round_z(pl)
+    hi, zh = _hi_round_z(ph)
+    return (_scaled_zero(lo, lo_ok, -ETA) if zl else lo), (_scaled_zero(hi, hi_ok, ETA) if zh else hi)
 
 
 def _scaled_exact(p, zero_ok, side: float):
@@ -287,7 +348,7 @@ def _scaled_zero(bound, zero_ok, signature: float):
     """Where the product rounded to 0 (the padded bound is then +-eta exactly, R1) and
     the factors fix its sign on this side, the bound is 0."""
     z = bound == signature
-    if not np.any(z):
+    if not np.count_nonzero(z):
         return bound
     return _put(bound, z & zero_ok(), 0.0)
 
@@ -306,9 +367,8 @@ def mul(a, b):
     p1, p2, p3, p4 = np.multiply(al, bl), np.multiply(al, bh), np.multiply(ah, bl), np.multiply(ah, bh)
     raw_lo = np.fmin(np.fmin(p1, p2), np.fmin(p3, p4))
     raw_hi = np.fmax(np.fmax(p1, p2), np.fmax(p3, p4))
-    zl = _has_zero(raw_lo)
-    zh = _has_zero(raw_hi)
-    lo, hi = lo_round(raw_lo), hi_round(raw_hi)
+    lo, zl = _lo_round_z(raw_lo)
+    hi, zh = _hi_round_z(raw_hi)
     # the sign of a product of sign-definite factors is exact: where the extreme product
     # is 0 (an exact zero factor, or underflow; the pad is then -eta / +eta exactly) do
     # not step past 0 if the sign is known
@@ -341,7 +401,7 @@ def inv(a):
     # an X with lo > 0 throughout (or hi < 0 throughout) cannot straddle: skip the mask
     if not (_fmin_reduce(lo, axis=None, initial=PINF) > 0) and not (np.fmax.reduce(hi, axis=None, initial=NINF) < 0):
         straddle = (lo <= 0) & (hi >= 0)
-        if np.any(straddle):
+        if np.count_nonzero(straddle):
             rlo = _put(rlo, straddle, NINF)
             rhi = _put(rhi, straddle, PINF)
     return rlo, rhi

@@ -13,7 +13,6 @@ as X^2 (>= 0, tighter and cheaper than the product of two independent intervals)
 
 from __future__ import annotations
 
-from functools import lru_cache
 from typing import Callable, Sequence
 
 import numpy as np
@@ -105,10 +104,18 @@ def _add_args(regs, first, others):
     return out
 
 
-@lru_cache(maxsize=512)
+# compiled programs by identity (hashing a Program compares every instruction; the
+# same Program object is run chunk after chunk); bounded, oldest entries dropped first
+_COMPILED: dict[int, tuple[Program, tuple]] = {}
+_COMPILED_MAX = 256
+
+
 def _compiled(program: Program) -> tuple[tuple[Callable, tuple[int, ...]], ...]:
     """Each instruction's step, with the registers whose last use it is (freed after it,
     so that numpy reuses their memory while it is still in cache)."""
+    hit = _COMPILED.get(id(program))
+    if hit is not None and hit[0] is program:
+        return hit[1]
     last: dict[int, int] = {}
     for i, ins in enumerate(program.code):
         for a in ins.args:
@@ -118,7 +125,11 @@ def _compiled(program: Program) -> tuple[tuple[Callable, tuple[int, ...]], ...]:
     for reg, i in last.items():
         if reg not in keep:
             dead[i].append(reg)
-    return tuple((_step(ins), tuple(sorted(dead[i]))) for i, ins in enumerate(program.code))
+    steps = tuple((_step(ins), tuple(sorted(dead[i]))) for i, ins in enumerate(program.code))
+    if len(_COMPILED) >= _COMPILED_MAX:
+        del _COMPILED[next(iter(_COMPILED))]
+    _COMPILED[id(program)] = (program, steps)
+    return steps
 
 
 def run_interval(program: Program, lo_list: Sequence, hi_list: Sequence) -> list[tuple[np.ndarray, np.ndarray]]:
