@@ -61,13 +61,14 @@ def _envelope(cert) -> None:
             raise CertError("envelope", f"{key} is not a string")
     if cert["verdict"] not in ("PROVED", "REFUTED") or not isinstance(cert["evidence"], dict):
         raise CertError("envelope", f"verdict {cert['verdict']!r:.20} is not PROVED or REFUTED, or no evidence object")
-    stack = [cert["evidence"]]
+    stack, seen = [cert["evidence"]], set()
     while stack:
         item = stack.pop()
         if isinstance(item, (dict, list)):
             stack.extend(item.values() if isinstance(item, dict) else item)
-        elif isinstance(item, str) and _NUMBER_LIKE.fullmatch(item):
+        elif isinstance(item, str) and item not in seen and _NUMBER_LIKE.fullmatch(item):
             rational(item, "evidence")
+            seen.add(item)
 
 
 def _verdict(cert, path: str, status: str, reason: str) -> KernelVerdict:
@@ -136,12 +137,13 @@ def check_file(path, root=None) -> KernelVerdict:
     try:
         data = path.read_bytes()
         cert = json.loads(data.decode("ascii"), object_pairs_hook=_no_duplicates, parse_constant=_no_constant)
-    except (OSError, ValueError) as err:
-        return KernelVerdict(shown, "", "", "REJECTED", None, f"format: cannot read the certificate: {err}")
+        canonical = isinstance(cert, dict) and canonical_bytes(cert) == data
+    except (OSError, ValueError, RecursionError) as err:  # deep nesting: the decoder's recursion limit
+        return KernelVerdict(shown, "", "", "REJECTED", None, f"format: cannot read the certificate: {err}"[:200])
     reject = lambda reason: _verdict(cert, shown, "REJECTED", reason)  # noqa: E731
     if not isinstance(cert, dict):
         return reject("format: the certificate is not a JSON object")
-    if canonical_bytes(cert) != data:
+    if not canonical:
         return reject("format: the file is not in canonical JSON form")
     if root is None:
         proofs = next((p for p in path.resolve().parents if p.name == "proofs"), None)
@@ -158,8 +160,11 @@ def check_file(path, root=None) -> KernelVerdict:
         return reject(f"envelope: a certificate for {system}/{obligation} stored as {path.parent.name}/{path.name}")
     if not isinstance(spec_path, str) or "\\" in spec_path or not spec_path or PurePosixPath(spec_path).is_absolute():
         return reject(f"envelope: spec_path {spec_path!r:.60} is not a relative POSIX path")
+    target = (Path(root) / PurePosixPath(spec_path)).resolve()
+    if not target.is_relative_to(Path(root).resolve()):
+        return reject(f"envelope: spec_path {spec_path!r:.60} leaves the project folder")
     try:
-        spec_bytes = (Path(root) / PurePosixPath(spec_path)).read_bytes()
+        spec_bytes = target.read_bytes()
     except OSError as err:
         return reject(f"envelope: cannot read the spec {spec_path}: {err.strerror}")
     return check_certificate(cert, spec_bytes, shown)

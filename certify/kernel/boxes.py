@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import re
 from fractions import Fraction
+from math import gcd
 
-MAX_RATIONAL_CHARS, MAX_TREE_ITEMS = 2000, 4_000_000
+MAX_RATIONAL_CHARS, MAX_TREE_ITEMS, MAX_TREE_DEPTH = 2000, 4_000_000, 256
 _RATIONAL = re.compile(r"-?(0|[1-9][0-9]*)(/[1-9][0-9]*)?")
 _TAG = re.compile(r"([a-z])(?::(0|[1-9][0-9]*))?")
 
@@ -32,10 +33,11 @@ def rational(value, where: str) -> Fraction:
     """An exact rational in its one canonical spelling, str(Fraction): "p/q" or "p"."""
     if not isinstance(value, str) or len(value) > MAX_RATIONAL_CHARS or not _RATIONAL.fullmatch(value):
         raise CertError("format", f"{where}: {value!r:.60} is not a rational written as \"p/q\"")
-    out = Fraction(value)
-    if str(out) != value or value == "-0":
-        raise CertError("format", f"{where}: {value!r:.60} is not in lowest terms (write {str(out)!r})")
-    return out
+    p, slash, q = value.partition("/")
+    p, q = int(p), int(q or 1)
+    if gcd(p, q) != 1 or (slash and q == 1) or value == "-0":
+        raise CertError("format", f"{where}: {value!r:.60} is not in lowest terms (write {str(Fraction(p, q))!r})")
+    return Fraction(p, q)
 
 
 def vector(value, n: int, where: str) -> tuple[Fraction, ...]:
@@ -98,15 +100,19 @@ def leaves(tree, root, allowed: str | None = None) -> list:
     """
     if not isinstance(tree, list) or len(tree) > MAX_TREE_ITEMS:
         raise CertError("tree", f"the tree is not a list of at most {MAX_TREE_ITEMS} items")
-    n, out, stack = len(root), [], [root]
+    n, out, stack = len(root), [], [(root, 0)]
     for pos, item in enumerate(tree):
         if not stack:
             raise CertError("tree", f"item {pos} follows a complete tree (trailing items)")
-        current = stack.pop()
+        current, depth = stack.pop()
         if is_int(item) and 0 <= item < n:
+            # the depth bounds the bits of every endpoint and the pending boxes (time and memory)
+            if depth >= MAX_TREE_DEPTH:
+                raise CertError("tree", f"item {pos}: the tree is deeper than {MAX_TREE_DEPTH}")
             lo, hi = current[item]
             mid = (lo + hi) / 2
-            stack += [current[:item] + ((mid, hi),) + current[item + 1:], current[:item] + ((lo, mid),) + current[item + 1:]]
+            stack += [(current[:item] + ((mid, hi),) + current[item + 1:], depth + 1),
+                      (current[:item] + ((lo, mid),) + current[item + 1:], depth + 1)]
         elif isinstance(item, str):
             out.append((current, item))
         else:

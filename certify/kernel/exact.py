@@ -6,7 +6,7 @@ import re
 
 from flint import fmpq
 
-from certify.kernel.balls import CONTINUOUS, ENCLOSE, DomainError, Tape, box_value, env, nonzero, to_fmpq
+from certify.kernel.balls import CONTINUOUS, ENCLOSE, DomainError, Tape, box_value, env, iv_add, nonzero, to_fmpq
 from certify.kernel.boxes import CertError, evidence, is_int, rational, vector
 from certify.kernel.calculus import free_vars, simplify
 
@@ -28,10 +28,13 @@ def decoupled(spec) -> bool:
 
 
 def check_decoupled_obstacles(cert: dict, spec) -> str:
-    """structure.decoupled_obstacles: no obstacle entry nor gamma mentions s (read after dropping 0 * s)."""
+    """structure.decoupled_obstacles: no obstacle entry nor gamma mentions s (read after dropping 0 * s).
+
+    REFUTED: the entry takes rigorously different values at (s1, b) and (s2, b), so it is not a function of b.
+    """
     named = {f"obstacles[{j}]": e for j, e in enumerate(spec.entries)} | {"gamma": spec.gamma}
     mentions = {what: free_vars(simplify(node)) & set(spec.steering) for what, node in named.items()}
-    ev = evidence(cert, set(), {"entry", "coordinate"})
+    ev = evidence(cert, set(), {"entry", "coordinate", "point", "other_steering"})
     if cert["verdict"] == "PROVED":
         bad = sorted(what for what, found in mentions.items() if found)
         if bad:
@@ -42,7 +45,19 @@ def check_decoupled_obstacles(cert: dict, spec) -> str:
         raise CertError("format", f"evidence.entry {entry!r:.40} names no obstacle entry nor gamma")
     if coordinate not in spec.steering or coordinate not in mentions[entry]:
         raise CertError("decoupled", f"{entry} does not mention {coordinate!r:.40}")
-    return f"{entry} mentions {coordinate}"
+    names, ns = spec.steering + spec.body, len(spec.steering)
+    point = vector(ev["point"], len(names), "evidence.point")
+    other = vector(ev["other_steering"], ns, "evidence.other_steering") + point[ns:]
+    if spec.bounds is not None and not all(lo <= p <= hi for (lo, hi), p in zip(spec.bounds, point[ns:])):
+        raise CertError("decoupled", "the body point is outside [body] bounds")
+    tape = Tape([named[entry]], names)
+    try:
+        a, b = (tape.run(env(names, p))[0] for p in (point, other))
+    except DomainError as err:
+        raise CertError("decoupled", f"domain error: {err}") from None
+    if not nonzero(iv_add(a, -b)):
+        raise CertError("decoupled", f"{entry} is not rigorously different at the two steering values")
+    return f"{entry} depends on {coordinate}"
 
 
 def check_inputs_decoupled(cert: dict, spec) -> str:

@@ -53,6 +53,7 @@ def _env(spec, b) -> dict:
     return env(spec.body, b)
 
 
+MAX_ZEROS = 256  # the disjointness test is pairwise: this bounds it to ~32000 box comparisons
 TWO_PI = tuple(2 * Fraction(int(p.p), int(p.q)) for p in PI)  # TWO_PI[0] < 2 pi < TWO_PI[1]
 
 
@@ -117,15 +118,17 @@ def _leaf_fails(field: Field, spec, zeros, leaf, kind: str, idx, allowed: str) -
     if idx is not None and idx >= (len(zeros) if kind == "z" else field.m if kind == "o" else field.n):
         return "no such zero, entry or component"
     values = _env(spec, leaf)
-    if kind == "z":
-        return None if inside_translate(leaf, zeros[idx].box, spec.periodic) else f"not inside zeros[{idx}].box"
     if kind == "o":
         return None if field.levels.run(values, ENCLOSE, (idx,))[0] < 0 else f"e_{idx} not < 0"
-    if kind == "b" and not field.levels.run(values, ENCLOSE, (field.m,))[0] > 0:
+    # N is built from derivative formulas, blind to a jump (atan2 across its cut): phi must be C^2 on
+    # every leaf that may meet B, so gamma and every e_j are evaluated with each op inside its smooth domain
+    levels = field.levels.run(values, SMOOTH)
+    if kind == "z":
+        return None if inside_translate(leaf, zeros[idx].box, spec.periodic) else f"not inside zeros[{idx}].box"
+    if kind == "b" and not levels[field.m] > 0:
         return "gamma not > 0"
     if kind in "xb":
         return None if nonzero(field.N.run(values, ENCLOSE, (idx,))[0]) else f"N_{idx} may vanish"
-    levels = field.levels.run(values, ENCLOSE)
     if not all(v > 0 for v in levels[:field.m]):
         return "not inside int B"
     return None if field.gamma_nonnegative or levels[field.m] >= 0 else "gamma not >= 0"
@@ -213,8 +216,8 @@ def check_morse(cert: dict, spec) -> str:
     if not (chi is None or type(chi) is int) or chi != spec.chi:
         raise CertError("euler", f"euler_characteristic {chi!r:.20} is not chi(B) = {spec.chi} of the spec")
     root = box(ev["domain"], n, "domain")
-    if not isinstance(ev["zeros"], list):
-        raise CertError("format", "zeros: expected a list")
+    if not isinstance(ev["zeros"], list) or len(ev["zeros"]) > MAX_ZEROS:
+        raise CertError("format", f"zeros: expected a list of at most {MAX_ZEROS} zeros")
     zeros = [_read_zero(raw, q, n) for q, raw in enumerate(ev["zeros"])]
     full = not refuted or reason == "count" or ev["tree"] != []
     if full:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import hashlib
 import json
 from fractions import Fraction
+from math import lcm
 
 from certify.kernel import poly as P
 from certify.kernel.boxes import CertError, integer, keys, rational
@@ -16,6 +17,8 @@ from certify.kernel.exact import decoupled
 from certify.kernel.expr import parse
 
 MAX_BASIS, MAX_BLOCKS, MAX_TERMS = 400, 64, 200000
+# the integer characteristic polynomial costs about n^4 * bits: 2^37 is a few seconds at most
+MAX_GRAM_DIM, MAX_ROW_DENOMINATOR_BITS, MAX_CHARPOLY_WORK = 200, 256, 2 ** 37
 PLANS = {"plan.done.decrease": ("done", "nest_gain"), "plan.steer.decrease": ("steer", "steer_gain")}
 
 
@@ -40,12 +43,31 @@ def check(cert: dict, spec) -> tuple[bool, str]:
         return False, f"sos: malformed certificate ({type(exc).__name__}: {exc})"
 
 
+def _congruent_integers(rows) -> list:
+    """D Q D with D = diag(lcm of row i's denominators): integer, symmetric, PSD exactly when Q is."""
+    scale = [lcm(*(Fraction(v).denominator for v in r)) if r else 1 for r in rows]
+    return [[Fraction(v) * scale[i] * scale[j] for j, v in enumerate(r)] for i, r in enumerate(rows)]
+
+
+def affordable(rows, where: str) -> None:
+    """Bound the exact PSD test: dimension, row denominators and the integer charpoly's work (CertError)."""
+    n = len(rows)
+    rows = [[Fraction(v) for v in r] for r in rows]
+    if n > MAX_GRAM_DIM or any(lcm(*(v.denominator for v in r)).bit_length() > MAX_ROW_DENOMINATOR_BITS
+                               for r in rows if r):
+        raise CertError("budget", f"{where}: more than {MAX_GRAM_DIM} rows or a row denominator over "
+                                  f"2^{MAX_ROW_DENOMINATOR_BITS}: too large to check")
+    bits = max((abs(v.numerator).bit_length() for r in _congruent_integers(rows) for v in r), default=0)
+    if n ** 4 * (bits + 16) > MAX_CHARPOLY_WORK:
+        raise CertError("budget", f"{where}: {n} rows of {bits}-bit integers: too large to check")
+
+
 def is_psd(rows) -> bool:
-    """Exact: the rational matrix is symmetric with no negative eigenvalue."""
+    """Exact: the rational matrix is symmetric with no negative eigenvalue (decided on D Q D, integer)."""
     n = len(rows)
     if any(len(r) != n for r in rows) or any(rows[i][j] != rows[j][i] for i in range(n) for j in range(i)):
         return False
-    return n == 0 or P.inertia(rows)[0] == 0
+    return n == 0 or P.inertia(_congruent_integers(rows))[0] == 0
 
 
 def gram_polynomial(basis, gram) -> P.Poly:
@@ -76,6 +98,7 @@ def certified_sum(ev: dict, n: int, inequalities: list, equalities: list) -> P.P
                 isinstance(r, list) and len(r) == len(basis) for r in rows):
             raise CertError("format", f"sigma[{k}]: distinct monomials and a square Gram matrix on them")
         gram = [[rational(x, f"sigma[{k}].gram") for x in r] for r in rows]
+        affordable(gram, f"sigma[{k}]")
         if not is_psd(gram):
             raise CertError("sos", f"sigma[{k}]: the Gram matrix is not positive semidefinite")
         term = gram_polynomial(basis, gram)

@@ -134,7 +134,14 @@ def _expr(text, where: str, variables, constants, functions) -> Node:
         raise SpecError(f"{where}: {err}") from None
 
 
+_EXPONENT = re.compile(r"[eE]([+-]?[0-9_]+)$")
+
+
 def _float(text: str) -> Fraction:
+    # Fraction("1e-99999999") builds 10^99999999: bound the exponent and the length before converting
+    exponent = _EXPONENT.search(text)
+    if len(text) > 400 or (exponent and abs(int(exponent.group(1).replace("_", ""))) > 400):
+        raise SpecError(f"number {text[:40]!r} is too long or its exponent exceeds 400")
     try:
         return Fraction(text.replace("_", ""))
     except ValueError:
@@ -166,6 +173,22 @@ def _sphere_world(table: dict, n: int) -> SphereWorld:
     if world.radius - rho <= 0 or rho < 0 or any(r + rho <= 0 for _, r in disks):
         raise SpecError("[body.sphere_world]: radii must stay positive after the robot radius")
     return world
+
+
+def _squared(u, v) -> Fraction:
+    return sum(((a - b) ** 2 for a, b in zip(u, v)), Fraction(0))
+
+
+def sphere_chi(world: SphereWorld) -> int | None:
+    """chi(B) = 1 - M when the dilated disks lie strictly inside the shrunk workspace and are pairwise
+    disjoint (decided exactly on squared distances); None (unknown) otherwise."""
+    rho, reach = world.robot_radius, world.radius - world.robot_radius
+    for i, (center, r) in enumerate(world.disks):
+        if reach - r - rho <= 0 or _squared(center, world.center) >= (reach - r - rho) ** 2:
+            return None
+        if any(_squared(center, other) <= (r + s + 2 * rho) ** 2 for other, s in world.disks[:i]):
+            return None
+    return 1 - len(world.disks)
 
 
 def sphere_entries(world: SphereWorld, coords) -> tuple[Node, ...]:
@@ -238,4 +261,4 @@ def read_spec(data: bytes) -> KernelSpec:
         u0=_interval(inputs.get("u0"), "[inputs] u0"), u1=_interval(inputs.get("u1"), "[inputs] u1"),
         c=tuple(_expr(t, f"[dynamics] c[{i}]", q, constants, functions) for i, t in enumerate(c_texts)),
         delta=_expr(dyn.get("delta"), "[dynamics] delta", {"u0", "u1"}, constants, functions),
-        chi=1 - len(world.disks) if chi is None and world is not None else chi, toml=doc)
+        chi=sphere_chi(world) if chi is None and world is not None else chi, toml=doc)

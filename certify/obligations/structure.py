@@ -34,7 +34,9 @@ def check_decoupled_obstacles(system, seed: int = 0) -> Evidence:
             return Evidence("exact", None, f"{name} mentions {dep[0].name}, but no point was found where "
                             "its value changes with the steering variables")
         return Evidence("exact", "REFUTED", f"{name} depends on the steering coordinate {dep[0].name}",
-                        certificate={"entry": name, "coordinate": dep[0].name},
+                        certificate={"entry": name, "coordinate": dep[0].name,
+                                     "point": [str(q) for q in witness["point"]],
+                                     "other_steering": [str(q) for q in witness["other"]]},
                         witness=Witness(tuple(float(q) for q in witness["point"]),
                                         system.steer_coords + system.body_coords, "steering_dependence",
                                         {"values": witness["values"], "other_steering": [float(q) for q in witness["other"]]}))

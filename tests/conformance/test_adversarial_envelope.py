@@ -113,10 +113,6 @@ def test_spec_paths_that_are_not_relative_posix_are_rejected(spec_path, tmp_path
     assert check_file(path).status == "REJECTED"
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "certify/kernel/__init__.py check_file accepts any relative spec_path, including ones with '..' that "
-    "leave the folder holding proofs/: a certificate in a project can be checked against any file on the "
-    "machine, and `certify check` prints only the certificate's path"))
 def test_a_spec_path_leaving_the_project_is_rejected(tmp_path):
     cert, spec = _disk1("navigation.destination")
     (tmp_path / "outside.toml").write_bytes(spec)

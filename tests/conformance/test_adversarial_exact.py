@@ -43,11 +43,6 @@ def test_an_entry_that_only_mentions_s_is_never_refuted_by_the_pipeline(name, tm
     assert result.verdict is not Verdict.REFUTED, result.detail
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "certify/kernel/exact.py check_decoupled_obstacles accepts the REFUTED form when the entry merely mentions "
-    "the steering coordinate (free_vars after dropping 0*a), so `certify check` certifies REFUTED for entries "
-    "that do not depend on s (sin(s)^2 + cos(s)^2 + ..., s - s); a refutation needs a witness: a point b and "
-    "headings s1, s2 where the entry's values are rigorously different (the engine already has one)"))
 @pytest.mark.parametrize("name", ["trig_identity_obstacle", "cancelling_obstacle"])
 def test_the_kernel_does_not_refute_decoupling_for_an_entry_that_does_not_depend_on_s(name):
     cert, spec = _cert(name, "structure.decoupled_obstacles", "REFUTED",

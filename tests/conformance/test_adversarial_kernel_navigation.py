@@ -305,11 +305,6 @@ def test_a_wrong_euler_characteristic_is_rejected(chi):
     _rejected(cert, spec)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "certify/kernel/spec.py read_spec takes chi(B) = 1 - M for [body.sphere_world] without checking that the "
-    "disks lie inside the workspace and are disjoint (only certify.spec.loader checks that, and `certify check` "
-    "never runs it): with one disk outside the workspace chi(B) = 1 but the kernel uses 0, so a complete list "
-    "with one minimum is accepted as a REFUTED count"))
 def test_a_disk_outside_the_workspace_does_not_turn_a_true_claim_into_a_refutation():
     spec = craft.spec_bytes("far_disk.toml")
     zero = craft.zero_at(spec, [0, 0], Fraction(1, 16))
@@ -369,21 +364,26 @@ def test_a_certificate_for_another_system_is_rejected():
 
 # -- a gamma that jumps inside B ----------------------------------------------------------------
 
-CUT_REASON = (
-    "certify/kernel/navigation.py _leaf_fails evaluates N on 'x' and 'b' leaves (and gamma on 'b'/'n' leaves) in "
-    "the ENCLOSE mode of certify/kernel/balls.py, where atan2 across its branch cut is enclosed by [-pi, pi]; N is "
-    "built from the derivative formula, which does not see the jump, so a gamma that is discontinuous inside B "
-    "(here along y = 0, x <= 2) gets navigation.morse and navigation.boundary accepted although phi is not even "
-    "continuous; leaves meeting B need the CONTINUOUS/SMOOTH mode (phi must be C^2 on B)")
+# N is built from the derivative formula, which does not see a jump: with atan2 enclosed by [-pi, pi]
+# across its cut, a gamma discontinuous inside B (along y = 0, x <= 2) would pass every leaf; the kernel
+# requires gamma and every e_j smooth (balls.SMOOTH) on each leaf that may meet B.
 
 
 def _cut_certificates():
+    import certify.kernel.navigation as nav
+
     spec = craft.spec_bytes("cut_gamma.toml")
     zero = craft.zero_at(spec, [0, Fraction(1, 2)], Fraction(1, 32))
     root = [(-1, 1), (-1, 1)]
-    morse = {"domain": craft.box_json(root), "tree": craft.bisection_tree(spec, root, [zero], "oxz"),
-             "zeros": [zero], "euler_characteristic": 1}
-    boundary = {"domain": craft.box_json(root), "tree": craft.bisection_tree(spec, root, [], "obn")}
+    # the trees are built under the leaf rule of the finding (levels enclosed, not required smooth),
+    # as a forger would build them; the kernel must still refuse them
+    smooth, nav.SMOOTH = nav.SMOOTH, nav.ENCLOSE
+    try:
+        morse = {"domain": craft.box_json(root), "tree": craft.bisection_tree(spec, root, [zero], "oxz"),
+                 "zeros": [zero], "euler_characteristic": 1}
+        boundary = {"domain": craft.box_json(root), "tree": craft.bisection_tree(spec, root, [], "obn")}
+    finally:
+        nav.SMOOTH = smooth
     return spec, [craft.envelope(spec, "cut_gamma", oid, "PROVED", "interval", ev)
                   for oid, ev in (("navigation.morse", morse), ("navigation.boundary", boundary))]
 
@@ -401,13 +401,11 @@ def test_the_cut_gamma_really_jumps_inside_B():
     assert above[0] - below[0] > Fraction(1, 100)  # gamma jumps by about pi / 200
 
 
-@pytest.mark.xfail(strict=True, reason=CUT_REASON)
 def test_a_gamma_discontinuous_inside_B_is_not_a_navigation_function_for_the_kernel():
     spec, certs = _cut_certificates()
     assert [craft.verdict(c, spec).status for c in certs] != ["ACCEPTED", "ACCEPTED"]
 
 
-@pytest.mark.xfail(strict=True, reason=CUT_REASON + "; the interval engine finds and stores both certificates")
 def test_a_gamma_discontinuous_inside_B_is_not_proved_by_the_pipeline(tmp_path):
     from certify import pipeline
     from certify.system import load_system

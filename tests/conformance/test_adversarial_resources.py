@@ -25,10 +25,6 @@ def _verdict_of(script: str, memory_mb: int = 1536, limit: float = LIMIT) -> tup
     return finished and code == 0, out
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    'certify/kernel/navigation.py _check_disjoint compares every pair of zero boxes (quadratic) before '
-    'any zero is checked and the number of zeros is not capped: 40000 boxes (a 3 MB file) take about 20 '
-    'minutes'))
 def test_a_long_list_of_zero_boxes_is_answered_quickly():
     # 40000 pairwise disjoint boxes, none valid: the pairwise disjointness test is quadratic
     script = """
@@ -43,10 +39,6 @@ print(v.status, v.reason[:60])
     assert ok and out.startswith("REJECTED"), out
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    'certify/kernel/boxes.py leaves() caps the item count but not the depth: a 200000-deep bisection '
-    'keeps 200000 pending boxes with rationals of up to 200000 bits (quadratic time and memory, ~6 GB '
-    'here; hundreds of GB at the 4-million-item cap)'))
 def test_a_very_deep_tree_is_answered_without_exhausting_memory():
     # bisecting one coordinate 200000 times: each pending box holds a 200000-bit rational
     script = """
@@ -60,9 +52,6 @@ print(v.status, v.reason[:80])
     assert ok and out.startswith("REJECTED") and "MemoryError" not in out, out
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    'certify/kernel/spec.py read_spec parses every TOML float with _float = Fraction(text), which builds '
-    '10**99999999 for "1e-99999999" (minutes); the kernel reads the whole file, so any table can carry it'))
 def test_a_spec_number_with_a_huge_exponent_is_read_quickly():
     # twenty bytes of TOML ("1e-99999999") make Fraction build 10^99999999
     script = """
@@ -75,10 +64,6 @@ print(v.status, v.reason[:80])
     assert ok and out.split()[0] in ("ACCEPTED", "REJECTED"), out
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    'certify/kernel/sos.py is_psd scales the Gram matrix by the lcm of all its denominators before the '
-    'integer charpoly: 990 distinct 20-digit denominators give ~70000-bit entries and the check runs for '
-    'minutes'))
 def test_a_gram_matrix_with_many_distinct_denominators_is_answered_quickly():
     # a 45 x 45 Gram block whose entries have distinct 20-digit denominators: scaling by
     # their lcm gives integers of ~100000 bits before the characteristic polynomial
@@ -105,10 +90,6 @@ print(v.status, v.reason[:80])
     assert ok and out.startswith("REJECTED"), out
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    'certify/kernel/__init__.py check_file catches only OSError and ValueError around json.loads; deeply '
-    'nested JSON raises RecursionError out of check_file (certify check exits 4 "internal error" instead '
-    'of REJECTED)'))
 def test_deeply_nested_json_is_rejected_not_a_crash(tmp_path):
     cert, spec = craft.fixture("disk1", "navigation.destination")
     path = craft.write_tree(tmp_path, cert, spec, "disk1.toml")

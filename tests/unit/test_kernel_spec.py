@@ -51,3 +51,48 @@ def test_bad_specs_are_refused(edit):
         read_spec(text.replace(edit[0], edit[1], 1).encode())
     with pytest.raises(SpecError):
         read_spec(b"\xff\xfe not toml")
+
+
+@pytest.mark.parametrize("disks, chi", [
+    ("{ center = [0.5, 0.0], radius = 0.25 }", 0),
+    ("{ center = [0.5, 0.0], radius = 0.25 }, { center = [-0.5, 0.0], radius = 0.25 }", -1),
+    ("{ center = [3.0, 0.0], radius = 0.25 }", None),                                         # outside
+    ("{ center = [0.75, 0.0], radius = 0.25 }", None),                                        # touches the rim
+    ("{ center = [0.5, 0.0], radius = 0.25 }, { center = [0.0, 0.0], radius = 0.25 }", None),  # touch each other
+    ("{ center = [0.5, 0.0], radius = 0.25 }, { center = [0.1, 0.0], radius = 0.25 }", None),  # overlap
+])
+def test_chi_of_a_sphere_world_needs_disjoint_disks_inside_the_workspace(disks, chi):
+    from certify.kernel.spec import read_spec
+
+    text = _SPHERE.replace("DISKS", disks)
+    assert read_spec(text.encode()).chi == chi
+    # the robot radius dilates the disks and shrinks the workspace: a small one is enough to touch
+    if chi is not None:
+        assert read_spec(text.replace("robot_radius = 0.0", "robot_radius = 0.25").encode()).chi is None
+
+
+_SPHERE = """
+[system]
+name = "w"
+[steering]
+coords = ["s"]
+space = "circle"
+[body]
+coords = ["x", "y"]
+space = "plane"
+[body.sphere_world]
+workspace = { center = [0.0, 0.0], radius = 1.0 }
+robot_radius = 0.0
+disks = [DISKS]
+[inputs]
+u0 = [-1.0, 1.0]
+u1 = [-1.0, 1.0]
+[dynamics]
+c = ["cos(s)", "sin(s)"]
+delta = "u0"
+[task]
+destination = [0.0, 0.5]
+nest = [0.0]
+[navigation]
+k = 2
+"""

@@ -59,3 +59,11 @@ def test_canonical_rationals_and_boxes():
         box({"lo": ["0"], "hi": ["1"]}, 2, "b")
     with pytest.raises(CertError):
         box({"lo": ["0", "0"], "hi": ["1", "1"], "extra": 1}, 2, "b")
+
+
+def test_the_tree_depth_is_capped():
+    root = ((F(0), F(1)),)
+    # a path of depth 256 is accepted, 257 is refused before any box past the cap is built
+    assert len(leaves([0] * 256 + ["o:0"] * 257, root)) == 257
+    with pytest.raises(CertError, match="deeper than 256"):
+        leaves([0] * 257 + ["o:0"] * 258, root)
