@@ -61,19 +61,28 @@ def main():
     """Certify hierarchical switched controllers built on navigation functions."""
 
 
+def engine_options(command):
+    """The options every command that runs the pipeline shares (run, report)."""
+    for option in reversed([
+        click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Sampling seed."),
+        click.option("--samples", type=click.IntRange(min=16, max=10_000_000), default=20000, show_default=True,
+                     help="Sample budget of the falsification pass."),
+        click.option("--proofs", type=click.Path(file_okay=False), default="proofs", show_default=True,
+                     help="Folder of certificates (its parent is the root for spec paths)."),
+        click.option("--seconds", type=click.FloatRange(min=0.1), default=60.0, show_default=True,
+                     help="Time budget per proof engine call."),
+        click.option("--max-boxes", type=click.IntRange(min=1), default=200_000, show_default=True,
+                     help="Box budget per branch and bound."),
+    ]):
+        command = option(command)
+    return command
+
+
 @main.command()
 @click.argument("specs", nargs=-1, required=True, type=click.Path(dir_okay=False))
 @click.option("--only", multiple=True, metavar="ID", help="Check only these obligation ids (repeatable).")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
-@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Sampling seed.")
-@click.option("--samples", type=click.IntRange(min=16, max=10_000_000), default=20000, show_default=True,
-              help="Sample budget of the falsification pass.")
-@click.option("--proofs", type=click.Path(file_okay=False), default="proofs", show_default=True,
-              help="Folder of certificates (its parent is the root for spec paths).")
-@click.option("--seconds", type=click.FloatRange(min=0.1), default=60.0, show_default=True,
-              help="Time budget per proof engine call.")
-@click.option("--max-boxes", type=click.IntRange(min=1), default=200_000, show_default=True,
-              help="Box budget per branch and bound.")
+@engine_options
 @click.option("--reproducible", is_flag=True, help="Report 0.0 seconds so the JSON bytes depend on spec and seed only.")
 @click.option("--junit", type=click.Path(dir_okay=False), default=None, help="Also write a JUnit XML file.")
 @click.option("--github", is_flag=True, help="Print GitHub workflow-command annotations for failures.")

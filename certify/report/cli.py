@@ -7,20 +7,14 @@ from pathlib import Path
 
 import click
 
+from certify.cli import engine_options
+
 
 @click.command()
 @click.argument("specs", nargs=-1, required=True, type=click.Path(dir_okay=False))
 @click.option("-o", "--output", type=click.Path(file_okay=False), default="reports", show_default=True,
               help="Folder for the reports: one <system>.html per spec.")
-@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Sampling seed.")
-@click.option("--samples", type=click.IntRange(min=16, max=10_000_000), default=20000, show_default=True,
-              help="Sample budget of the falsification pass.")
-@click.option("--proofs", type=click.Path(file_okay=False), default="proofs", show_default=True,
-              help="Folder of certificates (its parent is the root for spec paths).")
-@click.option("--seconds", type=click.FloatRange(min=0.1), default=60.0, show_default=True,
-              help="Time budget per proof engine call.")
-@click.option("--max-boxes", type=click.IntRange(min=1), default=200_000, show_default=True,
-              help="Box budget per branch and bound.")
+@engine_options
 @click.option("--reproducible", is_flag=True, help="Show 0.00 seconds so the HTML bytes depend on spec and seed only.")
 @click.option("--gate", is_flag=True, help="Exit as certify run does (1 REFUTED, 3 UNKNOWN) after writing.")
 def report(specs, output, seed, samples, proofs, seconds, max_boxes, reproducible, gate):
