@@ -59,8 +59,8 @@ def _best(fn, repeat: int) -> float:
 
 def _baselines(cert, spec_bytes, repeat):
     ev = cert["evidence"]
-    if not ev.get("tree") or "domain" not in ev:  # only navigation trees have these baselines
-        return None, None, 0
+    if cert["obligation"] not in ("navigation.morse", "navigation.boundary") or not ev.get("tree"):
+        return None, None, 0  # the rebuild and N baselines apply to navigation trees only
     spec = read_spec(spec_bytes)
     with ctx.workprec(PRECISION):
         root = box(ev["domain"], len(spec.body), "domain")
