@@ -20,7 +20,7 @@ from certify.engines.interval import arith as A
 from certify.engines.interval.backend import IntervalFunction
 from certify.engines.subdivision import Deadline
 from certify.expr.numeric import run
-from certify.expr.program import Program
+from certify.expr.program import Program, as_sympy
 
 
 def torus_transform(system):
@@ -52,9 +52,9 @@ class CoverModel:
         self.z, self.fns, self.floats = [], [], []
         free = set()
         for a in self.anchors:
-            z = sympy.Integer(0) if a is None else sympy.sympify(system.branches[a])
+            z = sympy.Integer(0) if a is None else as_sympy(system.branches[a])
             self.z.append(z.xreplace(bmap))
-            shifted = [sympy.sympify(cj).xreplace({s: z + self.sigma}).xreplace(bmap) for cj in system.c]
+            shifted = [as_sympy(cj).xreplace({s: z + self.sigma}).xreplace(bmap) for cj in system.c]
             p = sympy.cos(self.alpha) * shifted[0] + sympy.sin(self.alpha) * shifted[1]
             dp = sympy.diff(p, self.sigma)
             d2p = sympy.diff(dp, self.sigma)
@@ -62,9 +62,9 @@ class CoverModel:
             self.fns.append(IntervalFunction([p, dp, d2p], syms))
             self.floats.append(Program.from_sympy([p, dp, d2p], syms))
             free |= p.free_symbols
-        free |= set().union(*[sympy.sympify(za - zp).free_symbols for za in self.z for zp in self.z])
+        free |= set().union(*[as_sympy(za - zp).free_symbols for za in self.z for zp in self.z])
         self.relevant = [1 + j for j, y in enumerate(self.ys) if y in free]
-        self.levels = IntervalFunction([sympy.sympify(e).xreplace(bmap) for e in system.obstacles], self.ys)
+        self.levels = IntervalFunction([as_sympy(e).xreplace(bmap) for e in system.obstacles], self.ys)
         self.offsets = {(a, p): IntervalFunction([self.z[a] - self.z[p]], self.ys)
                         for a in range(len(self.anchors)) for p in range(len(self.anchors))}
 

@@ -42,6 +42,24 @@ UNARY = {
 }
 
 
+def as_sympy(value) -> sympy.Basic:
+    """The sympy object for a value that already is an expression (or an int or Fraction).
+
+    Never parses text: expressions reach sympy only through the whitelisted parser.
+    """
+    if isinstance(value, sympy.Basic):
+        return value
+    if isinstance(value, bool) or isinstance(value, str):
+        raise TypeError(f"not an expression object: {value!r:.40}")
+    if isinstance(value, int):
+        return sympy.Integer(value)
+    if isinstance(value, float):
+        value = Fraction(value)  # exactly the binary value
+    if isinstance(value, Fraction):
+        return sympy.Rational(value.numerator, value.denominator)
+    raise TypeError(f"not an expression object: {type(value).__name__}")
+
+
 class LoweringError(ValueError):
     """An expression uses a construct no backend supports (for instance DiracDelta)."""
 
@@ -62,7 +80,7 @@ class Program:
     @staticmethod
     def from_sympy(exprs: Sequence[sympy.Expr], inputs: Sequence[sympy.Symbol], cse: bool = True) -> "Program":
         """Lower `exprs` (functions of `inputs`) to one program, sharing common subexpressions."""
-        exprs = [sympy.sympify(e) for e in exprs]  # sympy objects only; never user strings
+        exprs = [as_sympy(e) for e in exprs]
         builder = _Builder(tuple(inputs))
         if cse and exprs:
             replacements, reduced = sympy.cse(exprs, symbols=sympy.numbered_symbols("_cse"), order="canonical")

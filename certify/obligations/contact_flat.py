@@ -22,7 +22,7 @@ from certify.engines.interval import arith as A
 from certify.engines.interval.backend import IntervalFunction
 from certify.engines.subdivision import Deadline
 from certify.expr.numeric import run
-from certify.expr.program import Program
+from certify.expr.program import Program, as_sympy
 from certify.obligations.contact_domain import interior_samples
 from certify.verdict import Evidence, Witness
 
@@ -111,7 +111,7 @@ def refute_flat(system, b_float, anchor, deadline: Deadline | None = None):
     s, body = system.steer_syms[0], system.body_syms
     b = [dyadic(float(x), 2 ** 20) for x in b_float]
     subs = {sym: sympy.Rational(q.numerator, q.denominator) for sym, q in zip(body, b)}
-    s0 = sympy.sympify(system.branches[anchor]).xreplace(subs)
+    s0 = as_sympy(system.branches[anchor]).xreplace(subs)
     if not s0.is_Rational:
         return None
     s0 = Fraction(int(s0.p), int(s0.q))

@@ -19,7 +19,7 @@ from certify.engines.interval import arith as A
 from certify.engines.interval.backend import IntervalFunction
 from certify.engines.subdivision import BudgetExceeded, Deadline, subdivide
 from certify.expr.numeric import run
-from certify.expr.program import Program
+from certify.expr.program import Program, as_sympy
 from certify.obligations.contact_domain import body_root, interior_samples
 from certify.verdict import Evidence
 
@@ -52,9 +52,9 @@ def check_complete(system, budget=None, progress=None) -> Evidence:
             reasons.append(("" if said else f"{deadline.ran_out()}; ") + f"the probe sets of {untried} headings "
                            "were not tried")
             break
-        vectors = [[sympy.sympify(cj).xreplace({s: z}) for cj in system.c] for z in heads]
+        vectors = [[as_sympy(cj).xreplace({s: z}) for cj in system.c] for z in heads]
         gram = [[sum(v[j] * v[k] for v in vectors) for k in range(n)] for j in range(n)]
-        free = set().union(*[sympy.sympify(e).free_symbols for row in gram for e in row]) & set(body)
+        free = set().union(*[as_sympy(e).free_symbols for row in gram for e in row]) & set(body)
         kappa2 = _kappa2(system, gram, bool(free))
         if kappa2 is None:
             reasons.append(f"{len(probes)} probes: the probe Gramian is singular somewhere")

@@ -17,17 +17,17 @@ from fractions import Fraction
 import sympy
 
 from certify.engines.arb_eval import arb_float, run_arb, sign_of, to_arb
-from certify.expr.program import Program
+from certify.expr.program import Program, as_sympy
 from certify.verdict import Evidence, Witness
 
 
 def _composed(system):
-    return sympy.sympify(system.delta).xreplace({system.u0: system.plans.drive_u0, system.u1: system.plans.drive_u1})
+    return as_sympy(system.delta).xreplace({system.u0: system.plans.drive_u0, system.u1: system.plans.drive_u1})
 
 
 def _is_poly(expr, v) -> bool:
     try:
-        return sympy.Poly(sympy.expand(expr), v) is not None and not (sympy.sympify(expr).free_symbols - {v})
+        return sympy.Poly(sympy.expand(expr), v) is not None and not (as_sympy(expr).free_symbols - {v})
     except sympy.PolynomialError:
         return False
 
@@ -99,7 +99,7 @@ def _gain_decrease(system, which: str) -> Evidence:
     gain = system.plans.steer_gain if which == "steer" else system.plans.nest_gain
     if len(system.steer_syms) != 1:
         return Evidence("exact", None, "the plan claim is stated for one steering coordinate")
-    at_zero = sympy.simplify(sympy.sympify(system.delta).xreplace({system.u0: sympy.Integer(0)}))
+    at_zero = sympy.simplify(as_sympy(system.delta).xreplace({system.u0: sympy.Integer(0)}))
     if at_zero != 0:
         return Evidence("exact", None, "delta(0, u1) is not identically 0: u0 = 0 does not fix b (inputs.decoupled)")
     target = "z(b)" if which == "steer" else "n"
