@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 from flint import arb, ctx, fmpq
 
+from certify.engines.arb_eval import execute
 from certify.engines.interval.backend import IntervalFunction
 from certify.engines.interval.bnb import Budget
 from certify.expr.numeric import Compiled
@@ -45,34 +46,7 @@ def best(fn, repeats=3):
 def arb_box_eval(program, lo, hi):
     """Every output of the program over one box, with arb balls (mid +- rad) as inputs."""
     vals = [arb(fmpq(*Fraction(0.5 * (a + b)).as_integer_ratio()), 0.5 * (b - a)) for a, b in zip(lo, hi)]
-    regs = []
-    for ins in program.code:
-        op, a = ins.op, ins.args
-        if op == "var":
-            r = vals[ins.param]
-        elif op == "rat":
-            r = arb(fmpq(ins.param.numerator, ins.param.denominator))
-        elif op == "add":
-            r = regs[a[0]]
-            for i in a[1:]:
-                r = r + regs[i]
-        elif op == "mul":
-            r = regs[a[0]]
-            for i in a[1:]:
-                r = r * regs[i]
-        elif op == "neg":
-            r = -regs[a[0]]
-        elif op == "ipow":
-            r = regs[a[0]] ** int(ins.param)
-        elif op in ("sin", "cos", "exp", "log", "sqrt"):
-            r = getattr(regs[a[0]], op)()
-        elif op == "inv":
-            r = 1 / regs[a[0]]
-        else:
-            raise NotImplementedError(op)
-        regs.append(r)
-    return [regs[o] for o in program.outputs]
-
+    return execute(program, vals)
 
 def _next_sum(s, a, b, direction):
     exact = (s - a == b) & (s - b == a)

@@ -53,76 +53,80 @@ def run_arb(program: Program, point: Sequence, prec: int = 200) -> list[arb]:
     old = ctx.prec
     ctx.prec = prec
     try:
-        vals = [to_arb(Fraction(p)) for p in point]
-        regs: list[arb] = []
-        for ins in program.code:
-            op, a = ins.op, ins.args
-            if op == "var":
-                r = vals[ins.param]
-            elif op == "rat":
-                r = to_arb(ins.param)
-            elif op == "pi":
-                r = arb.pi()
-            elif op == "e":
-                r = arb(1).exp()
-            elif op == "add":
-                r = regs[a[0]]
-                for i in a[1:]:
-                    r = r + regs[i]
-            elif op == "mul":
-                r = regs[a[0]]
-                for i in a[1:]:
-                    r = r * regs[i]
-            elif op == "neg":
-                r = -regs[a[0]]
-            elif op == "inv":
-                x = regs[a[0]]
-                if not (x > 0 or x < 0):
-                    raise ArbDomainError("division by a ball that may be 0")
-                r = 1 / x
-            elif op == "ipow":
-                r = _ipow(regs[a[0]], ins.param)
-            elif op in ("qpow", "pow", "sqrt", "log"):
-                x = regs[a[0]]
-                if op == "sqrt":
-                    if x < 0 or not x >= 0:
-                        raise ArbDomainError("sqrt of a ball that may be negative")
-                    r = x.sqrt()
-                elif not x > 0:
-                    raise ArbDomainError(f"{op} of a ball that may be non-positive")
-                elif op == "log":
-                    r = x.log()
-                elif op == "qpow":
-                    q = ins.param
-                    r = (to_arb(q) * x.log()).exp()
-                else:
-                    r = (regs[a[1]] * x.log()).exp()
-            elif op == "exp":
-                r = regs[a[0]].exp()
-            elif op == "sin":
-                r = regs[a[0]].sin()
-            elif op == "cos":
-                r = regs[a[0]].cos()
-            elif op == "tan":
-                r = regs[a[0]].tan()
-            elif op == "abs":
-                r = abs(regs[a[0]])
-            elif op == "sign":
-                x = regs[a[0]]
-                r = arb(1) if x > 0 else arb(-1) if x < 0 else arb(0) if x == 0 else arb(0, 1)
-            elif op == "atan2":
-                y, x = regs[a[0]], regs[a[1]]
-                if not (x > 0 or y > 0 or y < 0):
-                    raise ArbDomainError("atan2 at or across its branch cut")
-                r = arb.atan2(y, x)
-            elif op == "bump":
-                r = _bump(regs[a[0]], ins.param)
-            else:
-                raise ArbDomainError(f"unknown op {op}")
-            regs.append(r)
-        return [regs[o] for o in program.outputs]
+        return execute(program, [to_arb(Fraction(p)) for p in point])
     finally:
         ctx.prec = old
+
+
+def execute(program: Program, vals: Sequence[arb]) -> list[arb]:
+    """Run the program on arb balls at the current precision (inputs may be wide balls)."""
+    regs: list[arb] = []
+    for ins in program.code:
+        op, a = ins.op, ins.args
+        if op == "var":
+            r = vals[ins.param]
+        elif op == "rat":
+            r = to_arb(ins.param)
+        elif op == "pi":
+            r = arb.pi()
+        elif op == "e":
+            r = arb(1).exp()
+        elif op == "add":
+            r = regs[a[0]]
+            for i in a[1:]:
+                r = r + regs[i]
+        elif op == "mul":
+            r = regs[a[0]]
+            for i in a[1:]:
+                r = r * regs[i]
+        elif op == "neg":
+            r = -regs[a[0]]
+        elif op == "inv":
+            x = regs[a[0]]
+            if not (x > 0 or x < 0):
+                raise ArbDomainError("division by a ball that may be 0")
+            r = 1 / x
+        elif op == "ipow":
+            r = _ipow(regs[a[0]], ins.param)
+        elif op in ("qpow", "pow", "sqrt", "log"):
+            x = regs[a[0]]
+            if op == "sqrt":
+                if x < 0 or not x >= 0:
+                    raise ArbDomainError("sqrt of a ball that may be negative")
+                r = x.sqrt()
+            elif not x > 0:
+                raise ArbDomainError(f"{op} of a ball that may be non-positive")
+            elif op == "log":
+                r = x.log()
+            elif op == "qpow":
+                q = ins.param
+                r = (to_arb(q) * x.log()).exp()
+            else:
+                r = (regs[a[1]] * x.log()).exp()
+        elif op == "exp":
+            r = regs[a[0]].exp()
+        elif op == "sin":
+            r = regs[a[0]].sin()
+        elif op == "cos":
+            r = regs[a[0]].cos()
+        elif op == "tan":
+            r = regs[a[0]].tan()
+        elif op == "abs":
+            r = abs(regs[a[0]])
+        elif op == "sign":
+            x = regs[a[0]]
+            r = arb(1) if x > 0 else arb(-1) if x < 0 else arb(0) if x == 0 else arb(0, 1)
+        elif op == "atan2":
+            y, x = regs[a[0]], regs[a[1]]
+            if not (x > 0 or y > 0 or y < 0):
+                raise ArbDomainError("atan2 at or across its branch cut")
+            r = arb.atan2(y, x)
+        elif op == "bump":
+            r = _bump(regs[a[0]], ins.param)
+        else:
+            raise ArbDomainError(f"unknown op {op}")
+        regs.append(r)
+    return [regs[o] for o in program.outputs]
 
 
 def sign_of(ball: arb) -> int | None:
