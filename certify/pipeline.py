@@ -1,9 +1,9 @@
 """The pipeline for one System: exact decisions, falsification, proof, kernel re-check.
 
-For every obligation: run its checkers in order; a certificate goes to proofs/ and then
-to the kernel; only the kernel's acceptance gives PROVED (or a certified REFUTED from a
-certificate).  A sampled witness re-evaluated with arb gives REFUTED.  Everything else
-is UNKNOWN with the reasons of every method tried.
+For every obligation: run its checkers in order; a certificate goes to the kernel and,
+accepted, to proofs/; only the kernel's acceptance gives PROVED or REFUTED (a sampled
+witness too must come as a certificate the kernel re-checks).  Everything else is
+UNKNOWN with the reasons of every method tried.
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Callable
 
 from certify import certificates
+from certify.expr.program import LoweringError
 from certify.obligations import IDS
 from certify.obligations import falsify, inputs, structure
 from certify.verdict import Evidence, Result, Verdict
@@ -94,9 +95,11 @@ def _run_one(system, oid: str, options: RunOptions, start: float) -> Result:
         fal = falsify.FALSIFIERS.get(oid)
         if fal is not None:
             ev = _safe(lambda: fal(system, options.samples, options.seed), "sampling")
-            if ev.claim == "REFUTED" and ev.witness is not None:
-                _drop_certificate(system, oid, options)
-                return _result(oid, Verdict.REFUTED, ev, ev.reason, start, witness=ev.witness)
+            if ev.claim == "REFUTED":  # a sampled witness counts only as a certificate the kernel accepts
+                decided = _decide(system, oid, [ev], options, start)
+                if decided.verdict is Verdict.REFUTED:
+                    return decided
+                ev = Evidence(ev.method, None, decided.detail, detail=ev.detail)
             tried.append(ev)
         for module, name in PROVERS.get(oid, []):
             fn = _prover(module, name)
@@ -124,6 +127,10 @@ def _call_prover(fn, system, options):
 def _safe(thunk, method) -> Evidence:
     try:
         return thunk()
+    except LoweringError as exc:  # a derivative the engines cannot evaluate (DiracDelta of abs, sign)
+        return Evidence(method, None, f"the claim needs a derivative that does not exist everywhere ({exc}): abs "
+                        "or sign has no derivative where its argument is 0, so nothing there can be certified; "
+                        "write the spec with smooth expressions")
     except Exception as exc:  # an engine failure is never evidence: UNKNOWN, with the reason
         return Evidence(method, None, f"engine error ({type(exc).__name__}: {exc})")
 
@@ -144,9 +151,8 @@ def _decide(system, oid, tried: list[Evidence], options, start) -> Result:
                     return _result(oid, Verdict.REFUTED, ev, ev.reason, start, witness=ev.witness,
                                    certificate=_store(path, options))
             reasons.append(f"{ev.method}: {ev.reason}; {why}")
-        elif ev.claim == "REFUTED" and ev.witness is not None:
-            _drop_certificate(system, oid, options)
-            return _result(oid, Verdict.REFUTED, ev, ev.reason, start, witness=ev.witness)
+        elif ev.claim == "REFUTED":  # a witness without a certificate is never a verdict
+            reasons.append(f"{ev.method}: {ev.reason}; no certificate for the kernel, so not a refutation")
         else:
             reasons.append(f"{ev.method}: {ev.reason}")
     if accepted:

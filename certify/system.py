@@ -22,6 +22,8 @@ import sympy
 
 from certify.expr.functions import DIST
 from certify.expr.parser import ExprError, Scope, make_function, parse_expression
+from certify.spec.faces import check_bounds_faces
+from certify.spec.periodic import check_c_periodic
 from certify.spec.loader import Spec, load_spec
 
 # A rational just above 2*pi: root boxes of periodic coordinates are [0, TWO_PI_UP].
@@ -254,6 +256,8 @@ def build_system(spec: Spec) -> System:
         simulation=Simulation(sim["runs"], sim["horizon"], sim["seed"]),
     )
     _check_destination(system)
+    check_bounds_faces(system)
+    check_c_periodic(system)
     return system
 
 

@@ -11,6 +11,7 @@ from fractions import Fraction
 Node = tuple
 LEAVES = ("num", "pi", "var")
 TRIG = ("sin", "cos", "tan", "DIST")
+PI_KEY = "@pi"  # the key of pi in affine forms (no variable can be named so)
 
 
 def num(value) -> Node:
@@ -175,12 +176,12 @@ def nonnegative(node: Node) -> bool:
 
 
 def affine(node: Node, memo: dict | None = None):
-    """{name: coefficient, "": constant} when node is affine with rational coefficients, else None."""
+    """{name: coefficient, "": constant} when node is affine with rational coefficients (pi as a name), else None."""
 
     def form(n, new):
         op = n[0]
-        if op in ("num", "var"):
-            return {"": n[1]} if op == "num" else {n[1]: Fraction(1)}
+        if op in ("num", "var", "pi"):  # pi is a constant symbol: t + pi - t - pi collapses to 0
+            return {"": n[1]} if op == "num" else {PI_KEY if op == "pi" else n[1]: Fraction(1)}
         if None in new or op not in ("neg", "add", "sub", "mul", "div"):
             return None
         if op in ("neg", "add", "sub"):
@@ -210,7 +211,7 @@ def collapse(node: Node) -> Node:
             return _build(n, new)
         out = num(f.get("", 0))
         for name in sorted(k for k in f if k and f[k]):
-            out = add(out, mul(num(f[name]), ("var", name)))
+            out = add(out, mul(num(f[name]), ("pi",) if name == PI_KEY else ("var", name)))
         return out
 
     return fold(node, rewrite)

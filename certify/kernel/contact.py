@@ -17,7 +17,7 @@ from certify.kernel.balls import ENCLOSE, PI, SMOOTH, Tape, bounds, box_value, e
 from certify.kernel.boxes import CertError, box, evidence, integer, is_int, leaves, rational, vector
 from certify.kernel.calculus import (add, call, collapse, derivative, div, free_vars, integer_slope, mul, num,  # noqa: F401
                                      periodic, simplify, sub, substitute)
-from certify.kernel.navigation import TWO_PI, check_domain
+from certify.kernel.navigation import TWO_PI, check_domain, log_gradient
 
 ALPHA, SIGMA, MAX_ORDER = "@alpha", "@s", 8
 
@@ -54,8 +54,52 @@ def _definite(upper: list, n: int) -> bool:
                for j in range(n))
 
 
+def steering_range(spec) -> tuple:
+    """A box of steering values that holds S: the bounds, or [0, 2 pi] per coordinate on a circle."""
+    if spec.steering_bounds is not None:
+        return spec.steering_bounds
+    return tuple((Fraction(0), TWO_PI[1]) for _ in spec.steering)
+
+
+def _check_stuck(cert: dict, spec) -> str:
+    """REFUTED {"moving": i, "segment": BOX}: c_j = 0 exactly on S x segment for every j != i, the segment (one
+    coordinate varying) lies in int B with gamma > 0, g_i changes sign strictly between its ends and some g_j,
+    j != i, is nonzero on all of it.  By the intermediate value theorem g_i(b*) = 0 at some b* of the segment:
+    pi_log(s, b*) = g(b*) . c(s, b*) = 0 for every s in S while dphi(b*) = h g(b*) != 0: Complete Contact fails."""
+    ev = evidence(cert, {"probes", "kappa2", "domain", "tree"}, {"moving", "segment"})
+    n = len(spec.body)
+    i, seg = integer(ev["moving"], 0, n - 1, "moving"), box(ev["segment"], n, "segment")
+    varying = [j for j, (lo, hi) in enumerate(seg) if lo != hi]
+    if len(varying) != 1:
+        raise CertError("format", "segment: exactly one coordinate must vary")
+    names = spec.steering + spec.body
+    over = env(names, steering_range(spec) + seg)
+    c = Tape(list(spec.c), names)
+    values = c.run(over)
+    if not all(isinstance(v, fmpq) and v == 0 for j, v in enumerate(values) if j != i):
+        raise CertError("complete", f"c_j is not exactly 0 on S x segment for every j != {i}")
+    m, grads = len(spec.entries), log_gradient(spec)
+    tape = Tape(list(spec.entries) + [spec.gamma] + grads, spec.body)
+    whole = tape.run(env(spec.body, seg), SMOOTH)  # smooth on the segment: g_i is continuous there
+    if not all(v > 0 for v in whole[:m + 1]):
+        raise CertError("complete", "the segment is not certified inside int B with gamma > 0")
+    if not any(nonzero(v) for j, v in enumerate(whole[m + 1:]) if j != i):
+        raise CertError("complete", "no other component of grad phi is certified nonzero on the segment")
+    ends = [tape.run(env(spec.body, corner), ENCLOSE, (m + 1 + i,))[0]
+            for corner in (tuple(lo for lo, _ in seg), tuple(hi for _, hi in seg))]
+    if not ((ends[0] > 0 and ends[1] < 0) or (ends[0] < 0 and ends[1] > 0)):
+        raise CertError("complete", f"D_{spec.body[i]} phi does not change sign strictly along the segment")
+    j = varying[0]
+    return (f"on the segment {spec.body[j]} in [{seg[j][0]}, {seg[j][1]}] some b has D_{spec.body[i]} phi = 0 and "
+            f"dphi != 0, while only c_{i} is nonzero on S: pi(s, b) = 0 for every s, Complete Contact fails")
+
+
 def check_complete(cert: dict, spec) -> str:
-    """Probes z_i (branch or constant headings) with sum_i c c^T - kappa2 I positive definite on every "p" leaf."""
+    """Probes z_i (branch or constant headings) with sum_i c c^T - kappa2 I positive definite on every "p" leaf.
+
+    Each probe must be a point of S; on an interval S only constant probes {"s": r} with r in S are taken."""
+    if cert["verdict"] == "REFUTED":
+        return _check_stuck(cert, spec)
     ev = evidence(cert, {"probes", "kappa2", "domain", "tree"})
     s, n, zs = spec.steering_coordinate(), len(spec.body), spec.branches()
     kappa2 = rational(ev["kappa2"], "kappa2")
@@ -66,9 +110,13 @@ def check_complete(cert: dict, spec) -> str:
     vectors = []
     for i, raw in enumerate(ev["probes"]):
         if isinstance(raw, dict) and set(raw) == {"branch"}:
+            if spec.steering_bounds is not None:
+                raise CertError("complete", f"probes[{i}]: a branch probe on an interval S may leave S")
             z = zs[integer(raw["branch"], 0, len(zs) - 1, f"probes[{i}].branch")]
         elif isinstance(raw, dict) and set(raw) == {"s"}:
             z = num(rational(raw["s"], f"probes[{i}].s"))
+            if not spec.in_steering((z[1],)):
+                raise CertError("complete", f"probes[{i}]: s = {z[1]} is not in S = [steering] bounds")
         else:
             raise CertError("format", f"probes[{i}]: expected {{\"branch\": i}} or {{\"s\": r}}")
         vectors.append([collapse(substitute(cj, s, z)) for cj in spec.c])
@@ -216,6 +264,9 @@ def check_smooth_cover(cert: dict, spec) -> str:
             raise CertError("format", "transform: expected a 2x2 integer matrix")
         if not spec.periodic or abs(transform[0][0] * transform[1][1] - transform[0][1] * transform[1][0]) != 1:
             raise CertError("domain", "a transform b = T y needs a torus and an integer T with det = +-1")
+    s = spec.steering_coordinate()
+    if not all(periodic(cj, s) for cj in spec.c):
+        raise CertError("domain", f"c is not visibly 2*pi-periodic in the heading {s}: the cover of one turn proves nothing")
     cover, cells = _Cover(spec, anchors, transform), ev["cells"]
     if not isinstance(cells, list):
         raise CertError("format", "cells: expected a list")
@@ -252,12 +303,7 @@ def _check_flat(cert: dict, spec) -> str:
     if order % 2 or not 0 < radius < 1:
         raise CertError("format", "order must be even and radius in (0, 1)")
     at_b = env(spec.body, point)
-    grads = []  # dphi = h g with h > 0 inside B where gamma > 0
-    for name in spec.body:
-        g = mul(num(spec.k), div(derivative(spec.gamma, name), spec.gamma))
-        for e in spec.entries:
-            g = sub(g, div(derivative(e, name), e))
-        grads.append(g)
+    grads = log_gradient(spec)  # dphi = h g with h > 0 inside B where gamma > 0
     values, m = Tape(list(spec.entries) + [spec.gamma] + grads, spec.body).run(at_b), len(spec.entries)
     if not all(v > 0 for v in values[:m + 1]):
         raise CertError("flat", "the point is not certified inside int B with gamma > 0")

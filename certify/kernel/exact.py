@@ -8,7 +8,7 @@ from flint import fmpq
 
 from certify.kernel.balls import CONTINUOUS, ENCLOSE, DomainError, Tape, box_value, env, iv_add, nonzero, to_fmpq
 from certify.kernel.boxes import CertError, evidence, is_int, rational, vector
-from certify.kernel.calculus import free_vars, simplify
+from certify.kernel.calculus import collapse, free_vars
 
 _ENTRY = re.compile(r"obstacles\[(0|[1-9][0-9]*)\]")
 
@@ -33,7 +33,7 @@ def check_decoupled_obstacles(cert: dict, spec) -> str:
     REFUTED: the entry takes rigorously different values at (s1, b) and (s2, b), so it is not a function of b.
     """
     named = {f"obstacles[{j}]": e for j, e in enumerate(spec.entries)} | {"gamma": spec.gamma}
-    mentions = {what: free_vars(simplify(node)) & set(spec.steering) for what, node in named.items()}
+    mentions = {what: free_vars(collapse(node)) & set(spec.steering) for what, node in named.items()}
     ev = evidence(cert, set(), {"entry", "coordinate", "point", "other_steering"})
     if cert["verdict"] == "PROVED":
         bad = sorted(what for what, found in mentions.items() if found)

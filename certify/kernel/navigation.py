@@ -14,7 +14,7 @@ from flint import fmpq
 
 from certify.kernel.balls import ENCLOSE, PI, SMOOTH, DomainError, Tape, bounds, box_value, env, iv_add, iv_mul, nonzero, to_fmpq
 from certify.kernel.boxes import CertError, box, contains_point, evidence, inside, integer, keys, leaves, matrix, tag, vector
-from certify.kernel.calculus import add, derivative, mul, nonnegative, num, periodic, sub
+from certify.kernel.calculus import add, derivative, div, mul, nonnegative, num, periodic, sub
 from certify.kernel.poly import inertia
 
 
@@ -47,6 +47,17 @@ def navigation_field(spec) -> Field:
     jac = [derivative(f, name) for f in field for name in spec.body]
     return Field(len(entries), len(spec.body), Tape(list(entries) + [spec.gamma], spec.body),
                  Tape(field, spec.body), Tape(jac, spec.body), nonnegative(spec.gamma))
+
+
+def log_gradient(spec) -> list:
+    """g = grad log(gamma^k / beta) = k grad(gamma) / gamma - sum_j grad(e_j) / e_j; dphi = h g, h > 0 where gamma > 0."""
+    grads = []
+    for name in spec.body:
+        g = mul(num(spec.k), div(derivative(spec.gamma, name), spec.gamma))
+        for e in spec.entries:
+            g = sub(g, div(derivative(e, name), e))
+        grads.append(g)
+    return grads
 
 
 def _env(spec, b) -> dict:
@@ -88,8 +99,55 @@ def point_in_box(spec, b, p) -> str:
     return "no" if any(_disjoint(x, side, spec.periodic) for x, side in zip(point, b)) else "unknown"
 
 
+MAX_FACE_BOXES, MAX_FACE_DEPTH = 20_000, 40
+_FACES_CHECKED: dict[str, bool] = {}  # spec sha256 -> faces certified (the check depends on the spec only)
+
+
+def _face_outside(spec, levels: Tape, face, depth: int, budget: list) -> tuple | None:
+    """None if some e_j < 0 on every point of the face box (bisected), else a sub-box where that is not certified."""
+    stack = [(face, 0)]
+    while stack:
+        b, level = stack.pop()
+        values = levels.run(env(spec.body, b))
+        if any(v < 0 for v in values):
+            continue
+        wide = max(range(len(b)), key=lambda i: b[i][1] - b[i][0])
+        budget[0] -= 1
+        if level >= depth or budget[0] <= 0 or b[wide][1] == b[wide][0]:
+            return b
+        lo, hi = b[wide]
+        mid = (lo + hi) / 2
+        stack += [(b[:wide] + ((mid, hi),) + b[wide + 1:], level + 1), (b[:wide] + ((lo, mid),) + b[wide + 1:], level + 1)]
+    return None
+
+
+def check_faces(spec) -> None:
+    """[body] bounds holds B: no point of B lies on a face of the box (some e_j < 0 at each face point, certified by
+    bisecting the face).  Then the free points inside the box are open and closed in the free space, a union of
+    its components that holds d, and B means that union.  A box that touches or cuts B is not certified."""
+    if spec.sha256 in _FACES_CHECKED:
+        return
+    budget = [MAX_FACE_BOXES]
+    try:
+        levels = Tape(list(spec.entries), spec.body)
+    except DomainError as err:
+        raise CertError("domain", f"[body] bounds: the obstacle entries: {err}") from None
+    for i, (lo, hi) in enumerate(spec.bounds):
+        for side in (lo, hi):
+            face = spec.bounds[:i] + ((side, side),) + spec.bounds[i + 1:]
+            try:
+                bad = _face_outside(spec, levels, face, MAX_FACE_DEPTH, budget)
+            except DomainError as err:
+                raise CertError("domain", f"[body] bounds: the face {spec.body[i]} = {side}: domain error: {err}") from None
+            if bad is not None:
+                where = ", ".join(f"{spec.body[j]} in [{float(a):.6g}, {float(b):.6g}]" for j, (a, b) in enumerate(bad))
+                raise CertError("domain", f"[body] bounds: the face {spec.body[i]} = {side} is not certified outside B "
+                                f"near ({where}); the box may cut or touch the free space: enlarge [body] bounds")
+    _FACES_CHECKED[spec.sha256] = True
+
+
 def check_domain(spec, root) -> None:
-    """The root box covers B (sphere world square, declared bounds, or the whole torus)."""
+    """The root box covers B (sphere world square, declared bounds whose faces miss B, or the whole torus)."""
     if spec.sphere_world is not None:
         w = spec.sphere_world
         reach = w.radius - w.robot_radius
@@ -104,6 +162,8 @@ def check_domain(spec, root) -> None:
                     raise CertError("domain", f"{what} is not visibly 2*pi-periodic in {name}")
     elif spec.bounds is None or not inside(spec.bounds, root):
         raise CertError("domain", "the root box does not contain [body] bounds (a plane needs them)")
+    else:
+        check_faces(spec)
 
 
 def _point(spec, p) -> dict:
@@ -203,23 +263,26 @@ def check_zero(field: Field, spec, z: Zero, q: int) -> tuple[str, bool]:
 def check_morse(cert: dict, spec) -> str:
     """navigation.morse: the listed zeros are exactly the critical points of phi in B, with their indices.
 
-    PROVED: one zero of index 0, at d; the others have gamma > 0; sum_q (-1)^index_q = chi(B).
-    REFUTED "spurious_minimum": a zero of index 0 with gamma > 0 away from d; "count": the full list
-    has an alternating count other than chi(B).
+    PROVED: one zero of index 0, at d; the others have gamma > 0; the tree shows the list complete.  Then
+    sum_q (-1)^index_q = chi(B) by Poincare-Hopf (grad phi points outward on the boundary, which
+    navigation.boundary certifies), so a declared chi that differs is a wrong spec value, named in the summary,
+    never a refutation of phi.  chi must be known (declared or a sphere world's) for PROVED, as the spec format
+    says.  REFUTED "spurious_minimum": a zero of index 0 with gamma > 0 away from d.
     """
     refuted = cert["verdict"] == "REFUTED"
     base = {"domain", "tree", "zeros", "euler_characteristic"}
     ev = evidence(cert, base, base | {"reason"})
     n, reason, chi = len(spec.body), ev.get("reason"), ev["euler_characteristic"]
-    if refuted and reason not in ("spurious_minimum", "count"):
-        raise CertError("format", f"evidence.reason {reason!r:.40} is not \"spurious_minimum\" or \"count\"")
+    if refuted and reason != "spurious_minimum":
+        raise CertError("format", f"evidence.reason {reason!r:.40} is not \"spurious_minimum\" (a count that differs "
+                        "from a declared chi refutes the declared value, not phi)")
     if not (chi is None or type(chi) is int) or chi != spec.chi:
         raise CertError("euler", f"euler_characteristic {chi!r:.20} is not chi(B) = {spec.chi} of the spec")
     root = box(ev["domain"], n, "domain")
     if not isinstance(ev["zeros"], list) or len(ev["zeros"]) > MAX_ZEROS:
         raise CertError("format", f"zeros: expected a list of at most {MAX_ZEROS} zeros")
     zeros = [_read_zero(raw, q, n) for q, raw in enumerate(ev["zeros"])]
-    full = not refuted or reason == "count" or ev["tree"] != []
+    full = not refuted or ev["tree"] != []
     if full:
         check_domain(spec, root)
         leaves(ev["tree"], root)
@@ -242,20 +305,28 @@ def check_morse(cert: dict, spec) -> str:
             raise CertError("morse", f"minima {minima} are not exactly the destination's zero {at_d}")
         if not phi_points:
             raise CertError("morse", "a zero other than d does not have gamma > 0 on its box")
-        if chi is None or total != chi:
-            raise CertError("morse", f"alternating count {total} differs from chi(B) = {chi}")
-    elif reason == "spurious_minimum":
-        if not any(z.index == 0 and pos and d_in == "no" for z, (d_in, pos) in zip(zeros, found)):
-            raise CertError("morse", "no zero of index 0 with gamma > 0 away from d")
-    elif not phi_points or chi is None or total == chi:
-        raise CertError("morse", f"the count {total} does not refute chi(B) = {chi}")
+        if chi is None:
+            raise CertError("morse", "chi(B) is unknown: the spec declares no euler_characteristic")
+    elif not any(z.index == 0 and pos and d_in == "no" for z, (d_in, pos) in zip(zeros, found)):
+        raise CertError("morse", "no zero of index 0 with gamma > 0 away from d")
     count = check_leaves(field, spec, zeros, ev["tree"], root, "oxz") if full else 0
+    if not refuted and total != chi:
+        return (f"{len(zeros)} zeros, {count} leaves; WARNING: the declared euler_characteristic {chi} is wrong: "
+                f"the certified complete list gives chi(B) = {total} (Poincare-Hopf)")
     return f"{len(zeros)} zeros, {count} leaves"
 
 
 def check_boundary(cert: dict, spec) -> str:
-    """navigation.boundary: gamma >= 0 on B; gamma > 0 and N != 0 on a neighbourhood of the boundary."""
-    ev = evidence(cert, {"domain", "tree"})
+    """navigation.boundary: gamma >= 0 on B; gamma > 0 and N != 0 on a neighbourhood of the boundary.
+
+    REFUTED {"point": b}: every e_j(b) >= 0 (b in B) and gamma(b) < 0, so phi < 0 there."""
+    ev = evidence(cert, {"domain", "tree"}, {"point"})
+    if cert["verdict"] == "REFUTED":
+        point = vector(ev["point"], len(spec.body), "point")
+        values = Tape(list(spec.entries) + [spec.gamma], spec.body).run(_point(spec, point))
+        if not all(v >= 0 for v in values[:-1]) or not values[-1] < 0:
+            raise CertError("boundary", "the point is not certified in B with gamma < 0")
+        return "gamma < 0 at a point of B, so phi < 0 there"
     root = box(ev["domain"], len(spec.body), "domain")
     check_domain(spec, root)
     return f"{check_leaves(navigation_field(spec), spec, [], ev['tree'], root, 'obn')} leaves"

@@ -207,8 +207,11 @@ def _check_plan(cert: dict, spec, plan: str, key: str) -> str:
     spec.steering_coordinate()
     if not decoupled(spec):
         raise CertError("decoupled", "delta(0, u1) does not enclose exactly to 0 over U1: b is not fixed")
+    if not spec.u1[0] < 0 < spec.u1[1]:  # the automaton saturates s' to U1: only then is the sign kept
+        raise CertError("decrease", f"U1 = [{spec.u1[0]}, {spec.u1[1]}] is not a neighbourhood of 0: saturation to "
+                        "U1 may stop or reverse the plan's input")
     circle = {(2, 0): Fraction(1), (0, 2): Fraction(1), (0, 0): Fraction(-1)}
     if P.sub(plan_claim(gain, margin), certified_sum(ev, 2, [], [circle])):
         raise CertError("sos", "the identity -d/dt gamma - m gamma (1 - gamma) = sigma + lambda (c^2 + w^2 - 1) fails")
-    return (f"{plan.upper()}: d/dt gamma <= -{margin} gamma (1 - gamma) with {key} = {gain}, "
-            f"so gamma decreases strictly away from s - target in {{0, pi}}")
+    return (f"{plan.upper()}: d/dt gamma <= -{margin} gamma (1 - gamma) with {key} = {gain} (also after saturation "
+            f"to U1, which keeps the sign), so gamma decreases strictly away from s - target in {{0, pi}}")

@@ -39,6 +39,7 @@ class KernelSpec:
     functions: dict
     steering: tuple[str, ...]
     steering_space: str
+    steering_bounds: tuple[tuple[Fraction, Fraction], ...] | None  # S for an "interval" space, None on a circle
     body: tuple[str, ...]
     body_space: str
     entries: tuple[Node, ...]
@@ -65,6 +66,13 @@ class KernelSpec:
             return parse(text, set(variables), self.constants, self.functions)
         except ExprError as err:
             raise CertError("spec", f"{where}: {err}") from None
+
+    def in_steering(self, values) -> bool:
+        """Every (lo, hi) range (or rational point) of steering values lies in S (always on a circle)."""
+        if self.steering_bounds is None:
+            return True
+        return all(lo <= v_lo and v_hi <= hi for (lo, hi), (v_lo, v_hi) in zip(
+            self.steering_bounds, ((v, v) if not isinstance(v, tuple) else v for v in values)))
 
     def steering_coordinate(self) -> str:
         if len(self.steering) != 1:
@@ -180,7 +188,8 @@ def _squared(u, v) -> Fraction:
 
 
 def sphere_chi(world: SphereWorld) -> int | None:
-    """chi(B) = 1 - M when the dilated disks lie strictly inside the shrunk workspace and are pairwise
+    """chi(B) = 1 + (-1)^(n-1) M (a ball in R^n with M disjoint ball-shaped holes: 1 - M in the plane,
+    1 + M in R^3) when the dilated disks lie strictly inside the shrunk workspace and are pairwise
     disjoint (decided exactly on squared distances); None (unknown) otherwise."""
     rho, reach = world.robot_radius, world.radius - world.robot_radius
     for i, (center, r) in enumerate(world.disks):
@@ -188,7 +197,7 @@ def sphere_chi(world: SphereWorld) -> int | None:
             return None
         if any(_squared(center, other) <= (r + s + 2 * rho) ** 2 for other, s in world.disks[:i]):
             return None
-    return 1 - len(world.disks)
+    return 1 + (-1) ** (len(world.center) - 1) * len(world.disks)
 
 
 def sphere_entries(world: SphereWorld, coords) -> tuple[Node, ...]:
@@ -220,6 +229,13 @@ def read_spec(data: bytes) -> KernelSpec:
         raise SpecError("[body] space: expected \"plane\" or \"torus\"")
     if set(steering) & set(body):
         raise SpecError("a coordinate is both steering and body")
+    steering_space, steering_bounds = steering_t.get("space"), steering_t.get("bounds")
+    if steering_space not in ("circle", "interval") or (steering_space == "interval") != (steering_bounds is not None):
+        raise SpecError("[steering] space: expected \"circle\", or \"interval\" with bounds")
+    if steering_bounds is not None:
+        if not isinstance(steering_bounds, list) or len(steering_bounds) != len(steering):
+            raise SpecError("[steering] bounds: expected one [lo, hi] per steering coordinate")
+        steering_bounds = tuple(_interval(b, f"[steering] bounds[{i}]") for i, b in enumerate(steering_bounds))
     n, q = len(body), set(steering) | set(body)
     destination = _numbers(task.get("destination"), "[task] destination", n)
     world, chi = None, nav.get("euler_characteristic")
@@ -228,6 +244,11 @@ def read_spec(data: bytes) -> KernelSpec:
             raise SpecError("[body.sphere_world] is for a plane without `obstacles`")
         world = _sphere_world(body_t["sphere_world"], n)
         entries = sphere_entries(world, body)
+        computed = sphere_chi(world)
+        if chi is not None and chi != computed:
+            raise SpecError(f"[navigation] euler_characteristic = {chi!r:.20} differs from chi(B) = {computed} "
+                            "of the sphere world")
+        chi = computed
     else:
         texts = body_t.get("obstacles")
         if not isinstance(texts, list) or not texts:
@@ -249,16 +270,19 @@ def read_spec(data: bytes) -> KernelSpec:
         raise SpecError("[navigation] k: expected an integer >= 1")
     if chi is not None and type(chi) is not int:
         raise SpecError("[navigation] euler_characteristic: expected an integer")
+    nest = _numbers(task.get("nest"), "[task] nest", len(steering))
+    if steering_bounds is not None and not all(lo <= x <= hi for (lo, hi), x in zip(steering_bounds, nest)):
+        raise SpecError("[task] nest: n is not in S = [steering] bounds")
     inputs, dyn = _table(doc, "inputs"), _table(doc, "dynamics")
     c_texts = dyn.get("c")
     if not isinstance(c_texts, list) or len(c_texts) != n:
         raise SpecError("[dynamics] c: expected one expression per body coordinate")
     return KernelSpec(
         name=name, sha256=hashlib.sha256(data).hexdigest(), constants=constants, functions=functions,
-        steering=steering, steering_space=str(steering_t.get("space")), body=body, body_space=space,
+        steering=steering, steering_space=steering_space, steering_bounds=steering_bounds, body=body, body_space=space,
         entries=entries, sphere_world=world, bounds=bounds, gamma=gamma, k=k, destination=destination,
-        nest=_numbers(task.get("nest"), "[task] nest", len(steering)),
+        nest=nest,
         u0=_interval(inputs.get("u0"), "[inputs] u0"), u1=_interval(inputs.get("u1"), "[inputs] u1"),
         c=tuple(_expr(t, f"[dynamics] c[{i}]", q, constants, functions) for i, t in enumerate(c_texts)),
         delta=_expr(dyn.get("delta"), "[dynamics] delta", {"u0", "u1"}, constants, functions),
-        chi=sphere_chi(world) if chi is None and world is not None else chi, toml=doc)
+        chi=chi, toml=doc)

@@ -21,16 +21,25 @@ from certify.engines.subdivision import BudgetExceeded, Deadline, subdivide
 from certify.expr.numeric import run
 from certify.expr.program import Program, as_sympy
 from certify.obligations.contact_domain import body_root, interior_samples
+from certify.obligations.contact_stuck import refute_stuck
 from certify.verdict import Evidence
 
 
 def probe_sets(system):
-    """Candidate probe sets, cheapest first: (certificate probes, sympy headings z_i(b))."""
+    """Candidate probe sets, cheapest first: (certificate probes, sympy headings z_i(b)), every heading in S.
+
+    On a circle: the branch hints, then m equally spaced headings.  On an interval S = [lo, hi]: m rational
+    headings spread over [lo, hi] (branch hints z(b) could leave S, so they are not used there)."""
     n = len(system.body_syms)
-    if system.branches:
+    circle = system.steering_space == "circle"
+    if system.branches and circle:
         yield [{"branch": i} for i in range(len(system.branches))], list(system.branches)
+    lo, hi = (Fraction(x) for x in system.steer_box[0])
     for m in (2 * n, 4 * n, 8 * n):
-        heads = [dyadic(2 * math.pi * i / m, 2 ** 10) for i in range(m)]
+        if circle:
+            heads = [dyadic(2 * math.pi * i / m, 2 ** 10) for i in range(m)]
+        else:
+            heads = sorted({lo + (hi - lo) * Fraction(i, m - 1) for i in range(m)}) if m > 1 else [lo]
         yield [{"s": str(h)} for h in heads], [sympy.Rational(h.numerator, h.denominator) for h in heads]
 
 
@@ -98,6 +107,9 @@ def check_complete(system, budget=None, progress=None) -> Evidence:
         return Evidence("interval", "PROVED", f"the probe Gramian of {len(probes)} headings is >= "
                         f"{float(kappa2):.4g} I on B ({leaves} leaves), so some heading has pi != 0 wherever "
                         "dphi != 0", certificate=cert, detail=detail)
+    stuck = refute_stuck(system)
+    if stuck is not None:
+        return stuck
     return Evidence("interval", None, "; ".join(reasons) or "no probe set worked")
 
 

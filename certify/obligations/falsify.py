@@ -78,7 +78,8 @@ def boundary(system, samples: int, seed: int) -> Evidence:
         point = _exact(pts[:, i])
         val = run_arb(Program.from_sympy([system.gamma], system.body_syms), point)[0]
         if sign_of(val) == -1 and _certainly_in_B(system, point):
-            return Evidence("sampling", "REFUTED", f"gamma = {arb_float(val):.4g} < 0 inside B, so phi < 0 there",
+            return Evidence("interval", "REFUTED", f"gamma = {arb_float(val):.4g} < 0 at a sampled point of B, "
+                            "so phi < 0 there", certificate={"point": [str(q) for q in point]},
                             witness=Witness(tuple(float(q) for q in point), system.body_coords, "gamma_negative",
                                             {"gamma": arb_float(val)}))
     return Evidence("sampling", None, f"sampling found no counterexample in {pts.shape[1]} points")
@@ -142,11 +143,22 @@ def drive_decrease(system, samples: int, seed: int) -> Evidence:
     v = -float(system.plans.drive_gain) * p / (1 + np.abs(p))
     u0 = _np_expr(system.plans.drive_u0, system.v, v)
     u1 = _np_expr(system.plans.drive_u1, system.v, v)
-    rate = pi * ns.delta(u0, u1)
-    i = int(np.argmax(rate))
-    if rate.size and rate[i] > 0 and abs(pi[i]) > 0:
-        return Evidence("sampling", None, f"candidate: phi rises under DRIVE at ({_fmt(pts[:, keep][:, i])}), "
-                        f"d/dt phi = {rate[i]:.3g}, not yet certified")
+    lo0, hi0 = (float(x) for x in system.U0)
+    lo1, hi1 = (float(x) for x in system.U1)
+    applied = ns.delta(np.clip(u0, lo0, hi0), np.clip(u1, lo1, hi1))  # the inputs as the automaton applies them
+    rate, sign = pi * applied, ns.pi_log(S, B) * applied  # pi = h pi_log, h > 0: pi_log keeps the sign for large k
+    finite_rate = np.where(np.isfinite(rate) & (sign > 0), rate, -np.inf) if sign.size else rate
+    i = int(np.argmax(finite_rate)) if sign.size and np.max(finite_rate) > 0 else (
+        int(np.argmax(np.where(np.isfinite(sign), sign, -np.inf))) if sign.size else 0)
+    if sign.size and sign[i] > 0:
+        point = [str(Fraction(float(x))) for x in pts[:, keep][:, i]]
+        return Evidence("exact", "REFUTED", f"phi rises under DRIVE at ({_fmt(pts[:, keep][:, i])}): "
+                        f"d/dt phi = {rate[i]:.3g} (pi_log delta = {sign[i]:.3g} > 0; a sampled point, re-checked by "
+                        "the kernel)",
+                        certificate={"point": point},
+                        witness=Witness(tuple(float(x) for x in pts[:, keep][:, i]),
+                                        tuple(system.steer_coords) + tuple(system.body_coords), "phi_rises",
+                                        {"rate": float(rate[i])}))
     return Evidence("sampling", None, f"sampling found no counterexample in {B.shape[1]} points of Q")
 
 

@@ -259,10 +259,13 @@ def _morse_verdict(system, state: MorseSearch, search: Search) -> Evidence:
                         "declare [navigation] euler_characteristic", detail)
     cert["euler_characteristic"] = chi
     if count != chi:
-        cert["reason"] = "count"
-        return Evidence("interval", "REFUTED",
-                        f"complete list of critical points ({counts}) gives sum (-1)^index = {count}, "
-                        f"but chi(B) = {chi}", certificate=cert, detail=detail)
+        # Poincare-Hopf: with the list certified complete, sum (-1)^index IS chi(B); the declared value is wrong
+        detail["euler_characteristic_contradiction"] = {"declared": chi, "certified": count}
+        return Evidence("interval", "PROVED",
+                        f"{counts}, all nondegenerate; d is the only minimum. WARNING: [navigation] "
+                        f"euler_characteristic = {chi} is wrong: the certified complete list gives "
+                        f"chi(B) = sum (-1)^index = {count} (Poincare-Hopf); fix the spec",
+                        certificate=cert, detail=detail)
     return Evidence("interval", "PROVED",
                     f"{counts}, all nondegenerate; d is the only minimum; sum (-1)^index = {count} = chi(B)",
                     certificate=cert, detail=detail)

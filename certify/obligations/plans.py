@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from fractions import Fraction
 
+import numpy as np
 import sympy
 
 from certify.engines.arb_eval import arb_float, run_arb, sign_of, to_arb
@@ -103,6 +104,9 @@ def _gain_decrease(system, which: str) -> Evidence:
     if at_zero != 0:
         return Evidence("exact", None, "delta(0, u1) is not identically 0: u0 = 0 does not fix b (inputs.decoupled)")
     target = "z(b)" if which == "steer" else "n"
+    lo, hi = system.U1
+    if not lo < 0 < hi:
+        return _saturation_refutation(system, which, gain, target)
     return Evidence("exact", "PROVED", f"{which.upper()}: d/dt DIST(s - {target}) = -{float(gain):g} DIST (1 - DIST) "
                     f"< 0 away from s - {target} in {{0, pi}}, b fixed", certificate={"plan": which},
                     detail={"rate": f"-{float(gain):g} gamma (1 - gamma)", "gain": float(gain)})
@@ -114,3 +118,32 @@ def check_steer_decrease(system) -> Evidence:
 
 def check_done_decrease(system) -> Evidence:
     return _gain_decrease(system, "done")
+
+
+def _saturation_refutation(system, which: str, gain, target: str) -> Evidence:
+    """U1 = [lo, hi] not around 0: at w = s - target with sin w of the sign the plan needs, the automaton's
+    saturated input sat(-gain sin(w) / 2) is >= 0 where it should be < 0 (or the reverse), so
+    d/dt DIST(w) = sin(w) / 2 * sat(...) >= 0: the plan as applied does not decrease DIST."""
+    lo, hi = system.U1
+    want = 1 if lo >= 0 else -1  # lo >= 0 cannot apply a negative input: sin w > 0 asks for one
+    if system.steering_space == "circle":
+        candidates = [Fraction(3, 2) * want]
+    elif which == "done":
+        s_lo, s_hi = system.steer_box[0]
+        n = system.nest[0]
+        candidates = [s_lo - n + (s_hi - s_lo) * Fraction(j, 64) for j in range(65)]
+        candidates = sorted((w for w in candidates if w != 0 and float(np.sin(float(w))) * want > 0),
+                            key=lambda w: -abs(float(np.sin(float(w)))))
+    else:
+        return Evidence("exact", None, f"U1 = [{float(lo):g}, {float(hi):g}] is not a neighbourhood of 0, so "
+                        "saturation may stop STEER; on an interval S no witness heading is certified")
+    if candidates:
+        w = candidates[0]
+        rate = 0.5 * float(np.sin(float(w))) * min(max(-float(gain) * float(np.sin(float(w))) / 2, float(lo)), float(hi))
+        return Evidence("exact", "REFUTED", f"{which.upper()}: U1 = [{float(lo):g}, {float(hi):g}] is not a "
+                        f"neighbourhood of 0: at s - {target} = {float(w):.4g} the plan asks "
+                        f"u1 = {-float(gain) * float(np.sin(float(w))) / 2:.4g}, saturated to U1 it gives "
+                        f"d/dt DIST = {rate:.4g} >= 0", certificate={"plan": which, "w": str(w)},
+                        witness=Witness((float(w),), (f"s - {target}",), "no_decrease", {"rate": rate}))
+    return Evidence("exact", None, f"U1 = [{float(lo):g}, {float(hi):g}] is not a neighbourhood of 0, but no "
+                    "witness heading lies in S")

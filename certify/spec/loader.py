@@ -193,8 +193,15 @@ def _validate(path: str, text: str, sha: str, raw: dict) -> Spec:
         raise err("body", "obstacles", "missing: give obstacles or a [body.sphere_world] table")
     elif not body["obstacles"]:
         raise err("body", "obstacles", "needs at least one entry")
-    if sphere is not None and values["navigation"]["euler_characteristic"] is None:
-        values["navigation"]["euler_characteristic"] = 1 - len(sphere.disks)
+    if sphere is not None:
+        # a ball in R^n with M disjoint ball-shaped holes: chi = 1 + (-1)^(n-1) M (1 - M in the plane)
+        computed = 1 + (-1) ** (len(body["coords"]) - 1) * len(sphere.disks)
+        declared = values["navigation"]["euler_characteristic"]
+        if declared is not None and declared != computed:
+            raise err("navigation", "euler_characteristic", f"differs from chi(B) = {computed} of the sphere world "
+                      f"({len(body['coords'])}-dimensional, {len(sphere.disks)} holes); drop the key or fix it",
+                      declared)
+        values["navigation"]["euler_characteristic"] = computed
 
     return Spec(path=path, text=text, sha256=sha, values=values, constants=constants, functions=functions,
                 sphere_world=sphere, present=frozenset(flat))

@@ -67,12 +67,18 @@ def test_a_saddle_relabelled_as_a_minimum_does_not_refute():
     _rejected(cert, spec, "inertia")
 
 
-def test_a_saddle_relabelled_as_a_maximum_does_not_refute_the_count():
+def test_a_saddle_relabelled_as_a_maximum_is_rejected():
     cert, spec = _disk1()
-    cert["evidence"]["zeros"][_saddle(cert)]["index"] = 2  # 1 + 1 = 2 != chi = 0
+    cert["evidence"]["zeros"][_saddle(cert)]["index"] = 2
+    _rejected(cert, spec, "inertia")
+
+
+def test_a_count_is_never_a_refutation_of_phi():
+    # with the list complete, Poincare-Hopf makes the count chi(B): a mismatch refutes a declared chi, not phi
+    cert, spec = _disk1()
     cert["verdict"] = "REFUTED"
     cert["evidence"]["reason"] = "count"
-    _rejected(cert, spec, "inertia")
+    _rejected(cert, spec, "format")
 
 
 def test_the_destination_is_not_a_spurious_minimum():
@@ -137,11 +143,9 @@ def test_a_box_reaching_outside_B_is_rejected():
 # -- one zero listed twice --------------------------------------------------------------------
 
 
-def test_a_duplicated_zero_does_not_refute_the_count():
+def test_a_duplicated_zero_is_rejected():
     cert, spec = _disk1()
     saddle = cert["evidence"]["zeros"][_saddle(cert)]
-    cert["verdict"] = "REFUTED"
-    cert["evidence"]["reason"] = "count"
     cert["evidence"]["zeros"].append(copy.deepcopy(saddle))  # 1 - 1 - 1 = -1 != 0
     _rejected(cert, spec, "disjoint")
 
@@ -150,18 +154,14 @@ def test_overlapping_boxes_of_one_zero_do_not_refute_the_count():
     cert, spec = _disk1()
     saddle = cert["evidence"]["zeros"][_saddle(cert)]
     width = Fraction(saddle["box"]["hi"][0]) - Fraction(saddle["box"]["lo"][0])
-    cert["verdict"] = "REFUTED"
-    cert["evidence"]["reason"] = "count"
     cert["evidence"]["zeros"].append(_shifted(saddle, (width / 8, 0)))
     _rejected(cert, spec, "disjoint")
 
 
 @pytest.mark.parametrize("shift", [(1, 0), (0, -1), (1, 1), (7, 0), (-1000, 3)])
-def test_a_zero_repeated_modulo_two_pi_does_not_refute_the_count(shift):
+def test_a_zero_repeated_modulo_two_pi_is_rejected(shift):
     cert, spec = _beads()
     saddle = cert["evidence"]["zeros"][_saddle(cert)]
-    cert["verdict"] = "REFUTED"
-    cert["evidence"]["reason"] = "count"
     cert["evidence"]["zeros"].append(_shifted(saddle, tuple(k * TWO_PI for k in shift)))
     _rejected(cert, spec, "disjoint")
 

@@ -91,13 +91,17 @@ def test_known_false_navigation_claims_are_rejected():
     assert check_certificate(_flip(trap, "PROVED", {k: v for k, v in trap["evidence"].items() if k != "reason"}),
                              trap_spec).status == "REJECTED"
     disk, disk_spec = load("disk1", "navigation.morse")
-    counted = dict(disk["evidence"], reason="count")
+    counted = dict(disk["evidence"], reason="count")  # a count refutes a declared chi, never phi
     assert check_certificate(_flip(disk, "REFUTED", counted), disk_spec).status == "REJECTED"
     spurious = dict(disk["evidence"], reason="spurious_minimum")
     assert check_certificate(_flip(disk, "REFUTED", spurious), disk_spec).status == "REJECTED"
     wrong, wrong_spec = load("wrongchi", "navigation.morse")
     proved = {k: v for k, v in wrong["evidence"].items() if k != "reason"}
-    assert check_certificate(_flip(wrong, "PROVED", proved), wrong_spec).status == "REJECTED"
+    # a wrong declared chi is named loudly, but the complete certified list still proves the claim on phi
+    verdict = check_certificate(_flip(wrong, "PROVED", proved), wrong_spec)
+    assert verdict.status == "ACCEPTED" and "euler_characteristic 1 is wrong" in verdict.reason
+    assert "chi(B) = 0" in verdict.reason
+    assert check_certificate(_flip(wrong, "REFUTED", dict(proved, reason="count")), wrong_spec).status == "REJECTED"
     # the same world with the right chi: the disk1 zeros, but a count refutation must fail there
     assert check_certificate(disk, disk_spec).status == "ACCEPTED"
 
