@@ -10,9 +10,10 @@ pi(s, b) = dphi(b) c(s, b) (10), C_phi(b) = argmax over s of |pi(s, b)| (11).
   towards a branch z = z_mu(b) of C_phi(b).
 - DONE (4.1.1): u0 = 0 and s' = -nest_gain sin(s - n) / 2.
 
-With b fixed, STEER and DONE are the scalar flow w' = -(gain / 2) sin w, w = s - target,
-whose exact solution is tan(w(t) / 2) = tan(w(0) / 2) exp(-gain t / 2); the simulator
-uses it instead of a numerical integrator.  Alignment ratios |pi(s, b)| / max_s |pi(., b)|
+With b fixed, STEER and DONE are the scalar flow w' = sat(-(gain / 2) sin w), w = s - target,
+the input saturated to U1 as the automaton applies it; its exact solution (`rotate`) is
+tan(w(t) / 2) = tan(w(0) / 2) exp(-gain t / 2) off the saturated band and a fall at the
+capped rate in it; the simulator uses it instead of a numerical integrator.  Alignment ratios |pi(s, b)| / max_s |pi(., b)|
 are invariant under positive rescaling of pi, so they are computed from pi_log.
 Floats prove nothing: this module serves simulation only.
 """
@@ -66,22 +67,68 @@ def wrap_angle(w: np.ndarray) -> np.ndarray:
     return np.mod(np.asarray(w, dtype=float) + np.pi, TWO_PI) - np.pi
 
 
-def rotate(w0: np.ndarray, gain: float, t: np.ndarray) -> np.ndarray:
-    """Exact flow of w' = -(gain / 2) sin w for time t, for |w0| <= pi."""
-    with np.errstate(over="ignore"):
-        return 2.0 * np.arctan(np.tan(np.asarray(w0) / 2.0) * np.exp(-gain * np.asarray(t) / 2.0))
+def _band(w0, gain: float, u1):
+    """(cap, e): the automaton saturates s' to U1 = [lo, hi], so |w'| <= cap (lo caps w > 0, where the plan asks
+    s' < 0; hi caps w < 0), and the saturated band of |w| is (e, pi - e), e = arcsin(min(2 cap / gain, 1))."""
+    w0 = np.asarray(w0, dtype=float)
+    if u1 is None:
+        cap = np.full(w0.shape, np.inf)
+    else:
+        cap = np.where(w0 > 0, -float(u1[0]), float(u1[1]))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        e = np.arcsin(np.clip(np.where(cap > 0, 2.0 * cap / gain, 0.0), 0.0, 1.0))
+    return cap, e
 
 
-def rotation_time(w0: np.ndarray, w1: np.ndarray, gain: float) -> np.ndarray:
-    """Time the flow w' = -(gain / 2) sin w takes from w0 to w1 (w1 between 0 and w0).
+def _potential(a, gain: float, cap, e):
+    """T(a) = integral da / speed(a) for speed(a) = min((gain / 2) sin a, cap), |w| = a in (0, pi); T(0) = -inf.
 
-    t = (2 / gain) log(tan(|w0| / 2) / tan(|w1| / 2)); +inf when w1 = 0 and w0 != 0
-    (the target is approached, never reached); 0 when |w1| >= |w0|.
+    Below the band the flow is the plan's own (tan(a/2) scales by exp(-gain t / 2)); in it, a falls at the rate
+    cap; above it, the plan's own flow again."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        low = (2.0 / gain) * np.log(np.tan(np.minimum(a, e) / 2.0))
+        band = np.where(cap > 0, (np.clip(a, e, np.pi - e) - e) / np.where(cap > 0, cap, 1.0), np.inf)
+        band = np.where(np.isinf(cap), 0.0, band)
+        high = (2.0 / gain) * (np.log(np.tan(np.maximum(a, np.pi - e) / 2.0)) - np.log(np.tan((np.pi - e) / 2.0)))
+    return low + band + high
+
+
+def rotate(w0: np.ndarray, gain: float, t: np.ndarray, u1=None) -> np.ndarray:
+    """Exact flow of w' = sat(-(gain / 2) sin w) for time t, |w0| <= pi, saturated to U1 = u1 (None: not at all).
+
+    Without saturation tan(w(t) / 2) = tan(w0 / 2) exp(-gain t / 2).  With it, |w| follows the inverse of the
+    potential T: T(|w(t)|) = T(|w0|) - t.  A cap <= 0 (U1 does not let s' point at the target) leaves w where
+    it is: that plan cannot decrease DIST, as plan.steer/done.decrease then refute."""
+    w0, t = np.asarray(w0, dtype=float), np.asarray(t, dtype=float)
+    if u1 is None:
+        with np.errstate(over="ignore"):
+            return 2.0 * np.arctan(np.tan(w0 / 2.0) * np.exp(-gain * t / 2.0))
+    cap, e = _band(w0, gain, u1)
+    a0 = np.abs(w0)
+    goal = _potential(a0, gain, cap, e) - t
+    t_low = _potential(e, gain, cap, e)
+    t_high = _potential(np.pi - e, gain, cap, e)
+    with np.errstate(over="ignore", invalid="ignore"):
+        below = 2.0 * np.arctan(np.exp(gain * goal / 2.0))
+        inside = e + (goal - t_low) * np.where(np.isfinite(cap), cap, 0.0)
+        above = 2.0 * np.arctan(np.tan((np.pi - e) / 2.0) * np.exp(gain * (goal - t_high) / 2.0))
+    a = np.where(goal <= t_low, below, np.where(goal <= t_high, inside, above))
+    a = np.where(cap > 0, np.minimum(a, a0), a0)
+    return np.sign(w0) * a
+
+
+def rotation_time(w0: np.ndarray, w1: np.ndarray, gain: float, u1=None) -> np.ndarray:
+    """Time the flow of `rotate` takes from w0 to w1 (w1 between 0 and w0).
+
+    Without saturation t = (2 / gain) log(tan(|w0| / 2) / tan(|w1| / 2)); with it, T(|w0|) - T(|w1|).  +inf when
+    w1 = 0 and w0 != 0 (the target is approached, never reached) or when U1 stops the plan; 0 when |w1| >= |w0|.
     """
     a0 = np.abs(np.asarray(w0, dtype=float))
     a1 = np.abs(np.asarray(w1, dtype=float))
+    cap, e = _band(w0, gain, u1)
     with np.errstate(divide="ignore", invalid="ignore"):
-        t = (2.0 / gain) * (np.log(np.tan(a0 / 2.0)) - np.log(np.tan(a1 / 2.0)))
+        t = _potential(a0, gain, cap, e) - _potential(a1, gain, cap, e)
+    t = np.where(cap > 0, t, np.inf)
     return np.where(a1 >= a0, 0.0, np.where(a1 == 0.0, np.inf, t))
 
 
@@ -104,6 +151,7 @@ class Plans:
     nest_gain: float
     projection: str
     nest: float
+    u1: tuple[float, float]  # U1: the automaton saturates STEER's and DONE's s' to it
     body_program: Compiled
     c_program: Compiled
     c_derivatives: Compiled
@@ -135,7 +183,7 @@ class Plans:
             system=system, n=len(system.body_syms), k=system.k, periodic_s=periodic, s_range=(lo, hi),
             drive_gain=float(system.plans.drive_gain), steer_gain=float(system.plans.steer_gain),
             nest_gain=float(system.plans.nest_gain), projection=system.plans.projection,
-            nest=float(system.nest[0]),
+            nest=float(system.nest[0]), u1=(float(system.U1[0]), float(system.U1[1])),
             body_program=Compiled(Program.from_sympy(body_exprs, body_inputs)),
             c_program=Compiled(Program.from_sympy(list(system.c), q_inputs)),
             c_derivatives=Compiled(Program.from_sympy(dc, q_inputs)),

@@ -5,8 +5,8 @@ goal (n, d).  A run succeeds when it reaches DONE (phi(b) <= done_phi) and then
 DIST(s - n) <= nest_tol before the horizon.  DRIVE is integrated by vectorised
 Dormand-Prince steps with guards located by bisection inside the step (the state after
 a switch lies on the far side of the guard, so hysteresis is never bypassed); STEER
-and DONE keep b fixed and use the exact flow of s' = -gain sin(s - target) / 2, their
-guards located by bisection along that flow.  Every accepted DRIVE step checks that b
+and DONE keep b fixed and use the exact flow of s' = -gain sin(s - target) / 2 saturated
+to U1 (the input the automaton applies), their guards located by bisection along that flow.  Every accepted DRIVE step checks that b
 stays in the free space and that phi did not rise.  Floats prove nothing: a simulation
 is evidence about behaviour, never a certificate.
 """
@@ -182,11 +182,11 @@ def simulate(system, starts: np.ndarray, options: Options = Options(),
         w0 = wrap_angle(Y[0, idx] - plans.nest) if plans.periodic_s else Y[0, idx] - plans.nest
         a = th.nest_angle
         w1 = np.sign(w0) * np.minimum(np.abs(w0), a)
-        dt = rotation_time(w0, w1, plans.nest_gain)
+        dt = rotation_time(w0, w1, plans.nest_gain, plans.u1)
         ok = t[idx] + dt <= horizon
         dt = np.where(ok, dt, horizon - t[idx])
-        w_end = np.where(ok, w1, rotate(w0, plans.nest_gain, dt))
-        _record_rotation(rec, idx, t, w0, w_end, plans.nest, plans.nest_gain, Mode.DONE, Y, lp)
+        w_end = np.where(ok, w1, rotate(w0, plans.nest_gain, dt, plans.u1))
+        _record_rotation(rec, idx, t, w0, w_end, plans.nest, plans.nest_gain, Mode.DONE, Y, lp, plans.u1)
         Y[0, idx] = np.mod(plans.nest + w_end, TWO_PI) if plans.periodic_s else plans.nest + w_end
         t[idx] += dt
         finish(idx[ok], Outcome.REACHED, t[idx[ok]])
@@ -214,11 +214,11 @@ def simulate(system, starts: np.ndarray, options: Options = Options(),
             hi = np.where(passed, mid, hi)
             lo = np.where(passed, lo, mid)
         w1 = np.where(found & (first > 0), hi, np.where(found, w0, 0.0))
-        dt = rotation_time(w0, w1, plans.steer_gain)
+        dt = rotation_time(w0, w1, plans.steer_gain, plans.u1)
         ok_t = found & (t[idx] + dt <= horizon)
         dt_run = np.where(ok_t, dt, horizon - t[idx])
-        w_end = np.where(ok_t, w1, rotate(w0, plans.steer_gain, dt_run))
-        _record_rotation(rec, idx, t, w0, w_end, z, plans.steer_gain, Mode.STEER, Y, lp)
+        w_end = np.where(ok_t, w1, rotate(w0, plans.steer_gain, dt_run, plans.u1))
+        _record_rotation(rec, idx, t, w0, w_end, z, plans.steer_gain, Mode.STEER, Y, lp, plans.u1)
         Y[0, idx] = np.mod(z + w_end, TWO_PI) if plans.periodic_s else z + w_end
         t[idx] += dt_run
         go = idx[ok_t]
@@ -376,17 +376,17 @@ def _locate(guard_value, step, tol_value: float = 1e-12, tol_theta: float = 1e-1
     return hi
 
 
-def _record_rotation(rec, idx, t, w0, w_end, target, gain, mode, Y, lp, points: int = 12):
-    """Record a STEER or DONE segment (b fixed) as samples of the exact flow."""
+def _record_rotation(rec, idx, t, w0, w_end, target, gain, mode, Y, lp, u1=None, points: int = 12):
+    """Record a STEER or DONE segment (b fixed) as samples of the exact (saturated) flow."""
     sel = np.flatnonzero(idx < rec.count)
     if not sel.size:
         return
     target = np.broadcast_to(target, idx.shape)
     for j in sel:
-        total = float(rotation_time(w0[j], w_end[j], gain))
+        total = float(rotation_time(w0[j], w_end[j], gain, u1))
         total = total if np.isfinite(total) else 0.0
         for tau in np.linspace(0.0, total, points)[1:] if total > 0 else ():
-            w = rotate(w0[j], gain, tau)
+            w = rotate(w0[j], gain, tau, u1)
             yy = Y[:, idx[j]].copy()
             yy[0] = target[j] + w
             rec.rows[idx[j]].append((float(t[idx[j]] + tau), int(mode), *map(float, yy), float(lp[idx[j]])))

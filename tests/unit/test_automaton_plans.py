@@ -130,3 +130,25 @@ def test_steering_keeps_the_body_still_on_the_paper_systems(plans, tmp_path):
     path = tmp_path / "coupled.toml"
     path.write_text(PAPER["unicycle"].read_text().replace('delta = "u0"', 'delta = "u0 + u1"'))
     assert Plans.from_system(load_system(path)).steering_moves_body() > 0.5
+
+
+@pytest.mark.parametrize("u1", [(-1.0, 1.0), (-0.3, 1.5), (-5.0, 5.0)])
+def test_the_saturated_flow_solves_the_applied_ode(u1):
+    # the automaton applies s' = clip(-(gain/2) sin w, lo, hi): the closed form must solve exactly that
+    rng = np.random.default_rng(5)
+    w0 = rng.uniform(-np.pi + 1e-3, np.pi - 1e-3, 200)
+    t = rng.uniform(0.0, 3.0, 200)
+    gain, dt = 4.0, 1e-6
+    deriv = (rotate(w0, gain, t + dt, u1) - rotate(w0, gain, t - dt, u1)) / (2 * dt)
+    applied = np.clip(-gain / 2 * np.sin(rotate(w0, gain, t, u1)), *u1)
+    assert np.allclose(deriv, applied, atol=1e-6)
+    assert np.allclose(rotation_time(w0, rotate(w0, gain, t, u1), gain, u1), t, rtol=1e-9)
+    if min(-u1[0], u1[1]) >= gain / 2:  # a cap the plan never reaches changes nothing
+        assert np.allclose(rotate(w0, gain, t, u1), rotate(w0, gain, t), atol=1e-14)
+
+
+def test_saturation_slows_the_turn():
+    # |s'| <= 1 against the plan's 2 |sin w|: from w0 = 3 the capped flow needs longer to reach 0.1
+    free, capped = rotation_time(3.0, 0.1, 4.0), rotation_time(3.0, 0.1, 4.0, (-1.0, 1.0))
+    assert capped > free
+    assert rotation_time(1.0, 0.5, 4.0, (0.0, 1.0)) == np.inf  # U1 cannot turn it back: never reached
