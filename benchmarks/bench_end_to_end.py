@@ -48,13 +48,16 @@ def end_to_end(spec: Path, samples: int):
 
 
 def sampling(spec: Path, samples: int) -> float:
-    from certify.obligations.falsify import FALSIFIERS
+    from certify.obligations.declaration import SearchContext, resolve
+    from certify.obligations.registry import OBLIGATIONS
     from certify.system import load_system
 
     start = time.perf_counter()
     system = load_system(spec)
-    for falsifier in FALSIFIERS.values():
-        falsifier(system, samples, 0)
+    ctx = SearchContext(samples=samples, seed=0)
+    for declared in OBLIGATIONS.values():
+        if declared.falsifier is not None:
+            resolve(declared.falsifier)(system, ctx)
     return time.perf_counter() - start
 
 

@@ -28,7 +28,8 @@ from certify.engines.arb_eval import execute
 from certify.engines.interval.backend import IntervalFunction
 from certify.engines.interval.bnb import Budget
 from certify.expr.numeric import Compiled
-from certify.obligations.navigation import check_boundary, check_morse
+from certify.obligations.declaration import SearchContext
+from certify.obligations.navigation import search_boundary, search_morse
 from certify.system import load_system
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -141,10 +142,10 @@ def main() -> None:
 
     print("certificates (fresh spec load, engine only):")
     for rel in ("systems/unicycle.toml", "systems/beads.toml"):
-        for name, fn in (("navigation.morse", check_morse), ("navigation.boundary", check_boundary)):
+        for name, fn in (("navigation.morse", search_morse), ("navigation.boundary", search_boundary)):
             t0 = time.perf_counter()
             s = load_system(ROOT / rel)
-            ev = fn(s, Budget())
+            ev = fn(s, SearchContext(budget=Budget()))
             dt = time.perf_counter() - t0
             leaves = ev.detail.get("leaves")
             print(f"  {s.name:10s} {name:20s} {dt:6.2f} s  claim {ev.claim}  leaves {leaves}  (aim < 10 s)")

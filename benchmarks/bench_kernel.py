@@ -34,13 +34,14 @@ def _certificates(engine: bool):
             cert = json.loads(path.read_bytes())
             yield f"{path.parent.name}/{path.stem}", cert, (base / cert["spec_path"]).read_bytes()
     if engine:
-        from certify.obligations.navigation import Budget, check_boundary, check_morse
+        from certify.obligations.declaration import SearchContext
+        from certify.obligations.navigation import Budget, search_boundary, search_morse
         from certify.system import load_system
         for spec in ("systems/unicycle.toml", "systems/beads.toml"):
             data = (ROOT / spec).read_bytes()
             system = load_system(ROOT / spec)
-            for ob, fn in (("navigation.morse", check_morse), ("navigation.boundary", check_boundary)):
-                ev = fn(system, Budget())
+            for ob, fn in (("navigation.morse", search_morse), ("navigation.boundary", search_boundary)):
+                ev = fn(system, SearchContext(budget=Budget()))
                 if ev.certificate is not None:
                     yield f"engine:{Path(spec).stem}/{ob}", {
                         "format": 1, "certify_version": "0.1.0", "system": Path(spec).stem, "spec_path": spec,

@@ -42,13 +42,16 @@ def time_pipeline(spec: Path, samples: int, seed: int, max_boxes: int, seconds: 
 
 
 def time_sampling(spec: Path, samples: int, seed: int) -> float:
-    from certify.obligations.falsify import FALSIFIERS
+    from certify.obligations.declaration import SearchContext, resolve
+    from certify.obligations.registry import OBLIGATIONS
     from certify.system import load_system
 
     start = time.perf_counter()
     system = load_system(spec)
-    for falsifier in FALSIFIERS.values():
-        falsifier(system, samples, seed)
+    ctx = SearchContext(samples=samples, seed=seed)
+    for declared in OBLIGATIONS.values():
+        if declared.falsifier is not None:
+            resolve(declared.falsifier)(system, ctx)
     return time.perf_counter() - start
 
 

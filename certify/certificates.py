@@ -2,17 +2,13 @@
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 
 from certify import __version__
+from certify.kernel.boxes import canonical_bytes  # the one canonical writer
 
 FORMAT = 1
-
-
-def canonical_bytes(obj) -> bytes:
-    return (json.dumps(obj, sort_keys=True, separators=(",", ":"), ensure_ascii=True) + "\n").encode("ascii")
 
 
 def envelope(system, obligation: str, claim: str, method: str, evidence: dict, root: Path) -> dict:

@@ -8,6 +8,7 @@ UNKNOWN and nothing REFUTED, 4 internal error.
 from __future__ import annotations
 
 import difflib
+import importlib
 import json
 import sys
 import traceback
@@ -211,19 +212,31 @@ def tune(spec, k_min, k_max, as_json, seed, samples, seconds):
     sys.exit(EXIT_REFUTED if "REFUTED" in verdicts else EXIT_UNKNOWN if "UNKNOWN" in verdicts else EXIT_OK)
 
 
-def _attach_optional():
+def _broken_command(name: str, module: str, exc: BaseException) -> click.Command:
+    """A command whose module does not load: running it is an internal error (exit 4) naming the cause."""
+
+    def fail(args):
+        click.echo(f"certify: internal error: `certify {name}` cannot load ({module}: {type(exc).__name__}: {exc})",
+                   err=True)
+        sys.exit(4)
+
+    return click.Command(name, callback=fail, help=f"(unavailable: {module} failed to import)",
+                         params=[click.Argument(["args"], nargs=-1)],
+                         context_settings={"ignore_unknown_options": True, "allow_extra_args": True})
+
+
+def _attach_commands():
+    """The commands kept in their own modules; one that fails to import says so when run, never vanishes."""
     for module, name in (("certify.sos_cli", "sos"), ("certify.simulate_cli", "simulate"),
                          ("certify.report.cli", "report")):
         try:
-            mod = __import__(module, fromlist=[name])
-        except ImportError:
-            continue
-        cmd = getattr(mod, name, None)
-        if cmd is not None:
-            main.add_command(cmd)
+            cmd = getattr(importlib.import_module(module), name)
+        except Exception as exc:  # noqa: BLE001 - a broken module is reported by its command (exit 4)
+            cmd = _broken_command(name, module, exc)
+        main.add_command(cmd, name)
 
 
-_attach_optional()
+_attach_commands()
 
 if __name__ == "__main__":
     main()

@@ -8,41 +8,17 @@ UNKNOWN with the reasons of every method tried.
 
 from __future__ import annotations
 
-import importlib
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Callable
 
 from certify import certificates
+from certify.kernel import check_certificate
 from certify.expr.program import LoweringError
-from certify.obligations import IDS
-from certify.obligations import falsify, inputs, structure
+from certify.obligations.declaration import SearchContext, resolve
+from certify.obligations.registry import IDS, OBLIGATIONS
 from certify.verdict import Evidence, Result, Verdict
-
-EXACT = {
-    "structure.decoupled_obstacles": lambda s, o: structure.check_decoupled_obstacles(s, o.seed),
-    "inputs.decoupled": lambda s, o: inputs.check_decoupled(s),
-    "inputs.full_steering_range": lambda s, o: inputs.check_full_steering_range(s),
-    "inputs.full_driving_range": lambda s, o: inputs.check_full_driving_range(s),
-    "navigation.destination": lambda s, o: structure.check_destination(s),
-}
-
-# Proof engines by obligation: (module, function); imported lazily so that an engine
-# that is absent leaves its obligation UNKNOWN rather than breaking the run.
-PROVERS: dict[str, list[tuple[str, str]]] = {
-    "navigation.morse": [("certify.obligations.navigation", "check_morse")],
-    "navigation.boundary": [("certify.obligations.navigation", "check_boundary")],
-    "contact.complete": [("certify.obligations.contact", "check_complete")],
-    "contact.smooth_cover": [("certify.obligations.contact", "check_smooth_cover")],
-    "plan.drive.realizes": [("certify.obligations.plans", "check_drive_realizes")],
-    "plan.drive.decrease": [("certify.obligations.plans", "check_drive_decrease")],
-    "plan.steer.decrease": [("certify.obligations.plans", "check_steer_decrease"),
-                            ("certify.obligations.plan_sos", "check_steer_decrease_sos")],
-    "plan.done.decrease": [("certify.obligations.plans", "check_done_decrease"),
-                           ("certify.obligations.plan_sos", "check_done_decrease_sos")],
-    "brockett.obstruction": [("certify.obligations.brockett", "check_obstruction")],
-}
 
 
 @dataclass(frozen=True)
@@ -58,22 +34,15 @@ class RunOptions:
     box_progress: Callable | None = None
 
 
-def _prover(module: str, name: str):
-    try:
-        mod = importlib.import_module(module)
-    except ModuleNotFoundError as exc:
-        if exc.name == module:
-            return None
-        raise
-    return getattr(mod, name, None)
-
-
 def _budget(options):
-    try:
-        from certify.engines.interval.bnb import Budget
-    except ImportError:
-        return None
+    from certify.engines.interval.bnb import Budget
+
     return Budget(max_boxes=options.max_boxes, seconds=options.seconds)
+
+
+def _context(options) -> SearchContext:
+    return SearchContext(budget=_budget(options), progress=options.box_progress, seed=options.seed,
+                         samples=options.samples)
 
 
 def run_system(system, options: RunOptions) -> list[Result]:
@@ -88,40 +57,28 @@ def run_system(system, options: RunOptions) -> list[Result]:
 
 
 def _run_one(system, oid: str, options: RunOptions, start: float) -> Result:
+    """The obligation's falsifier, then each of its provers; the kernel decides what their certificates show.
+
+    A declared search that cannot be imported is an internal error (it propagates), never UNKNOWN."""
+    declared, ctx = OBLIGATIONS[oid], _context(options)
     tried: list[Evidence] = []
-    if oid in EXACT:
-        tried.append(_safe(lambda: EXACT[oid](system, options), "exact"))
-    else:
-        fal = falsify.FALSIFIERS.get(oid)
-        if fal is not None:
-            ev = _safe(lambda: fal(system, options.samples, options.seed), "sampling")
-            if ev.claim == "REFUTED":  # a sampled witness counts only as a certificate the kernel accepts
-                decided = _decide(system, oid, [ev], options, start)
-                if decided.verdict is Verdict.REFUTED:
-                    return decided
-                ev = Evidence(ev.method, None, decided.detail, detail=ev.detail)
-            tried.append(ev)
-        for module, name in PROVERS.get(oid, []):
-            fn = _prover(module, name)
-            if fn is None:
-                continue
-            # every method runs: the JSON and the report list each one that proved the claim
-            tried.append(_safe(lambda: _call_prover(fn, system, options), name))
+    if declared.falsifier is not None:
+        falsifier = resolve(declared.falsifier)
+        ev = _safe(lambda: falsifier(system, ctx), "sampling")
+        if ev.claim == "REFUTED":  # a sampled witness counts only as a certificate the kernel accepts
+            decided = _decide(system, oid, [ev], options, start)
+            if decided.verdict is Verdict.REFUTED:
+                return decided
+            ev = Evidence(ev.method, None, decided.detail, detail=ev.detail)
+        tried.append(ev)
+    for prover in declared.provers:
+        search = resolve(prover.search)
+        # every method runs: the JSON and the report list each one that proved the claim
+        ev = _safe(lambda: search(system, ctx), prover.search.partition(":")[2])
+        if ev.certificate is not None and ev.method != prover.method:
+            raise RuntimeError(f"{prover.search} wrote a {ev.method!r} certificate; {oid} declares {prover.method!r}")
+        tried.append(ev)
     return _decide(system, oid, tried, options, start)
-
-
-def _call_prover(fn, system, options):
-    import inspect
-
-    params = inspect.signature(fn).parameters
-    kwargs = {}
-    if "budget" in params:
-        kwargs["budget"] = _budget(options)
-    if "progress" in params:
-        kwargs["progress"] = options.box_progress
-    if "seed" in params:
-        kwargs["seed"] = options.seed
-    return fn(system, **kwargs)
 
 
 def _safe(thunk, method) -> Evidence:
@@ -183,12 +140,6 @@ def _kernel(system, oid, ev: Evidence, options) -> tuple[str, str | None, str, s
     root = options.proofs.resolve().parent
     cert = certificates.envelope(system, oid, ev.claim, ev.method, ev.certificate, root)
     path = certificates.certificate_path(options.proofs, system.name, oid)
-    try:
-        from certify.kernel import check_certificate
-    except ImportError:
-        check_certificate = None
-    if check_certificate is None:
-        return "REJECTED", None, "kernel: not available", None
     verdict = check_certificate(cert, Path(system.spec_path).read_bytes())
     if verdict.status != "ACCEPTED":
         return verdict.status, None, f"the kernel rejected the certificate ({verdict.reason})", None

@@ -62,3 +62,25 @@ def paper_systems(unicycle, beads):
 @pytest.fixture
 def cli():
     return invoke
+
+
+@pytest.fixture
+def stub_search(monkeypatch):
+    """install(oid, search, method="exact", falsifier=None): the obligation's only prover becomes `search`
+    (called as search(system, ctx)), and its sampling pass `falsifier` (None: none)."""
+    from dataclasses import replace
+
+    from certify import pipeline
+    from certify.obligations import registry
+    from certify.obligations.declaration import Prover
+
+    stubs, real = {}, pipeline.resolve
+
+    def install(oid, search, method="exact", falsifier=None):
+        stubs[f"stub:{oid}"], stubs[f"stub-falsifier:{oid}"] = search, falsifier
+        declared = replace(registry.OBLIGATIONS[oid], provers=(Prover(method, f"stub:{oid}"),),
+                           falsifier=f"stub-falsifier:{oid}" if falsifier else None)
+        monkeypatch.setitem(registry.OBLIGATIONS, oid, declared)
+
+    monkeypatch.setattr(pipeline, "resolve", lambda dotted: stubs[dotted] if dotted in stubs else real(dotted))
+    return install

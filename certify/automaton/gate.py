@@ -28,17 +28,12 @@ def certificate_statuses(system, proofs: Path) -> list[CertificateStatus]:
     """One status per obligation id, in registry order."""
     proofs = Path(proofs)
     root = proofs.resolve().parent
-    try:
-        from certify.kernel import check_file
-    except ImportError:
-        check_file = None
+    from certify.kernel import check_file  # a missing kernel is an internal error, not a refusal reason
+
     out = []
     for oid in IDS:
         path = certificate_path(proofs, system.name, oid)
         shown = path.as_posix()
-        if check_file is None:
-            out.append(CertificateStatus(oid, shown, False, "the kernel (certify.kernel) is not available"))
-            continue
         out.append(CertificateStatus(oid, shown, *_status(system, oid, path, root, check_file)))
     return out
 

@@ -13,12 +13,12 @@ from pathlib import Path, PurePosixPath
 
 from flint import ctx
 
-from certify.kernel import sos
 from certify.kernel.balls import DomainError
-from certify.kernel.boxes import CertError, rational
+from certify.kernel.boxes import CertError, canonical_bytes, rational
 from certify.kernel.checkers import CHECKERS
 from certify.kernel.spec import SpecError, read_spec
 
+ADHOC = ("sos.nonnegative", "sos.lower_bound")  # the claims of `certify sos`, checked without a spec
 PRECISION = 128  # bits of the arb balls; enclosures are rigorous at any precision
 ENVELOPE = {"format", "certify_version", "system", "spec_path", "spec_sha256", "obligation", "verdict", "method",
             "evidence"}
@@ -39,11 +39,6 @@ class KernelVerdict:
     reason: str
 
 
-def canonical_bytes(cert: dict) -> bytes:
-    """The one byte string a certificate is stored as."""
-    return (json.dumps(cert, sort_keys=True, separators=(",", ":"), ensure_ascii=True) + "\n").encode("ascii")
-
-
 def _adhoc(cert: dict) -> bool:
     """An ad hoc sums-of-squares claim: no spec; spec_sha256 is the hash of evidence.claim (sos.py checks it)."""
     return cert.get("system") == "adhoc" and cert.get("method") == "sos" and cert.get("spec_path") is None
@@ -61,7 +56,7 @@ def _envelope(cert) -> None:
             raise CertError("envelope", f"{key} is not a string")
     if cert["verdict"] not in ("PROVED", "REFUTED") or not isinstance(cert["evidence"], dict):
         raise CertError("envelope", f"verdict {cert['verdict']!r:.20} is not PROVED or REFUTED, or no evidence object")
-    stack, seen = [cert["evidence"]], set()
+    stack, seen = [cert["evidence"]], set[str]()
     while stack:
         item = stack.pop()
         if isinstance(item, (dict, list)):
@@ -72,25 +67,24 @@ def _envelope(cert) -> None:
 
 
 def _verdict(cert, path: str, status: str, reason: str) -> KernelVerdict:
-    get = (lambda k: cert.get(k) if isinstance(cert, dict) and isinstance(cert.get(k), str) else "")
+    def get(key: str) -> str:
+        value = cert.get(key) if isinstance(cert, dict) else None
+        return value if isinstance(value, str) else ""
+
     return KernelVerdict(path, get("system"), get("obligation"), status, get("verdict") if status == "ACCEPTED" else None,
                          reason)
 
 
 def _check(cert: dict, spec_bytes: bytes | None) -> str:
-    spec = None if _adhoc(cert) else read_spec(spec_bytes)
+    spec = None if _adhoc(cert) else read_spec(spec_bytes or b"")
     if spec is not None and cert["system"] != spec.name:
         raise CertError("envelope", f"system {cert['system']!r:.40} is not the spec's {spec.name!r}")
-    if cert["method"] == "sos":
-        ok, reason = sos.check(cert, spec)
-        if not ok:
-            raise CertError("sos", str(reason))
-        return str(reason)
-    checker = CHECKERS.get(cert["obligation"])
+    checker = CHECKERS.get((cert["obligation"], cert["method"]))
     if checker is None:
-        raise CertError("envelope", f"no checker for obligation {cert['obligation']!r:.60}")
-    if cert["method"] != checker.method:
-        raise CertError("envelope", f"method {cert['method']!r:.20} is not {checker.method!r} for {cert['obligation']}")
+        raise CertError("envelope", f"no checker for obligation {cert['obligation']!r:.60} with method "
+                        f"{cert['method']!r:.20}")
+    if spec is None and cert["obligation"] not in ADHOC:
+        raise CertError("envelope", f"{cert['obligation']} is re-derived from a spec; none was given")
     return checker(cert, spec)
 
 
@@ -108,6 +102,10 @@ def check_certificate(cert: dict, spec_bytes: bytes | None, path: str = "") -> K
         return _verdict(cert, path, "REJECTED", str(err))
     except (SpecError, DomainError) as err:
         return _verdict(cert, path, "REJECTED", f"{'spec' if isinstance(err, SpecError) else 'domain'}: {err}")
+    except (ValueError, ArithmeticError) as err:  # exact arithmetic refused the evidence (a zero divisor, ...)
+        return _verdict(cert, path, "REJECTED", f"evidence: {type(err).__name__}: {err}")
+    except (KeyError, TypeError, AttributeError, IndexError) as err:
+        return _verdict(cert, path, "REJECTED", f"format: malformed evidence ({type(err).__name__}: {err})")
     except RecursionError:
         return _verdict(cert, path, "REJECTED", "kernel: an expression is too deeply nested for the checker")
     except Exception as err:  # a kernel fault must never turn into an acceptance

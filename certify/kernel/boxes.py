@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import re
 from fractions import Fraction
 from math import gcd
@@ -9,6 +10,11 @@ from math import gcd
 MAX_RATIONAL_CHARS, MAX_TREE_ITEMS, MAX_TREE_DEPTH = 2000, 4_000_000, 256
 _RATIONAL = re.compile(r"-?(0|[1-9][0-9]*)(/[1-9][0-9]*)?")
 _TAG = re.compile(r"([a-z])(?::(0|[1-9][0-9]*))?")
+
+
+def canonical_bytes(obj) -> bytes:
+    """The one byte string a certificate (or an ad hoc claim) is stored and hashed as."""
+    return (json.dumps(obj, sort_keys=True, separators=(",", ":"), ensure_ascii=True) + "\n").encode("ascii")
 
 
 class CertError(ValueError):
@@ -33,8 +39,8 @@ def rational(value, where: str) -> Fraction:
     """An exact rational in its one canonical spelling, str(Fraction): "p/q" or "p"."""
     if not isinstance(value, str) or len(value) > MAX_RATIONAL_CHARS or not _RATIONAL.fullmatch(value):
         raise CertError("format", f"{where}: {value!r:.60} is not a rational written as \"p/q\"")
-    p, slash, q = value.partition("/")
-    p, q = int(p), int(q or 1)
+    top, slash, bottom = value.partition("/")
+    p, q = int(top), int(bottom or 1)
     if gcd(p, q) != 1 or (slash and q == 1) or value == "-0":
         raise CertError("format", f"{where}: {value!r:.60} is not in lowest terms (write {str(Fraction(p, q))!r})")
     return Fraction(p, q)
@@ -64,7 +70,7 @@ def evidence(cert: dict, proved: set[str], refuted: set[str] | None = None) -> d
     """The evidence object with exactly the keys of the certificate's verdict (None: no REFUTED form)."""
     if cert["verdict"] == "REFUTED" and refuted is None:
         raise CertError("format", f"{cert['obligation']} has no REFUTED form")
-    return keys(cert["evidence"], proved if cert["verdict"] == "PROVED" else refuted, "evidence")
+    return keys(cert["evidence"], proved if cert["verdict"] == "PROVED" else (refuted or set()), "evidence")
 
 
 def box(value, n: int, where: str) -> tuple:

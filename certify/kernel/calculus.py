@@ -7,6 +7,7 @@ Simplification drops only identically vanishing terms (0 * a, a + 0, a^1, ...).
 from __future__ import annotations
 
 from fractions import Fraction
+from typing import Callable
 
 Node = tuple
 LEAVES = ("num", "pi", "var")
@@ -72,7 +73,7 @@ def call(name: str, *args: Node) -> Node:
     return ("call", name, tuple(args))
 
 
-_BUILD = {"neg": neg, "add": add, "sub": sub, "mul": mul, "div": div, "pow": power}
+_BUILD: dict[str, Callable[..., Node]] = {"neg": neg, "add": add, "sub": sub, "mul": mul, "div": div, "pow": power}
 
 
 def kids(node: Node) -> tuple:

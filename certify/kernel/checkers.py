@@ -1,29 +1,34 @@
-"""The dispatch table: one checker `check(cert, spec) -> summary` (raising CertError) per obligation id."""
+"""The dispatch table: one checker per (obligation, method), `check(cert, spec) -> summary`, raising CertError.
+
+The registry of certify.obligations declares the same (obligation, method) pairs; a conformance test ties the
+two (tests/conformance/test_declarations.py).  A certificate whose pair is not here is REJECTED.
+"""
 
 from __future__ import annotations
 
-from certify.kernel import brockett, contact, exact, navigation, plans
+from typing import Callable
 
+from certify.kernel import brockett, complete, contact, exact, navigation, plans, sos
 
-def uses(method: str, checker):
-    """Mark the method the checker's certificates must state."""
-    checker.method = method
-    return checker
+Checker = Callable[[dict, object], str]
 
-
-CHECKERS = {
-    "navigation.morse": uses("interval", navigation.check_morse),
-    "navigation.boundary": uses("interval", navigation.check_boundary),
-    "structure.decoupled_obstacles": uses("exact", exact.check_decoupled_obstacles),
-    "inputs.decoupled": uses("exact", exact.check_inputs_decoupled),
-    "inputs.full_steering_range": uses("exact", exact.check_steering_range),
-    "inputs.full_driving_range": uses("exact", exact.check_driving_range),
-    "navigation.destination": uses("exact", exact.check_destination),
-    "contact.complete": uses("interval", contact.check_complete),
-    "contact.smooth_cover": uses("interval", contact.check_smooth_cover),
-    "plan.drive.realizes": uses("exact", plans.check_drive_realizes),
-    "plan.drive.decrease": uses("exact", plans.check_drive_decrease),
-    "plan.steer.decrease": uses("exact", plans.check_steer_decrease),  # method "sos" goes to certify.kernel.sos
-    "plan.done.decrease": uses("exact", plans.check_done_decrease),
-    "brockett.obstruction": uses("interval", brockett.check_obstruction),
+CHECKERS: dict[tuple[str, str], Checker] = {
+    ("structure.decoupled_obstacles", "exact"): exact.check_decoupled_obstacles,
+    ("inputs.decoupled", "exact"): exact.check_inputs_decoupled,
+    ("inputs.full_steering_range", "exact"): exact.check_steering_range,
+    ("inputs.full_driving_range", "exact"): exact.check_driving_range,
+    ("navigation.destination", "exact"): exact.check_destination,
+    ("navigation.boundary", "interval"): navigation.check_boundary,
+    ("navigation.morse", "interval"): navigation.check_morse,
+    ("contact.complete", "interval"): complete.check_complete,
+    ("contact.smooth_cover", "interval"): contact.check_smooth_cover,
+    ("plan.drive.realizes", "exact"): plans.check_drive_realizes,
+    ("plan.drive.decrease", "exact"): plans.check_drive_decrease,
+    ("plan.steer.decrease", "exact"): plans.check_steer_decrease,
+    ("plan.steer.decrease", "sos"): sos.check_plan,
+    ("plan.done.decrease", "exact"): plans.check_done_decrease,
+    ("plan.done.decrease", "sos"): sos.check_plan,
+    ("brockett.obstruction", "interval"): brockett.check_obstruction,
+    ("sos.nonnegative", "sos"): sos.check_adhoc,  # ad hoc claims of `certify sos`: no spec
+    ("sos.lower_bound", "sos"): sos.check_adhoc,
 }

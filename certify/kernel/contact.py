@@ -1,6 +1,5 @@
-"""contact.complete and contact.smooth_cover, checked for every direction w of dphi(b) (phi is never needed).
+"""contact.smooth_cover (Smooth Contact Cover, paper 3.3), checked for every direction w of dphi(b).
 
-complete: sum_i c(z_i(b), b) c(z_i(b), b)^T - kappa2 I > 0 on B, so sum_i pi(z_i(b), b)^2 >= kappa2 |dphi|^2 > 0.
 smooth_cover (dim B = 2, S a circle), P(s; a, b) = (cos a, sin a) . c(s, b): in every cell each branch holds
 one zero of D_s P with P D_s^2 P < 0 and the pieces keep |P| below the branches' value on the rest of the
 circle, so every maximiser of |pi(., b)| is a branch zero: D_s pi = 0, pi D_s^2 pi < 0.  REFUTED "flat": at
@@ -15,7 +14,7 @@ from flint import fmpq
 
 from certify.kernel.balls import ENCLOSE, PI, SMOOTH, Tape, bounds, box_value, env, lower_abs, make, nonzero, to_fmpq
 from certify.kernel.boxes import CertError, box, evidence, integer, is_int, leaves, rational, vector
-from certify.kernel.calculus import (add, call, collapse, derivative, div, free_vars, integer_slope, mul, num,  # noqa: F401
+from certify.kernel.calculus import (add, call, collapse, derivative, free_vars, integer_slope, mul, num,
                                      periodic, simplify, sub, substitute)
 from certify.kernel.navigation import TWO_PI, check_domain, log_gradient
 
@@ -39,113 +38,6 @@ def covers_period(items) -> bool:
             return False
         cur = best
     return True
-
-
-def _definite(upper: list, n: int) -> bool:
-    """The symmetric interval matrix (upper triangle, row-major) is positive definite (n >= 3: diagonal dominance)."""
-    pos = iter(upper)
-    a = {}
-    for j in range(n):
-        for k in range(j, n):
-            a[j, k] = a[k, j] = next(pos)
-    if n <= 2:
-        return a[0, 0] > 0 and (n == 1 or a[0, 0] * a[1, 1] - a[0, 1] * a[0, 1] > 0)
-    return all(bounds(a[j, j])[0] > sum(max(abs(x) for x in bounds(a[j, k])) for k in range(n) if k != j)
-               for j in range(n))
-
-
-def steering_range(spec) -> tuple:
-    """A box of steering values that holds S: the bounds, or [0, 2 pi] per coordinate on a circle."""
-    if spec.steering_bounds is not None:
-        return spec.steering_bounds
-    return tuple((Fraction(0), TWO_PI[1]) for _ in spec.steering)
-
-
-def _check_stuck(cert: dict, spec) -> str:
-    """REFUTED {"moving": i, "segment": BOX}: c_j = 0 exactly on S x segment for every j != i, the segment (one
-    coordinate varying) lies in int B with gamma > 0, g_i changes sign strictly between its ends and some g_j,
-    j != i, is nonzero on all of it.  By the intermediate value theorem g_i(b*) = 0 at some b* of the segment:
-    pi_log(s, b*) = g(b*) . c(s, b*) = 0 for every s in S while dphi(b*) = h g(b*) != 0: Complete Contact fails."""
-    ev = evidence(cert, {"probes", "kappa2", "domain", "tree"}, {"moving", "segment"})
-    n = len(spec.body)
-    i, seg = integer(ev["moving"], 0, n - 1, "moving"), box(ev["segment"], n, "segment")
-    varying = [j for j, (lo, hi) in enumerate(seg) if lo != hi]
-    if len(varying) != 1:
-        raise CertError("format", "segment: exactly one coordinate must vary")
-    names = spec.steering + spec.body
-    over = env(names, steering_range(spec) + seg)
-    c = Tape(list(spec.c), names)
-    values = c.run(over)
-    if not all(isinstance(v, fmpq) and v == 0 for j, v in enumerate(values) if j != i):
-        raise CertError("complete", f"c_j is not exactly 0 on S x segment for every j != {i}")
-    m, grads = len(spec.entries), log_gradient(spec)
-    tape = Tape(list(spec.entries) + [spec.gamma] + grads, spec.body)
-    whole = tape.run(env(spec.body, seg), SMOOTH)  # smooth on the segment: g_i is continuous there
-    if not all(v > 0 for v in whole[:m + 1]):
-        raise CertError("complete", "the segment is not certified inside int B with gamma > 0")
-    if not any(nonzero(v) for j, v in enumerate(whole[m + 1:]) if j != i):
-        raise CertError("complete", "no other component of grad phi is certified nonzero on the segment")
-    ends = [tape.run(env(spec.body, corner), ENCLOSE, (m + 1 + i,))[0]
-            for corner in (tuple(lo for lo, _ in seg), tuple(hi for _, hi in seg))]
-    if not ((ends[0] > 0 and ends[1] < 0) or (ends[0] < 0 and ends[1] > 0)):
-        raise CertError("complete", f"D_{spec.body[i]} phi does not change sign strictly along the segment")
-    j = varying[0]
-    return (f"on the segment {spec.body[j]} in [{seg[j][0]}, {seg[j][1]}] some b has D_{spec.body[i]} phi = 0 and "
-            f"dphi != 0, while only c_{i} is nonzero on S: pi(s, b) = 0 for every s, Complete Contact fails")
-
-
-def check_complete(cert: dict, spec) -> str:
-    """Probes z_i (branch or constant headings) with sum_i c c^T - kappa2 I positive definite on every "p" leaf.
-
-    Each probe must be a point of S; on an interval S only constant probes {"s": r} with r in S are taken."""
-    if cert["verdict"] == "REFUTED":
-        return _check_stuck(cert, spec)
-    ev = evidence(cert, {"probes", "kappa2", "domain", "tree"})
-    s, n, zs = spec.steering_coordinate(), len(spec.body), spec.branches()
-    kappa2 = rational(ev["kappa2"], "kappa2")
-    if kappa2 <= 0:
-        raise CertError("complete", "kappa2 must be > 0")
-    if not isinstance(ev["probes"], list) or not 1 <= len(ev["probes"]) <= 64:
-        raise CertError("format", "probes: expected a list of 1 to 64 probes")
-    vectors = []
-    for i, raw in enumerate(ev["probes"]):
-        if isinstance(raw, dict) and set(raw) == {"branch"}:
-            if spec.steering_bounds is not None:
-                raise CertError("complete", f"probes[{i}]: a branch probe on an interval S may leave S")
-            z = zs[integer(raw["branch"], 0, len(zs) - 1, f"probes[{i}].branch")]
-        elif isinstance(raw, dict) and set(raw) == {"s"}:
-            z = num(rational(raw["s"], f"probes[{i}].s"))
-            if not spec.in_steering((z[1],)):
-                raise CertError("complete", f"probes[{i}]: s = {z[1]} is not in S = [steering] bounds")
-        else:
-            raise CertError("format", f"probes[{i}]: expected {{\"branch\": i}} or {{\"s\": r}}")
-        vectors.append([collapse(substitute(cj, s, z)) for cj in spec.c])
-    gram = []
-    for j in range(n):
-        for k in range(j, n):
-            entry = num(-kappa2 if j == k else 0)
-            for v in vectors:
-                entry = add(entry, mul(v[j], v[k]))
-            gram.append(collapse(entry))
-    tape, levels = Tape(gram, spec.body), Tape(list(spec.entries), spec.body)
-    if not any(free_vars(e) & set(spec.body) for e in gram):
-        if ev["domain"] is not None or ev["tree"] != ["p"]:
-            raise CertError("format", "no probe vector depends on b: domain must be null and tree [\"p\"]")
-        if not _definite(tape.run({}), n):
-            raise CertError("complete", "the probe Gramian minus kappa2 I is not certified positive definite")
-        return f"{len(vectors)} probes, kappa2 = {kappa2}, for every b"
-    root = box(ev["domain"], n, "domain")
-    check_domain(spec, root)
-    if spec.periodic and not all(periodic(e, name) for e in gram for name in spec.body):
-        raise CertError("domain", "a probe Gramian entry is not visibly 2*pi-periodic")
-    rebuilt = leaves(ev["tree"], root, "o|p")
-    for pos, (leaf, kind, idx) in enumerate(rebuilt):
-        values = env(spec.body, leaf)
-        if kind == "o" and not (idx < len(spec.entries) and levels.run(values, ENCLOSE, (idx,))[0] < 0):
-            raise CertError("tree", f"leaf {pos} (o:{idx}): e_{idx} is not certified < 0")
-        if kind == "p" and not _definite(tape.run(values), n):
-            raise CertError("tree", f"leaf {pos} (p): the Gramian is not certified positive definite")
-    return f"{len(vectors)} probes, kappa2 = {kappa2}, {len(rebuilt)} leaves"
 
 
 class _Cover:
@@ -221,6 +113,7 @@ def _check_cell(cover: _Cover, raw, q: int, leaf) -> None:
                 raise CertError("cover", f"cell {q} branch {i}: P D_s^2 P < 0 is not certified on part {j}")
             sign, d2 = here, d2j if d2 is None else make(min(bounds(d2)[0], bounds(d2j)[0]), max(bounds(d2)[1], bounds(d2j)[1]))
         pm, dpm = tape.run(base | {SIGMA: to_fmpq(m)}, ENCLOSE, (0, 1))
+        assert d2 is not None  # parts >= 1: the loop above ran
         k = to_fmpq(m) - to_fmpq(y) * dpm + (1 - to_fmpq(y) * d2) * box_value(lo - m, hi - m)
         if not (to_fmpq(lo) < k < to_fmpq(hi)):
             raise CertError("krawczyk", f"cell {q} branch {i}: K is not inside the interior of [lo, hi]")
@@ -231,12 +124,13 @@ def _check_cell(cover: _Cover, raw, q: int, leaf) -> None:
         p = cover.tapes[a][0].run(base | {SIGMA: box_value(lo, hi)}, ENCLOSE, (0,))[0]
         if not (-level < p < level):
             raise CertError("cover", f"cell {q} piece {i}: |P| is not certified below the branch value")
-    groups, certain = {}, []
+    groups: dict[int, list] = {}
+    certain: list = []
     for a, lo, hi, *_ in branches + pieces:
         groups.setdefault(a, []).append((lo, hi))
     for a, spans in groups.items():  # merged, shifted by z_a - z_primary, keeping what holds for every b
         shift_lo, shift_hi = bounds(cover.offset(a, primary, {y: base[y] for y in cover.ys}))
-        merged = []
+        merged: list = []
         for lo, hi in sorted(spans):
             if merged and lo <= merged[-1][1]:
                 merged[-1] = (merged[-1][0], max(merged[-1][1], hi))

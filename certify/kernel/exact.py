@@ -6,14 +6,14 @@ import re
 
 from flint import fmpq
 
-from certify.kernel.balls import CONTINUOUS, ENCLOSE, DomainError, Tape, box_value, env, iv_add, nonzero, to_fmpq
+from certify.kernel.balls import CONTINUOUS, ENCLOSE, DomainError, Tape, env, iv_add, nonzero, to_fmpq
 from certify.kernel.boxes import CertError, evidence, is_int, rational, vector
 from certify.kernel.calculus import collapse, free_vars
 
 _ENTRY = re.compile(r"obstacles\[(0|[1-9][0-9]*)\]")
 
 
-def delta(spec, u0, u1, mode: int = ENCLOSE):
+def delta(spec, u0, u1, mode: int = ENCLOSE):  # u0, u1: rational points or (lo, hi) ranges
     """delta over u0, u1 (each a rational point or a (lo, hi) range)."""
     try:
         return Tape([spec.delta], ("u0", "u1")).run(env(("u0", "u1"), (u0, u1)), mode)[0]
@@ -109,7 +109,7 @@ def check_driving_range(cert: dict, spec) -> str:
         u = vector(ev[name], 2, f"evidence.{name}")
         if not (spec.u0[0] <= u[0] <= spec.u0[1] and spec.u1[0] <= u[1] <= spec.u1[1]):
             raise CertError("driving", f"{name} is not in U")
-        value = delta(spec, *u)
+        value = delta(spec, u[0], u[1])
         if not (value >= to_fmpq(floor) if side > 0 else value <= to_fmpq(-floor)):
             raise CertError("driving", f"delta({name}) does not reach {'' if side > 0 else '-'}floor")
     return f"[-{floor}, {floor}] lies in delta(U)"
@@ -124,6 +124,6 @@ def check_destination(cert: dict, spec) -> str:
         if bad:
             raise CertError("destination", f"e_{bad[0]}(d) is not certainly > 0")
         return "every e_j(d) > 0"
-    if not is_int(j) or not 0 <= j < len(values) or not values[j] <= 0:
+    if not isinstance(j, int) or isinstance(j, bool) or not 0 <= j < len(values) or not values[j] <= 0:
         raise CertError("destination", f"entry {j!r:.20}: e_j(d) is not certainly <= 0")
     return f"e_{j}(d) <= 0"

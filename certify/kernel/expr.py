@@ -68,7 +68,8 @@ class _Parser:
             self.tokens.append((m.lastgroup, m.group(m.lastgroup), m.start(m.lastgroup)))
             pos = m.end()
         self.tokens.append(("end", "", len(text)))
-        self.i, self.depth, self.sizes = 0, 0, {}
+        self.i, self.depth = 0, 0
+        self.sizes: dict = {}
 
     def peek(self, *ops: str) -> bool:
         kind, val, _ = self.tokens[self.i]
@@ -165,7 +166,8 @@ class _Parser:
 
     def call(self, name: str):
         self.expect("(")
-        args, size = [], 1
+        args: list = []
+        size = 1
         while not (self.peek(")") and not args):
             arg, asize = self.expr()
             args.append(arg)

@@ -244,7 +244,7 @@ def check_zero(field: Field, spec, z: Zero, q: int) -> tuple[str, bool]:
             k_i = iv_add(iv_add(k_i, -iv_mul(z.Y[i][j], nm[j])), iv_mul(coeff, box_value(*(e - z.m[j] for e in z.box[j]))))
         if not (bounds(k_i)[0] > to_fmpq(z.box[i][0]) and bounds(k_i)[1] < to_fmpq(z.box[i][1])):
             raise CertError("krawczyk", f"zero {q}: K is not inside the interior of its box (coordinate {i})")
-    member = []  # the midpoint of DN(box) intersected with its transpose: a symmetric member
+    member: list[list] = []  # the midpoint of DN(box) intersected with its transpose: a symmetric member
     for i in range(n):
         member.append([])
         for j in range(n):

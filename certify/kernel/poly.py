@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import re
 from fractions import Fraction
-from typing import Sequence
+from typing import Any, Sequence
 
 from flint import arb, ctx, fmpq, fmpq_mat
 
@@ -78,7 +78,7 @@ def evaluate(p: Poly, point: Sequence):
     balls = any(isinstance(v, arb) for v in point)
     total = arb(0) if balls else Fraction(0)
     for m, c in sorted(p.items()):
-        term = arb(fmpq(c.numerator, c.denominator)) if balls else c
+        term: Any = arb(fmpq(c.numerator, c.denominator)) if balls else c
         for v, e in zip(point, m):
             term = term * v ** e if e else term
         total = total + term
@@ -99,22 +99,6 @@ def from_terms(terms, n: int) -> Poly:
     for e, c in terms:
         out = add(out, {exponent(e, n): rational(c, "coefficient")})
     return out
-
-
-def to_terms(p: Poly) -> list:
-    return [[list(m), str(c)] for m, c in sorted(p.items())]
-
-
-def to_text(p: Poly, coords: Sequence[str]) -> str:
-    """p in the expression language, monomials in sorted order (deterministic)."""
-    parts = []
-    for m, c in sorted(p.items(), reverse=True):
-        factors = [f"{v}^{e}" if e > 1 else v for v, e in zip(coords, m) if e]
-        mag = abs(c)
-        coef = "" if (mag == 1 and factors) else (f"({mag})" if mag.denominator != 1 else str(mag))
-        parts.append(("- " if c < 0 else "+ ") + "*".join(([coef] if coef else []) + factors))
-    text = " ".join(parts) or "+ 0"
-    return text[2:] if text.startswith("+ ") else "-" + text[2:]
 
 
 def _trig_var(node):

@@ -7,12 +7,11 @@ kernel re-derives p, g, h from text, expands the identity exactly and decides PS
 from __future__ import annotations
 
 import hashlib
-import json
 from fractions import Fraction
 from math import lcm
 
 from certify.kernel import poly as P
-from certify.kernel.boxes import CertError, integer, keys, rational
+from certify.kernel.boxes import CertError, canonical_bytes, integer, keys, rational
 from certify.kernel.exact import decoupled
 from certify.kernel.expr import parse
 
@@ -24,23 +23,23 @@ PLANS = {"plan.done.decrease": ("done", "nest_gain"), "plan.steer.decrease": ("s
 
 def claim_sha256(claim: dict) -> str:
     """The identity of an ad hoc claim: sha256 of its canonical JSON bytes."""
-    return hashlib.sha256((json.dumps(claim, sort_keys=True, separators=(",", ":"), ensure_ascii=True) + "\n")
-                          .encode("ascii")).hexdigest()
+    return hashlib.sha256(canonical_bytes(claim)).hexdigest()
 
 
-def check(cert: dict, spec) -> tuple[bool, str]:
-    """Check a sums-of-squares certificate: (True, what was proved) or (False, why not)."""
+def check(cert: dict, spec=None) -> tuple[bool, str]:
+    """(True, what was proved) or (False, why not) for one sums-of-squares certificate, through the kernel's table
+    (for callers that hold the evidence only; `certify.kernel.check_certificate` also checks the envelope)."""
+    from certify.kernel.checkers import CHECKERS
+
     try:
-        obligation = cert.get("obligation")
-        if obligation in ("sos.nonnegative", "sos.lower_bound"):
-            return True, _check_adhoc(cert)
-        if obligation in PLANS:
-            return True, _check_plan(cert, spec, *PLANS[obligation])
-        raise CertError("sos", f"obligation {obligation!r:.60} is not a sums-of-squares obligation")
-    except (ValueError, ZeroDivisionError, ArithmeticError) as exc:
-        return False, f"sos: {exc}"
+        checker = CHECKERS.get((str(cert.get("obligation")), "sos"))
+        if checker is None:
+            raise CertError("sos", f"obligation {cert.get('obligation')!r:.60} has no sums-of-squares form")
+        return True, checker(cert, spec)
+    except (ValueError, ArithmeticError) as exc:
+        return False, str(exc)
     except (KeyError, TypeError, AttributeError, IndexError) as exc:
-        return False, f"sos: malformed certificate ({type(exc).__name__}: {exc})"
+        return False, f"format: malformed certificate ({type(exc).__name__}: {exc})"
 
 
 def _congruent_integers(rows) -> list:
@@ -83,7 +82,7 @@ def gram_polynomial(basis, gram) -> P.Poly:
 
 def certified_sum(ev: dict, n: int, inequalities: list, equalities: list) -> P.Poly:
     """The right-hand side of the identity, after checking that every Gram block is PSD."""
-    blocks, total = ev["sigma"], {}
+    blocks, total = ev["sigma"], {}  # type: ignore[var-annotated]
     if not isinstance(blocks, list) or len(blocks) > MAX_BLOCKS:
         raise CertError("format", f"sigma must be a list of at most {MAX_BLOCKS} Gram blocks")
     for k, block in enumerate(blocks):
@@ -123,17 +122,19 @@ def read_claim(claim: dict):
     names = frozenset(variables)
     expr, sides = parse(claim["expression"], names, {}, {}), []
     for text in claim["constraints"]:
-        lhs, op, rhs = P.relation(text)
-        sides.append((parse(lhs, names, {}, {}), op, parse(rhs, names, {}, {})))
+        left, op, right = P.relation(text)
+        sides.append((parse(left, names, {}, {}), op, parse(right, names, {}, {})))
     coords = P.lifted_coordinates(variables, [expr] + [s for lhs, _, rhs in sides for s in (lhs, rhs)])
-    inequalities, equalities = [], []
+    inequalities: list = []
+    equalities: list = []
     for lhs, op, rhs in sides:
         a, b = P.from_node(lhs, coords), P.from_node(rhs, coords)
         (equalities if op == "==" else inequalities).append(P.sub(b, a) if op == "<=" else P.sub(a, b))
     return coords, P.from_node(expr, coords), inequalities, equalities
 
 
-def _check_adhoc(cert: dict) -> str:
+def check_adhoc(cert: dict, spec=None) -> str:
+    """sos.nonnegative / sos.lower_bound: the identity (PROVED) or a point of K where p < 0 (REFUTED, nonnegative)."""
     refuted, lower = cert["verdict"] == "REFUTED", cert["obligation"] == "sos.lower_bound"
     if cert["verdict"] not in ("PROVED", "REFUTED") or (refuted and lower):
         raise CertError("format", f"{cert['obligation']} has no {cert['verdict']!r:.20} form")
@@ -192,8 +193,9 @@ def plan_claim(gain: Fraction, margin: Fraction) -> P.Poly:
     return P.sub(P.scale(gamma_dot, -1), P.scale(P.mul(gamma, P.sub(one, gamma)), margin))
 
 
-def _check_plan(cert: dict, spec, plan: str, key: str) -> str:
+def check_plan(cert: dict, spec) -> str:
     """-d/dt gamma - m gamma (1 - gamma) = sigma + lambda (c^2 + w^2 - 1), m > 0, gain from the spec, b fixed."""
+    plan, key = PLANS[cert["obligation"]]
     if spec is None:
         raise CertError("sos", "plan obligations are re-derived from the spec; none was given")
     if cert["verdict"] != "PROVED":

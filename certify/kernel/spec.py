@@ -157,9 +157,11 @@ def _float(text: str) -> Fraction:
 
 
 def _sum(terms) -> Node:
-    out = None
+    out: Node | None = None
     for term in terms:
         out = term if out is None else add(out, term)
+    if out is None:
+        raise SpecError("an empty sum (no body coordinates)")
     return out
 
 

@@ -1,5 +1,9 @@
-"""Obligation families: one module each; `registry.OBLIGATIONS` lists the fourteen ids."""
+"""Obligation families, one module each, every one declaring its obligations (`DECLARATIONS`).
 
-from certify.obligations.registry import IDS, OBLIGATIONS, Obligation
+`registry.OBLIGATIONS` collects the fourteen declarations in the paper's order; `registry.IDS` their ids.
+"""
 
-__all__ = ["IDS", "OBLIGATIONS", "Obligation"]
+from certify.obligations.declaration import Obligation, Prover, SearchContext
+from certify.obligations.registry import IDS, OBLIGATIONS
+
+__all__ = ["IDS", "OBLIGATIONS", "Obligation", "Prover", "SearchContext"]

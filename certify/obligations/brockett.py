@@ -20,6 +20,7 @@ from certify.expr.numeric import run
 from certify.expr.program import Program
 from certify.engines.subdivision import Deadline
 from certify.obligations.contact import BudgetExceeded, subdivide
+from certify.obligations.declaration import Obligation, Prover, SearchContext
 from certify.verdict import Evidence
 
 EPS = Fraction(1, 10)  # the witness velocity's size; the bound scales with it
@@ -37,7 +38,8 @@ def _direction(c0: np.ndarray) -> list[Fraction]:
     return [Fraction(round(x * 2 ** 20), 2 ** 20) for x in w]
 
 
-def check_obstruction(system, budget=None, progress=None) -> Evidence:
+def search_obstruction(system, ctx: SearchContext = SearchContext()) -> Evidence:
+    budget, progress = ctx.budget, ctx.progress
     n = len(system.body_syms)
     if n < 2:
         return Evidence("interval", None, "with dim B = 1 no velocity is orthogonal to c: the witness needs dim B >= 2")
@@ -99,3 +101,13 @@ def _small(budget):
 
 def _fmt(p) -> str:
     return "(" + ", ".join(f"{x:.4g}" for x in p) + ")"
+
+
+DECLARATIONS = (
+    Obligation("brockett.obstruction", "Brockett obstruction",
+               "some small velocity is not in the image of the vector field near (n, d): no continuous "
+               "feedback stabilises (n, d), so switching is necessary", "Q",
+               places=(("task", "nest"), ("dynamics", "c")),
+               provers=(Prover("interval", "certify.obligations.brockett:search_obstruction"),),
+               falsifier="certify.obligations.falsify:falsify_brockett"),
+)

@@ -26,17 +26,19 @@ from certify.engines.contact_cover import CoverModel, CoverSearch
 from certify.engines.subdivision import BudgetExceeded, Deadline, subdivide, subdivide_batched
 from certify.obligations.contact_domain import body_root
 from certify.obligations.contact_flat import flat_candidate, refute_flat
-from certify.obligations.contact_gramian import check_complete
+from certify.obligations.contact_gramian import search_complete
 from certify.system import TWO_PI_UP
+from certify.obligations.declaration import Obligation, Prover, SearchContext
 from certify.verdict import Evidence
 
 # certify.obligations.brockett builds its trees with these
-__all__ = ["BudgetExceeded", "Deadline", "check_complete", "check_smooth_cover", "dyadic", "subdivide",
+__all__ = ["BudgetExceeded", "Deadline", "search_complete", "search_smooth_cover", "dyadic", "subdivide",
            "subdivide_batched"]
 
 
-def check_smooth_cover(system, budget=None, progress=None) -> Evidence:
+def search_smooth_cover(system, ctx: SearchContext = SearchContext()) -> Evidence:
     """contact.smooth_cover: certified for every direction of dphi, or refuted at a flat maximiser."""
+    budget, progress = ctx.budget, ctx.progress
     if len(system.steer_syms) != 1 or system.steering_space != "circle":
         return Evidence("interval", None, "smooth contact cover is implemented for one circular steering coordinate")
     if len(system.body_syms) != 2:
@@ -104,3 +106,16 @@ def _undecided(reason: str, budget, deadline: Deadline, exc: BudgetExceeded, det
     if exc.undecided is not None:
         detail |= {"undecided_boxes": exc.undecided, "undecided_fraction": round(float(exc.fraction), 6)}
     return Evidence("interval", None, reason, detail=detail)
+
+
+DECLARATIONS = (
+    Obligation("contact.complete", "Complete Contact", "for every b not in E_phi some s has pi(s, b) != 0", "B",
+               places=(("dynamics", "c"),),
+               provers=(Prover("interval", "certify.obligations.contact_gramian:search_complete"),),
+               falsifier="certify.obligations.falsify:falsify_contact_complete"),
+    Obligation("contact.smooth_cover", "Smooth Contact Cover",
+               "for every b not in E_phi some r in C_phi(b) has D_s pi(r, b) = 0 and pi * D_s^2 pi < 0", "B",
+               places=(("contact", "branches"), ("dynamics", "c")),
+               provers=(Prover("interval", "certify.obligations.contact:search_smooth_cover"),),
+               falsifier="certify.obligations.falsify:falsify_smooth_cover"),
+)

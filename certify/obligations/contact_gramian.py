@@ -22,6 +22,7 @@ from certify.expr.numeric import run
 from certify.expr.program import Program, as_sympy
 from certify.obligations.contact_domain import body_root, interior_samples
 from certify.obligations.contact_stuck import refute_stuck
+from certify.obligations.declaration import SearchContext
 from certify.verdict import Evidence
 
 
@@ -43,11 +44,12 @@ def probe_sets(system):
         yield [{"s": str(h)} for h in heads], [sympy.Rational(h.numerator, h.denominator) for h in heads]
 
 
-def check_complete(system, budget=None, progress=None) -> Evidence:
+def search_complete(system, ctx: SearchContext = SearchContext()) -> Evidence:
     """contact.complete by a discrete contact Gramian: sum_i c(z_i) c(z_i)^T - kappa2 I > 0 on B.
 
     Budget.seconds bounds the whole call (every probe set); Budget.max_boxes bounds each
     subdivision of B.  A budget that runs out leaves the claim undecided (claim None)."""
+    budget, progress = ctx.budget, ctx.progress
     if len(system.steer_syms) != 1:
         return Evidence("interval", None, "contact.complete is implemented for one steering coordinate")
     deadline = Deadline.of(budget)

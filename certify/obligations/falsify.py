@@ -17,6 +17,7 @@ import sympy
 from certify.engines import sampling
 from certify.engines.arb_eval import arb_float, run_arb, sign_of
 from certify.expr.program import Program
+from certify.obligations.declaration import SearchContext
 from certify.verdict import Evidence, Witness
 
 
@@ -36,8 +37,9 @@ def _no_box(method="sampling"):
     return Evidence(method, None, "B is not known to be bounded: declare [body] bounds to sample and certify it")
 
 
-def morse(system, samples: int, seed: int) -> Evidence:
+def falsify_morse(system, ctx: SearchContext) -> Evidence:
     """Candidate spurious minima: many descents on psi = log(gamma^k / beta) from Sobol starts."""
+    samples, seed = ctx.samples, ctx.seed
     if system.body_box is None:
         return _no_box()
     ns = system.numeric
@@ -65,7 +67,8 @@ def morse(system, samples: int, seed: int) -> Evidence:
     return Evidence("sampling", None, f"sampling found no spurious minimum in {starts.shape[1]} descents")
 
 
-def boundary(system, samples: int, seed: int) -> Evidence:
+def falsify_boundary(system, ctx: SearchContext) -> Evidence:
+    samples, seed = ctx.samples, ctx.seed
     if system.body_box is None:
         return _no_box()
     pts = _interior_samples(system, samples, seed)
@@ -85,7 +88,8 @@ def boundary(system, samples: int, seed: int) -> Evidence:
     return Evidence("sampling", None, f"sampling found no counterexample in {pts.shape[1]} points")
 
 
-def contact_complete(system, samples: int, seed: int) -> Evidence:
+def falsify_contact_complete(system, ctx: SearchContext) -> Evidence:
+    samples, seed = ctx.samples, ctx.seed
     pts = _interior_samples(system, min(samples, 4096), seed)
     if pts is None or pts.shape[1] == 0:
         return _no_box() if system.body_box is None else Evidence("sampling", None, "no interior sample")
@@ -105,7 +109,8 @@ def contact_complete(system, samples: int, seed: int) -> Evidence:
                     f"(smallest max_s |pi| / |g| = {ratio[i]:.3g})", detail=detail)
 
 
-def smooth_cover(system, samples: int, seed: int) -> Evidence:
+def falsify_smooth_cover(system, ctx: SearchContext) -> Evidence:
+    samples, seed = ctx.samples, ctx.seed
     pts = _interior_samples(system, min(samples, 4096), seed)
     if pts is None or pts.shape[1] == 0:
         return _no_box() if system.body_box is None else Evidence("sampling", None, "no interior sample")
@@ -127,8 +132,9 @@ def smooth_cover(system, samples: int, seed: int) -> Evidence:
                     f"(largest pi D_s^2 pi / pi^2 at the maximiser = {curvature[i]:.3g})", detail=detail)
 
 
-def drive_decrease(system, samples: int, seed: int) -> Evidence:
+def falsify_drive_decrease(system, ctx: SearchContext) -> Evidence:
     """d/dt phi = dphi . c * delta(p(q)) under DRIVE, sampled on Q."""
+    samples, seed = ctx.samples, ctx.seed
     if system.body_box is None:
         return _no_box()
     box = list(system.steer_box) + list(system.body_box)
@@ -162,7 +168,7 @@ def drive_decrease(system, samples: int, seed: int) -> Evidence:
     return Evidence("sampling", None, f"sampling found no counterexample in {B.shape[1]} points of Q")
 
 
-def gain_decrease(system, which: str, samples: int, seed: int) -> Evidence:
+def _gain_decrease(system, which: str, samples: int) -> Evidence:
     """STEER / DONE: d/dt DIST(s - t) = -gain sin^2(s - t) / 4 for s' = -gain sin(s - t) / 2."""
     gain = float(system.plans.steer_gain if which == "steer" else system.plans.nest_gain)
     s = np.linspace(-np.pi, np.pi, max(samples, 16))
@@ -179,7 +185,8 @@ def gain_decrease(system, which: str, samples: int, seed: int) -> Evidence:
     return Evidence("sampling", None, f"sampling found no counterexample in {s.size} points{note}", detail=detail)
 
 
-def brockett(system, samples: int, seed: int) -> Evidence:
+def falsify_brockett(system, ctx: SearchContext) -> Evidence:
+    samples, seed = ctx.samples, ctx.seed
     return Evidence("sampling", None, "sampling does not decide the Brockett obstruction; it needs a witness "
                     "velocity and a certified distance bound")
 
@@ -203,13 +210,9 @@ def _fmt(p) -> str:
     return ", ".join(f"{float(x):.4f}" for x in p)
 
 
-FALSIFIERS = {
-    "navigation.morse": morse,
-    "navigation.boundary": boundary,
-    "contact.complete": contact_complete,
-    "contact.smooth_cover": smooth_cover,
-    "plan.drive.decrease": drive_decrease,
-    "plan.steer.decrease": lambda s, n, seed: gain_decrease(s, "steer", n, seed),
-    "plan.done.decrease": lambda s, n, seed: gain_decrease(s, "done", n, seed),
-    "brockett.obstruction": brockett,
-}
+def falsify_steer_decrease(system, ctx: SearchContext) -> Evidence:
+    return _gain_decrease(system, "steer", ctx.samples)
+
+
+def falsify_done_decrease(system, ctx: SearchContext) -> Evidence:
+    return _gain_decrease(system, "done", ctx.samples)

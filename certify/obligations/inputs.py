@@ -20,10 +20,14 @@ import sympy
 from certify.engines.arb_eval import arb_float, run_arb, sign_of, to_arb
 from certify.expr.numeric import run
 from certify.expr.program import Program
+from certify.obligations.declaration import Obligation, Prover, SearchContext
 from certify.verdict import Evidence, Witness
 
 
-def check_decoupled(system) -> Evidence:
+DRIVING_GRID = 33  # grid points per input coordinate where the driving-range witnesses are looked for
+
+
+def search_decoupled(system, ctx: SearchContext = SearchContext()) -> Evidence:
     at_zero = sympy.simplify(system.delta.xreplace({system.u0: sympy.Integer(0)}))
     if at_zero == 0:
         return Evidence("exact", "PROVED", "delta(0, u1) simplifies to 0", certificate={})
@@ -44,7 +48,7 @@ def check_decoupled(system) -> Evidence:
                     "was certified")
 
 
-def check_full_steering_range(system) -> Evidence:
+def search_full_steering_range(system, ctx: SearchContext = SearchContext()) -> Evidence:
     lo, hi = system.U1
     if lo < 0 < hi:
         return Evidence("exact", "PROVED", f"U1 = [{float(lo):g}, {float(hi):g}] contains a neighbourhood of 0",
@@ -54,7 +58,8 @@ def check_full_steering_range(system) -> Evidence:
                     witness=Witness((float(lo), float(hi)), ("u1_lo", "u1_hi"), "steering_range", {}))
 
 
-def check_full_driving_range(system, samples: int = 33) -> Evidence:
+def search_full_driving_range(system, ctx: SearchContext = SearchContext()) -> Evidence:
+    samples = DRIVING_GRID
     program = Program.from_sympy([system.delta], (system.u0, system.u1))
     (a0, b0), (a1, b1) = system.U0, system.U1
     grid0 = [a0 + (b0 - a0) * Fraction(i, samples - 1) for i in range(samples)] if a0 < b0 else [a0]
@@ -110,3 +115,17 @@ def _certified_sign(system, program, side):
 
 def _fmt(u) -> str:
     return ", ".join(f"{float(q):g}" for q in u)
+
+
+DECLARATIONS = (
+    Obligation("inputs.decoupled", "Decoupled Inputs", "u0 = 0 implies delta(0, u1) = 0 for every u1 in U1", "U",
+               places=(("dynamics", "delta"), ("inputs", "u0")),
+               provers=(Prover("exact", "certify.obligations.inputs:search_decoupled"),)),
+    Obligation("inputs.full_steering_range", "Full Steering Range", "U1 contains a neighbourhood of 0", "U",
+               places=(("inputs", "u1"),),
+               provers=(Prover("exact", "certify.obligations.inputs:search_full_steering_range"),)),
+    Obligation("inputs.full_driving_range", "Full Driving Range",
+               "[-dl, dl] lies in Im delta for a certified dl > 0", "U",
+               places=(("dynamics", "delta"), ("inputs", "u0")),
+               provers=(Prover("exact", "certify.obligations.inputs:search_full_driving_range"),)),
+)

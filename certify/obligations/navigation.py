@@ -31,11 +31,12 @@ from fractions import Fraction
 import numpy as np
 
 from certify.engines.interval.bnb import Budget, Search, branch_and_bound
-from certify.engines.interval.critical import TWO_PI, CriticalMaps, MorseSearch, Zero, boundary_classifier, \
+from certify.engines.interval.critical import TWO_PI, CriticalMaps, MorseSearch, IsolatedZero, boundary_classifier, \
     float_zeros
+from certify.obligations.declaration import Obligation, Prover, SearchContext
 from certify.verdict import Evidence, Witness
 
-__all__ = ["Budget", "check_morse", "check_boundary"]
+__all__ = ["Budget", "search_morse", "search_boundary"]
 
 # a rational just above 2*pi (2*pi = 6.28318...): root sides of periodic coordinates
 TORUS_SIDE = Fraction(101, 16)
@@ -134,7 +135,7 @@ def _box_json(lo, hi) -> dict:
     return {"lo": [str(Fraction(float(v))) for v in lo], "hi": [str(Fraction(float(v))) for v in hi]}
 
 
-def _zero_json(z: Zero) -> dict:
+def _zero_json(z: IsolatedZero) -> dict:
     return {"box": _box_json(z.lo, z.hi), "m": [str(q) for q in z.m],
             "Y": [[str(q) for q in row] for row in z.Y], "index": z.index}
 
@@ -143,7 +144,7 @@ def _kind(index: int, n: int) -> str:
     return "minimum" if index == 0 else ("maximum" if index == n else "saddle")
 
 
-def _log_phi_values(system, zeros: list[Zero]) -> list[float]:
+def _log_phi_values(system, zeros: list[IsolatedZero]) -> list[float]:
     """log phi at the zeros (robust log form; a report detail only, never evidence)."""
     if not zeros:
         return []
@@ -155,7 +156,7 @@ def _log_phi_values(system, zeros: list[Zero]) -> list[float]:
         return [float("nan")] * len(zeros)
 
 
-def _critical_detail(system, zeros: list[Zero]) -> list[dict]:
+def _critical_detail(system, zeros: list[IsolatedZero]) -> list[dict]:
     n = len(system.body_syms)
     logs = _log_phi_values(system, zeros)
     out = []
@@ -191,8 +192,9 @@ def _run_morse(system, maps, seams, budget, progress, t0):
     return state, search
 
 
-def check_morse(system, budget: Budget = Budget(), progress=None) -> Evidence:
+def search_morse(system, ctx: SearchContext = SearchContext()) -> Evidence:
     """navigation.morse: the complete list of zeros of N in B, certified, with indices."""
+    budget, progress = ctx.budget or Budget(), ctx.progress
     t0 = time.monotonic()
     why = _precondition(system)
     if why:
@@ -271,7 +273,7 @@ def _morse_verdict(system, state: MorseSearch, search: Search) -> Evidence:
                     certificate=cert, detail=detail)
 
 
-def _count_words(zeros: list[Zero], n: int) -> str:
+def _count_words(zeros: list[IsolatedZero], n: int) -> str:
     kinds = [_kind(z.index, n) for z in zeros]
     parts = []
     for k in ("minimum", "saddle", "maximum"):
@@ -282,8 +284,9 @@ def _count_words(zeros: list[Zero], n: int) -> str:
     return ", ".join(parts) or "no critical points"
 
 
-def check_boundary(system, budget: Budget = Budget(), progress=None) -> Evidence:
+def search_boundary(system, ctx: SearchContext = SearchContext()) -> Evidence:
     """navigation.boundary: gamma >= 0 on B, gamma > 0 and N != 0 on a neighbourhood of the boundary."""
+    budget, progress = ctx.budget or Budget(), ctx.progress
     why = _precondition(system)
     if why:
         return _unknown(why)
@@ -306,3 +309,22 @@ def check_boundary(system, budget: Budget = Budget(), progress=None) -> Evidence
     return Evidence("interval", "PROVED",
                     f"gamma >= 0 on B and gamma > 0, N != 0 near the boundary ({search.leaves} leaves)",
                     certificate=cert, detail=detail)
+
+
+DECLARATIONS = (
+    Obligation("navigation.destination", "Destination", "d lies in the interior of B (every e_j(d) > 0)", "B",
+               places=(("task", "destination"),),
+               provers=(Prover("exact", "certify.obligations.structure:search_destination"),)),
+    Obligation("navigation.boundary", "Boundary",
+               "0 <= phi <= 1 on B, phi = 1 exactly on the boundary, no critical point near the boundary", "B",
+               places=(("navigation", "gamma"), ("body", "obstacles"), ("body.sphere_world", None),
+                       ("navigation", None)),
+               provers=(Prover("interval", "certify.obligations.navigation:search_boundary"),),
+               falsifier="certify.obligations.falsify:falsify_boundary"),
+    Obligation("navigation.morse", "Morse",
+               "every critical point of phi is nondegenerate, d is the only minimum, and the list with its "
+               "indices is complete: #min - #saddle + #max = chi(B)", "B",
+               places=(("navigation", "k"), ("navigation", None)),
+               provers=(Prover("interval", "certify.obligations.navigation:search_morse"),),
+               falsifier="certify.obligations.falsify:falsify_morse"),
+)

@@ -25,6 +25,7 @@ from certify.engines.sos.program import Program, build_constraint
 from certify.engines.sos.sdp import build_and_solve
 from certify.expr.functions import DIST
 from certify.kernel import poly as P
+from certify.obligations.declaration import SearchContext
 from certify.verdict import Evidence
 
 COORDS = ("c", "w")
@@ -74,11 +75,11 @@ def _check(system, plan: str, gain: Fraction) -> Evidence:
     return Evidence("sos", None, f"the decrease rate {best:.6g} could not be certified exactly: {why}", detail=detail)
 
 
-def check_done_decrease_sos(system) -> Evidence:
+def search_done_decrease_sos(system, ctx: SearchContext = SearchContext()) -> Evidence:
     """plan.done.decrease: under DONE, gamma_n = DIST(s - n) decreases strictly away from s - n in {0, pi}."""
     return _check(system, "done", system.plans.nest_gain)
 
 
-def check_steer_decrease_sos(system) -> Evidence:
+def search_steer_decrease_sos(system, ctx: SearchContext = SearchContext()) -> Evidence:
     """plan.steer.decrease: under STEER, gamma_c = DIST(s - z(b)) decreases strictly away from its critical points."""
     return _check(system, "steer", system.plans.steer_gain)

@@ -19,6 +19,7 @@ import sympy
 
 from certify.engines.arb_eval import arb_float, run_arb, sign_of, to_arb
 from certify.expr.program import Program, as_sympy
+from certify.obligations.declaration import Obligation, Prover, SearchContext
 from certify.verdict import Evidence, Witness
 
 
@@ -56,7 +57,7 @@ def _range_witness(system):
     return None
 
 
-def check_drive_realizes(system) -> Evidence:
+def search_drive_realizes(system, ctx: SearchContext = SearchContext()) -> Evidence:
     v = system.v
     composed = _composed(system)
     if not (_is_poly(composed, v) and _is_poly(system.plans.drive_u0, v) and _is_poly(system.plans.drive_u1, v)):
@@ -83,9 +84,9 @@ def check_drive_realizes(system) -> Evidence:
                     certificate={"pieces": pieces}, detail={"drive_gain": float(g)})
 
 
-def check_drive_decrease(system, budget=None, progress=None) -> Evidence:
+def search_drive_decrease(system, ctx: SearchContext = SearchContext()) -> Evidence:
     """DRIVE: d/dt phi = -drive_gain h p^2 / (1 + |p|) by the realising identity (h = 1 for p = pi)."""
-    realizes = check_drive_realizes(system)
+    realizes = search_drive_realizes(system)
     if realizes.claim != "PROVED":
         return Evidence("exact", None, f"needs plan.drive.realizes, which is not established: {realizes.reason}")
     g, proj = float(system.plans.drive_gain), system.plans.projection
@@ -112,11 +113,11 @@ def _gain_decrease(system, which: str) -> Evidence:
                     detail={"rate": f"-{float(gain):g} gamma (1 - gamma)", "gain": float(gain)})
 
 
-def check_steer_decrease(system) -> Evidence:
+def search_steer_decrease(system, ctx: SearchContext = SearchContext()) -> Evidence:
     return _gain_decrease(system, "steer")
 
 
-def check_done_decrease(system) -> Evidence:
+def search_done_decrease(system, ctx: SearchContext = SearchContext()) -> Evidence:
     return _gain_decrease(system, "done")
 
 
@@ -147,3 +148,29 @@ def _saturation_refutation(system, which: str, gain, target: str) -> Evidence:
                         witness=Witness((float(w),), (f"s - {target}",), "no_decrease", {"rate": rate}))
     return Evidence("exact", None, f"U1 = [{float(lo):g}, {float(hi):g}] is not a neighbourhood of 0, but no "
                     "witness heading lies in S")
+
+
+DECLARATIONS = (
+    Obligation("plan.drive.realizes", "DRIVE realises delta",
+               "the [plans.drive] inputs lie in U and give delta(u0(v), u1(v)) = v for |v| <= drive_gain", "U",
+               places=(("plans.drive", None), ("dynamics", "delta")),
+               provers=(Prover("exact", "certify.obligations.plans:search_drive_realizes"),)),
+    Obligation("plan.drive.decrease", "DRIVE decreases phi",
+               "under DRIVE d/dt phi = pi * delta(p(q)) <= 0 on Q, with equality only where pi = 0", "Q",
+               places=(("plans", "drive_gain"), ("plans", "projection"), ("plans.drive", None), ("plans", None)),
+               provers=(Prover("exact", "certify.obligations.plans:search_drive_decrease"),),
+               falsifier="certify.obligations.falsify:falsify_drive_decrease"),
+    Obligation("plan.steer.decrease", "STEER decreases gamma_c",
+               "under STEER (u0 = 0, b fixed) gamma_c = DIST(s - z(b)) strictly decreases away from its "
+               "critical points", "Q",
+               places=(("plans", "steer_gain"), ("inputs", "u1"), ("plans", None)),
+               provers=(Prover("exact", "certify.obligations.plans:search_steer_decrease"),
+                        Prover("sos", "certify.obligations.plan_sos:search_steer_decrease_sos")),
+               falsifier="certify.obligations.falsify:falsify_steer_decrease"),
+    Obligation("plan.done.decrease", "DONE decreases gamma_n",
+               "under DONE gamma_n = DIST(s - n) strictly decreases away from s = n and s = n + pi; b fixed", "S",
+               places=(("plans", "nest_gain"), ("inputs", "u1"), ("task", "nest")),
+               provers=(Prover("exact", "certify.obligations.plans:search_done_decrease"),
+                        Prover("sos", "certify.obligations.plan_sos:search_done_decrease_sos")),
+               falsifier="certify.obligations.falsify:falsify_done_decrease"),
+)

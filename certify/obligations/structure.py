@@ -15,6 +15,7 @@ import sympy
 
 from certify.engines.arb_eval import arb_float, run_arb, sign_of
 from certify.expr.program import Program
+from certify.obligations.declaration import Obligation, Prover, SearchContext
 from certify.verdict import Evidence, Witness
 
 
@@ -23,7 +24,8 @@ def _entries(system):
     return named + [("gamma", system.gamma)]
 
 
-def check_decoupled_obstacles(system, seed: int = 0) -> Evidence:
+def search_decoupled_obstacles(system, ctx: SearchContext = SearchContext()) -> Evidence:
+    seed = ctx.seed
     steer = set(system.steer_syms)
     for name, expr in _entries(system):
         dep = sorted(expr.free_symbols & steer, key=lambda s: s.name)
@@ -73,7 +75,7 @@ def _dependence_witness(system, expr, seed):
     return None
 
 
-def check_destination(system) -> Evidence:
+def search_destination(system, ctx: SearchContext = SearchContext()) -> Evidence:
     if any(e.free_symbols - set(system.body_syms) for e in system.obstacles):
         return Evidence("exact", None, "an obstacle entry depends on the steering variables (see "
                         "structure.decoupled_obstacles), so d's place in B is not defined")
@@ -91,3 +93,11 @@ def check_destination(system) -> Evidence:
             return Evidence("exact", None, f"obstacle entry {j} at d could not be separated from 0")
     return Evidence("exact", "PROVED", f"every obstacle entry is > 0 at d (smallest {min(margins):.6g})",
                     certificate={}, detail={"margins": margins})
+
+
+DECLARATIONS = (
+    Obligation("structure.decoupled_obstacles", "Decoupled Obstacles",
+               "Q = S x B: no obstacle entry and not gamma depends on the steering variables", "spec",
+               places=(("body", "obstacles"), ("body.sphere_world", None), ("navigation", "gamma"), ("body", None)),
+               provers=(Prover("exact", "certify.obligations.structure:search_decoupled_obstacles"),)),
+)

@@ -4,26 +4,13 @@ from __future__ import annotations
 
 from certify.spec.errors import locate
 
-# (table, key) candidates per obligation id, most specific first: the first one present in
-# the spec text is the line an annotation or a report link points at.
-PLACES: dict[str, tuple[tuple[str, str | None], ...]] = {
-    "structure.decoupled_obstacles": (("body", "obstacles"), ("body.sphere_world", None), ("navigation", "gamma"),
-                                      ("body", None)),
-    "inputs.decoupled": (("dynamics", "delta"), ("inputs", "u0")),
-    "inputs.full_steering_range": (("inputs", "u1"),),
-    "inputs.full_driving_range": (("dynamics", "delta"), ("inputs", "u0")),
-    "navigation.destination": (("task", "destination"),),
-    "navigation.boundary": (("navigation", "gamma"), ("body", "obstacles"), ("body.sphere_world", None),
-                            ("navigation", None)),
-    "navigation.morse": (("navigation", "k"), ("navigation", None)),
-    "contact.complete": (("dynamics", "c"),),
-    "contact.smooth_cover": (("contact", "branches"), ("dynamics", "c")),
-    "plan.drive.realizes": (("plans.drive", None), ("dynamics", "delta")),
-    "plan.drive.decrease": (("plans", "drive_gain"), ("plans", "projection"), ("plans.drive", None), ("plans", None)),
-    "plan.steer.decrease": (("plans", "steer_gain"), ("plans", None)),
-    "plan.done.decrease": (("plans", "nest_gain"), ("task", "nest")),
-    "brockett.obstruction": (("task", "nest"), ("dynamics", "c")),
-}
+
+def _places(obligation: str) -> tuple[tuple[str, str | None], ...]:
+    """(table, key) candidates, most specific first, as the obligation's declaration lists them."""
+    from certify.obligations.registry import OBLIGATIONS
+
+    declared = OBLIGATIONS.get(obligation)
+    return declared.places if declared is not None else ()
 
 
 def spec_line(text: str, obligation: str) -> int:
@@ -34,7 +21,7 @@ def spec_line(text: str, obligation: str) -> int:
     The first header found serves when no candidate matches exactly.
     """
     fallback = None
-    for table, key in PLACES.get(obligation, ()):
+    for table, key in _places(obligation):
         header = locate(text, table, None)
         if header is None:
             continue

@@ -29,11 +29,9 @@ def _options(tmp_path, oid, **kw):
     return pipeline.RunOptions(only=(oid,), write=False, proofs=tmp_path / "proofs", **kw)
 
 
-def _with_engine(monkeypatch, oid, engine):
-    """Replace every prover of `oid` by `engine` and switch its sampling pass off."""
-    monkeypatch.setitem(pipeline.PROVERS, oid, [("stub", "engine")])
-    monkeypatch.setattr(pipeline, "_prover", lambda module, name: engine)
-    monkeypatch.setitem(pipeline.falsify.FALSIFIERS, oid, lambda s, n, seed: Evidence("sampling", None, "off"))
+def _with_engine(stub_search, oid, engine, method="interval"):
+    """Replace every prover of `oid` by `engine` (called as engine(system)) and switch its sampling pass off."""
+    stub_search(oid, lambda system, ctx: engine(system), method)
 
 
 def _disk1_morse_evidence():
@@ -70,29 +68,44 @@ def _proved_with_the_claim_of_another_obligation(system):
 @pytest.mark.parametrize("engine", [_raises, _proved_without_certificate, _proved_with_a_bogus_certificate,
                                     _refuted_with_a_rejected_certificate,
                                     _proved_with_the_claim_of_another_obligation])
-def test_engine_failures_and_unchecked_claims_are_unknown(engine, monkeypatch, tmp_path):
-    _with_engine(monkeypatch, "navigation.morse", engine)
+def test_engine_failures_and_unchecked_claims_are_unknown(engine, stub_search, tmp_path):
+    _with_engine(stub_search, "navigation.morse", engine)
     (result,) = pipeline.run_system(load_system(DISK1), _options(tmp_path, "navigation.morse"))
     assert result.verdict is Verdict.UNKNOWN, result
     assert result.certificate is None
 
 
-def test_the_honest_certificate_through_the_same_stub_is_proved(monkeypatch, tmp_path):
+def test_the_honest_certificate_through_the_same_stub_is_proved(stub_search, tmp_path):
     # the stubbing itself does not make everything UNKNOWN
-    _with_engine(monkeypatch, "navigation.morse",
+    _with_engine(stub_search, "navigation.morse",
                  lambda s: Evidence("interval", "PROVED", "stored certificate", certificate=_disk1_morse_evidence()))
     (result,) = pipeline.run_system(load_system(DISK1), _options(tmp_path, "navigation.morse"))
     assert result.verdict is Verdict.PROVED
 
 
 def test_no_kernel_means_nothing_is_proved(monkeypatch, tmp_path):
-    import certify.kernel
+    # a kernel that cannot be reached is an internal error (exit 4), never a verdict
+    def missing(*args, **kwargs):
+        raise ImportError("the kernel is not installed")
 
-    monkeypatch.delattr(certify.kernel, "check_certificate")
-    results = pipeline.run_system(load_system(DISK1), pipeline.RunOptions(
-        only=("structure.decoupled_obstacles", "inputs.full_steering_range", "navigation.destination"),
-        write=False, proofs=tmp_path / "proofs"))
-    assert [r.verdict for r in results] == [Verdict.UNKNOWN] * 3
+    monkeypatch.setattr(pipeline, "check_certificate", missing)
+    with pytest.raises(ImportError):
+        pipeline.run_system(load_system(DISK1), pipeline.RunOptions(
+            only=("structure.decoupled_obstacles", "inputs.full_steering_range", "navigation.destination"),
+            write=False, proofs=tmp_path / "proofs"))
+
+
+def test_a_declared_search_that_does_not_exist_is_an_internal_error(monkeypatch, tmp_path):
+    from dataclasses import replace
+
+    from certify.obligations import registry
+    from certify.obligations.declaration import Prover
+
+    declared = registry.OBLIGATIONS["navigation.morse"]
+    monkeypatch.setitem(registry.OBLIGATIONS, "navigation.morse",
+                        replace(declared, provers=(Prover("interval", "certify.obligations.navigation:search_mors"),)))
+    with pytest.raises(AttributeError, match="search_mors"):
+        pipeline.run_system(load_system(DISK1), _options(tmp_path, "navigation.morse"))
 
 
 @pytest.mark.parametrize("budget", [{"max_boxes": 3}, {"seconds": 0.1, "max_boxes": 40}])

@@ -13,9 +13,9 @@ import pytest
 
 from certify.kernel import CHECKERS, check_certificate
 from certify.kernel import brockett as kb
+from certify.kernel import complete as kcomplete
 from certify.kernel import contact as kc
 from certify.kernel import plans as kp
-from certify.kernel.checkers import uses
 from certify.pipeline import RunOptions, run_system
 from certify.system import load_system
 from certify.verdict import Verdict
@@ -24,7 +24,8 @@ ROOT = Path(__file__).resolve().parents[2]
 CHEAP = ("contact.complete", "plan.drive.realizes", "plan.drive.decrease", "plan.steer.decrease",
          "plan.done.decrease", "brockett.obstruction")
 MINE = CHEAP + ("contact.smooth_cover",)
-TABLE = {"contact.complete": ("interval", kc.check_complete), "contact.smooth_cover": ("interval", kc.check_smooth_cover),
+TABLE = {"contact.complete": ("interval", kcomplete.check_complete),
+         "contact.smooth_cover": ("interval", kc.check_smooth_cover),
          "plan.drive.realizes": ("exact", kp.check_drive_realizes),
          "plan.drive.decrease": ("exact", kp.check_drive_decrease),
          "plan.steer.decrease": ("exact", kp.check_steer_decrease),
@@ -32,11 +33,8 @@ TABLE = {"contact.complete": ("interval", kc.check_complete), "contact.smooth_co
          "brockett.obstruction": ("interval", kb.check_obstruction)}
 
 
-@pytest.fixture(autouse=True)
-def registered(monkeypatch):
-    for oid, (method, fn) in TABLE.items():
-        if oid not in CHECKERS:
-            monkeypatch.setitem(CHECKERS, oid, uses(method, fn))
+def test_the_kernel_table_holds_these_checkers():
+    assert all(CHECKERS[oid, method] is fn for oid, (method, fn) in TABLE.items())
 
 
 def run(path, only, tmp_path):

@@ -9,10 +9,12 @@ from pathlib import Path
 
 import pytest
 
+from certify.obligations.declaration import SearchContext
+
 from certify.certificates import canonical_bytes, envelope
 from certify.engines.interval.bnb import Budget
 from certify.kernel import check_certificate
-from certify.obligations.navigation import check_boundary
+from certify.obligations.navigation import search_boundary
 from certify.system import load_system
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -22,7 +24,7 @@ OID = "navigation.boundary"
 @lru_cache(maxsize=None)
 def run(rel: str):
     s = load_system(ROOT / rel)
-    return s, check_boundary(s, Budget(200_000, 60))
+    return s, search_boundary(s, SearchContext(budget=Budget(200_000, 60)))
 
 
 def kernel(s, claim, body):
@@ -60,11 +62,11 @@ def test_tampered_boundary_certificates_are_rejected(tamper):
 
 def test_boundary_budget_is_unknown():
     s = load_system(ROOT / "systems/unicycle.toml")
-    ev = check_boundary(s, Budget(max_boxes=50, seconds=30))
+    ev = search_boundary(s, SearchContext(budget=Budget(max_boxes=50, seconds=30)))
     assert ev.claim is None and "budget" in ev.reason and ev.detail["undecided_volume"] > 0
 
 
 def test_boundary_certificate_is_deterministic():
-    a = check_boundary(load_system(ROOT / "systems/beads.toml"), Budget())
-    b = check_boundary(load_system(ROOT / "systems/beads.toml"), Budget())
+    a = search_boundary(load_system(ROOT / "systems/beads.toml"), SearchContext(budget=Budget()))
+    b = search_boundary(load_system(ROOT / "systems/beads.toml"), SearchContext(budget=Budget()))
     assert canonical_bytes(a.certificate) == canonical_bytes(b.certificate)

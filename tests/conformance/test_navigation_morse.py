@@ -9,12 +9,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
+from certify.obligations.declaration import SearchContext
 from scipy.optimize import minimize
 
 from certify.certificates import canonical_bytes, envelope
 from certify.engines.interval.bnb import Budget
 from certify.kernel import check_certificate
-from certify.obligations.navigation import check_morse
+from certify.obligations.navigation import search_morse
 from certify.system import load_system
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -29,7 +31,7 @@ def system(rel: str):
 
 @lru_cache(maxsize=None)
 def evidence(rel: str):
-    return check_morse(system(rel), Budget(200_000, 60))
+    return search_morse(system(rel), SearchContext(budget=Budget(200_000, 60)))
 
 
 def kernel(rel: str, claim: str, cert_body: dict):
@@ -114,7 +116,7 @@ def test_tampered_certificates_are_rejected(tamper):
 
 def test_degenerate_critical_points_are_unknown_with_their_location():
     rel = str(SPECS / "torus_degenerate.toml")
-    ev = check_morse(system(rel), Budget(100_000, 30))
+    ev = search_morse(system(rel), SearchContext(budget=Budget(100_000, 30)))
     assert ev.claim is None and ev.certificate is None
     assert "degenerate" in ev.reason
     cands = np.asarray(ev.detail["candidates"])
@@ -123,7 +125,7 @@ def test_degenerate_critical_points_are_unknown_with_their_location():
 
 
 def test_budget_exhaustion_is_unknown_with_undecided_volume():
-    ev = check_morse(system("systems/unicycle.toml"), Budget(max_boxes=300, seconds=30))
+    ev = search_morse(system("systems/unicycle.toml"), SearchContext(budget=Budget(max_boxes=300, seconds=30)))
     assert ev.claim is None and ev.certificate is None
     assert "budget" in ev.reason and 0 < ev.detail["undecided_volume"] <= 1
 
@@ -133,7 +135,7 @@ def test_large_k_works_from_the_critical_map(tmp_path):
     spec = tmp_path / "unicycle_k50.toml"
     spec.write_text(text.replace('name = "unicycle"', 'name = "unicycle_k50"'))
     s = load_system(spec)
-    ev = check_morse(s, Budget(200_000, 60))
+    ev = search_morse(s, SearchContext(budget=Budget(200_000, 60)))
     assert ev.claim == "PROVED", ev.reason
     assert kinds(ev) == ["minimum", "saddle", "saddle", "saddle"]
     env = envelope(s, OID, "PROVED", "interval", ev.certificate, tmp_path)
@@ -142,7 +144,7 @@ def test_large_k_works_from_the_critical_map(tmp_path):
 
 def test_certificates_are_deterministic():
     s = load_system(ROOT / "systems/beads.toml")  # a fresh System: nothing cached
-    a = check_morse(s, Budget())
-    b = check_morse(load_system(ROOT / "systems/beads.toml"), Budget())
+    a = search_morse(s, SearchContext(budget=Budget()))
+    b = search_morse(load_system(ROOT / "systems/beads.toml"), SearchContext(budget=Budget()))
     assert canonical_bytes(a.certificate) == canonical_bytes(b.certificate)
     assert a.detail == b.detail

@@ -11,7 +11,7 @@ import pytest
 import sympy
 
 from certify.engines.sos.claims import certify_lower_bound, prove_nonnegative, solve_program
-from certify.engines.sos.polys import read_claim
+from certify.engines.sos.polys import read_claim, to_text
 from certify.engines.sos.program import Program, build_constraint
 from certify.kernel import poly as P
 from certify.kernel.sos import check, gram_polynomial, is_psd
@@ -77,7 +77,7 @@ def test_bounds_in_probability():
     assert F(1, 37) <= res.objective <= F(1, 37) + F(1, 10**4)
     # Each constraint's exact certificate is checked by the kernel from text.
     for con, cert, target, g in zip((c1, c2), res.certificates, res.targets, ("x*(5 - x) >= 0", "(x - 4)*(5 - x) >= 0")):
-        env = _adhoc(P.to_text(target, ("x",)), ("x",), (g,), cert)
+        env = _adhoc(to_text(target, ("x",)), ("x",), (g,), cert)
         ok, msg = check(env, None)
         assert ok, msg
 
@@ -94,12 +94,12 @@ def test_two_polynomials_sharing_t_give_one_quarter():
     t = res.decisions[0]
     assert F(1, 4) <= t <= F(1, 4) + F(1, 10**4)
     for cert, target in zip(res.certificates, res.targets):
-        ok, msg = check(_adhoc(P.to_text(target, ("x", "y")), ("x", "y"), (), cert), None)
+        ok, msg = check(_adhoc(to_text(target, ("x", "y")), ("x", "y"), (), cert), None)
         assert ok, msg
     # Below the optimum no certificate exists.
     low = tuple(P.add(p[0], P.scale(p[1], F(24, 100))) for p in (p1, p2))
-    ev = prove_nonnegative(read_claim(P.to_text(low[0], ("x", "y")), ("x", "y")))
-    ev2 = prove_nonnegative(read_claim(P.to_text(low[1], ("x", "y")), ("x", "y")))
+    ev = prove_nonnegative(read_claim(to_text(low[0], ("x", "y")), ("x", "y")))
+    ev2 = prove_nonnegative(read_claim(to_text(low[1], ("x", "y")), ("x", "y")))
     assert ev.claim != "PROVED" or ev2.claim != "PROVED"
 
 

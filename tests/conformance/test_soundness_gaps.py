@@ -288,12 +288,12 @@ def test_a_sampled_gamma_below_zero_is_a_kernel_certificate(tmp_path):
     assert check_certificate(cert, path.read_bytes()).status == "REJECTED"
 
 
-def test_a_witness_without_a_certificate_is_unknown(tmp_path, monkeypatch):
-    from certify.obligations import falsify
+def test_a_witness_without_a_certificate_is_unknown(tmp_path, stub_search):
+    from certify.obligations.navigation import search_boundary
     from certify.verdict import Evidence, Witness
 
     fake = Evidence("sampling", "REFUTED", "a float said so", witness=Witness((0.0, 0.0), ("x", "y"), "x"))
-    monkeypatch.setitem(falsify.FALSIFIERS, "navigation.boundary", lambda system, n, seed: fake)
+    stub_search("navigation.boundary", search_boundary, "interval", falsifier=lambda system, ctx: fake)
     path = _write(tmp_path, "neg", _spec("gamma_negative"))
     result = _run(path, "navigation.boundary")["navigation.boundary"]
     assert result.verdict is not Verdict.REFUTED or result.certificate, result.detail

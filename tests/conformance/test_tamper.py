@@ -507,8 +507,7 @@ def _tamper_kind(kind, total, floor):
             continue  # a stale or rejected proofs/ file is the pipeline's business, not a tamper target
         assert first.status == "ACCEPTED", f"{path}: {first.reason}"
         accepted.append((path, cert, spec_bytes))
-    if not accepted:
-        pytest.skip(f"no accepted certificate of kind {kind}")
+    assert accepted, f"no accepted certificate of kind {kind}"
     classified_total = 0
     for (path, cert, spec_bytes), share in zip(accepted, shares([len(canonical_bytes(c)) for _, c, _ in accepted],
                                                                 total, floor)):
@@ -545,9 +544,9 @@ def test_the_harness_catches_a_kernel_that_skips_leaf_checks(monkeypatch):
 @pytest.mark.parametrize("obligation,target", [("contact.smooth_cover", "_check_cell"), ("contact.complete", "_definite")])
 def test_the_harness_catches_a_kernel_that_skips_contact_checks(monkeypatch, obligation, target):
     """A kernel that believed every cover cell (or every probe Gramian) would accept shifted numbers."""
-    from certify.kernel import contact
+    from certify.kernel import complete, contact
 
-    monkeypatch.setattr(contact, target, (lambda *args: True))
+    monkeypatch.setattr(contact if obligation == "contact.smooth_cover" else complete, target, (lambda *args: True))
     root, path = next((r, p) for r, p in CERTS if p.stem == obligation)
     cert, spec_bytes = _load(root, path)
     _, _, failures = run_harness(cert, spec_bytes, "broken-kernel", 60)

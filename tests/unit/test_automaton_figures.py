@@ -39,7 +39,7 @@ def test_critical_points_are_drawn(unicycle, tmp_path):
 
 
 def test_pictures_embed_in_the_report(beads, bead_runs, tmp_path):
-    figures = pytest.importorskip("certify.report.figures")
+    import certify.report.figures as figures
     for p in write_figures(beads, bead_runs, tmp_path, certified=True):
         if p.suffix == ".svg":
             text, why = figures.external_svg(p, "sim")

@@ -83,8 +83,7 @@ def test_certificates_written_twice_are_byte_identical(cli, tmp_path):
             "--only", "navigation.destination", "--samples", "64")
     cli("run", UNICYCLE, BEADS, "--json", "--proofs", proofs, *only)
     files = sorted(proofs.rglob("*.json"))
-    if not files:
-        pytest.skip("no certificate was written (the kernel accepted nothing)")
+    assert files, "no certificate was written (the kernel accepted nothing)"
     before = {p: p.read_bytes() for p in files}
     for p in files:
         p.unlink()
@@ -147,13 +146,11 @@ def test_an_engine_crash_is_an_internal_error_exit_4(cli, tmp_path, monkeypatch)
     assert "Traceback" not in run.stderr
 
 
-def test_an_engine_exception_inside_an_obligation_is_unknown_not_proved(cli, tmp_path, monkeypatch):
-    from certify import pipeline
-
-    def broken(system, options):
+def test_an_engine_exception_inside_an_obligation_is_unknown_not_proved(cli, tmp_path, stub_search):
+    def broken(system, ctx):
         raise ZeroDivisionError("engine bug")
 
-    monkeypatch.setitem(pipeline.EXACT, "inputs.full_driving_range", broken)
+    stub_search("inputs.full_driving_range", broken)
     run = cli("run", UNICYCLE, "--json", "--proofs", tmp_path / "proofs", "--only", "inputs.full_driving_range")
     item = json.loads(run.stdout)["obligations"][0]
     assert item["verdict"] == "UNKNOWN" and "engine error (ZeroDivisionError" in item["detail"]

@@ -12,23 +12,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from certify import certificates
-from certify.kernel import CHECKERS, check_certificate
+from certify.kernel import check_certificate
 from certify.kernel import contact as kc
 from certify.kernel.balls import ENCLOSE, Tape, bounds
-from certify.kernel.checkers import uses
 from certify.obligations import contact
 from certify.system import load_system
 
 ROOT = Path(__file__).resolve().parents[2]
 FLAT = ROOT / "systems" / "failing" / "beads_flat_gripper.toml"
-
-
-@pytest.fixture(autouse=True)
-def registered(monkeypatch):
-    """The dispatch entries for these obligations (kept here until checkers.py lists them)."""
-    for oid, fn in (("contact.complete", kc.check_complete), ("contact.smooth_cover", kc.check_smooth_cover)):
-        if oid not in CHECKERS:
-            monkeypatch.setitem(CHECKERS, oid, uses("interval", fn))
 
 
 def kernel(system, oid, claim, evidence, spec_path=None):
@@ -39,20 +30,20 @@ def kernel(system, oid, claim, evidence, spec_path=None):
 @pytest.fixture(scope="module")
 def unicycle_cover():
     system = load_system(ROOT / "systems" / "unicycle.toml")
-    return system, contact.check_smooth_cover(system)
+    return system, contact.search_smooth_cover(system)
 
 
 @pytest.fixture(scope="module")
 def flat():
     system = load_system(FLAT)
-    return system, contact.check_smooth_cover(system)
+    return system, contact.search_smooth_cover(system)
 
 
 # -- contact.complete --------------------------------------------------------------------------
 
 
 def test_complete_unicycle_is_proved_for_every_b(unicycle):
-    ev = contact.check_complete(unicycle)
+    ev = contact.search_complete(unicycle)
     assert ev.claim == "PROVED" and ev.certificate["domain"] is None
     verdict = kernel(unicycle, "contact.complete", "PROVED", ev.certificate)
     assert verdict.status == "ACCEPTED", verdict.reason
@@ -60,7 +51,7 @@ def test_complete_unicycle_is_proved_for_every_b(unicycle):
 
 
 def test_complete_rejects_a_kappa_above_the_gramian(unicycle):
-    ev = contact.check_complete(unicycle)
+    ev = contact.search_complete(unicycle)
     bad = dict(ev.certificate, kappa2="3")  # four unit headings: the Gramian is about 2 I
     assert kernel(unicycle, "contact.complete", "PROVED", bad).status == "REJECTED"
 
@@ -72,7 +63,7 @@ def test_complete_rejects_parallel_probes(unicycle):
 
 
 def test_complete_beads_uses_the_branch_probes(beads):
-    ev = contact.check_complete(beads)
+    ev = contact.search_complete(beads)
     assert ev.claim == "PROVED" and ev.certificate["probes"] == [{"branch": 0}, {"branch": 1}]
     assert kernel(beads, "contact.complete", "PROVED", ev.certificate).status == "ACCEPTED"
     tree = list(ev.certificate["tree"])
@@ -137,7 +128,7 @@ def test_cover_rejects_a_short_direction_domain(unicycle_cover):
 
 @pytest.mark.slow
 def test_cover_beads_is_proved_and_accepted(beads):
-    ev = contact.check_smooth_cover(beads)
+    ev = contact.search_smooth_cover(beads)
     assert ev.claim == "PROVED", ev.reason
     assert ev.certificate["transform"] is not None
     assert kernel(beads, "contact.smooth_cover", "PROVED", ev.certificate).status == "ACCEPTED"

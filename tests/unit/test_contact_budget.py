@@ -10,6 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from certify.obligations.declaration import SearchContext
+
 from certify import certificates
 from certify.engines import subdivision
 from certify.engines.interval.bnb import Budget
@@ -146,16 +148,16 @@ def test_a_box_at_float_resolution_is_reported():
 
 
 def test_complete_out_of_time_is_unknown_and_names_what_was_not_tried(beads):
-    ev = contact.check_complete(beads, budget=expired())
+    ev = contact.search_complete(beads, SearchContext(budget=expired()))
     assert ev.claim is None and ev.certificate is None
     assert "time budget of 0.5 s" in ev.reason and "4, 8, 16 headings were not tried" in ev.reason
-    ev = contact.check_complete(beads, budget=Budget(max_boxes=10))
+    ev = contact.search_complete(beads, SearchContext(budget=Budget(max_boxes=10)))
     assert ev.claim is None and ev.certificate is None and "box budget of 10 boxes" in ev.reason
 
 
 @pytest.mark.parametrize("name, calls, where", [("unicycle", 20, "(alpha)"), ("beads", 120, "(alpha, y0, y1)")])
 def test_cover_out_of_time_is_unknown_with_the_undecided_boxes(name, calls, where, paper_systems):
-    ev = contact.check_smooth_cover(paper_systems[name], budget=CountedDeadline(seconds=7.0, calls=calls))
+    ev = contact.search_smooth_cover(paper_systems[name], SearchContext(budget=CountedDeadline(seconds=7.0, calls=calls)))
     assert ev.claim is None and ev.certificate is None
     assert "time budget of 7 s" in ev.reason and f"{where} root box" in ev.reason
     assert ev.detail["ran_out"] == "time" and ev.detail["undecided_boxes"] >= 1
@@ -163,13 +165,13 @@ def test_cover_out_of_time_is_unknown_with_the_undecided_boxes(name, calls, wher
 
 
 def test_cover_out_of_boxes_is_unknown(unicycle):
-    ev = contact.check_smooth_cover(unicycle, budget=Budget(max_boxes=5))
+    ev = contact.search_smooth_cover(unicycle, SearchContext(budget=Budget(max_boxes=5)))
     assert ev.claim is None and ev.certificate is None and "box budget of 5 boxes" in ev.reason
     assert ev.detail["budget"] == {"seconds": 60.0, "max_boxes": 5}
 
 
 def test_cover_deadline_covers_the_flat_search_too(beads):
-    ev = contact.check_smooth_cover(beads, budget=expired())
+    ev = contact.search_smooth_cover(beads, SearchContext(budget=expired()))
     assert ev.claim is None and "flat maximiser" in ev.reason and ev.detail["ran_out"] == "time"
 
 
@@ -182,13 +184,13 @@ def test_flat_refutation_out_of_time_raises():
 
 def test_cover_is_unknown_when_obstacles_depend_on_steering():
     system = load_system(ROOT / "systems" / "failing" / "heading_obstacle.toml")
-    ev = contact.check_smooth_cover(system)
+    ev = contact.search_smooth_cover(system)
     assert ev.claim is None and "depend on the steering" in ev.reason
 
 
 def test_certificate_bytes_do_not_depend_on_the_chunk(unicycle, monkeypatch):
-    ev = contact.check_smooth_cover(unicycle, budget=Budget(seconds=600.0))
+    ev = contact.search_smooth_cover(unicycle, SearchContext(budget=Budget(seconds=600.0)))
     monkeypatch.setattr(subdivision, "CHUNK", 5)
-    again = contact.check_smooth_cover(unicycle)
+    again = contact.search_smooth_cover(unicycle)
     assert ev.claim == again.claim == "PROVED"
     assert certificates.canonical_bytes(ev.certificate) == certificates.canonical_bytes(again.certificate)

@@ -19,11 +19,11 @@ ROOT = Path(__file__).resolve().parents[2]
 FAILING = ROOT / "systems" / "failing"
 
 CHECKS = {
-    "structure.decoupled_obstacles": lambda s: structure.check_decoupled_obstacles(s, 0),
-    "inputs.decoupled": inputs.check_decoupled,
-    "inputs.full_steering_range": inputs.check_full_steering_range,
-    "inputs.full_driving_range": inputs.check_full_driving_range,
-    "navigation.destination": structure.check_destination,
+    "structure.decoupled_obstacles": lambda s: structure.search_decoupled_obstacles(s),
+    "inputs.decoupled": inputs.search_decoupled,
+    "inputs.full_steering_range": inputs.search_full_steering_range,
+    "inputs.full_driving_range": inputs.search_full_driving_range,
+    "navigation.destination": structure.search_destination,
 }
 
 # failing spec -> (refuted id, witness coords, witness kind)
@@ -52,17 +52,17 @@ def test_paper_systems_are_proved(paper_systems, name, oid):
 def test_the_driving_floor_is_the_one_the_paper_systems_allow(paper_systems):
     """delta = u0 on [-1, 1]^2 and delta = u0 u1 on [0, 1] x [-1, 1] both reach [-1, 1]."""
     for name in ("unicycle", "beads"):
-        ev = inputs.check_full_driving_range(paper_systems[name])
+        ev = inputs.search_full_driving_range(paper_systems[name])
         assert ev.detail["driving_floor"] == 1.0
         assert ev.certificate["floor"] == "1"
 
 
 def test_destination_margins_are_the_obstacle_entries_at_d(paper_systems):
     # unicycle: d = (3.5, 0); entries 25 - |d|^2 = 12.75, |d - (2, 0)|^2 - 1 = 1.25, ...
-    margins = structure.check_destination(paper_systems["unicycle"]).detail["margins"]
+    margins = structure.search_destination(paper_systems["unicycle"]).detail["margins"]
     assert margins[:2] == pytest.approx([12.75, 1.25])
     # beads: DIST(0 - pi) - rho^2 = 1 - 1/4
-    assert structure.check_destination(paper_systems["beads"]).detail["margins"] == pytest.approx([0.75])
+    assert structure.search_destination(paper_systems["beads"]).detail["margins"] == pytest.approx([0.75])
 
 
 @pytest.mark.parametrize("name", sorted(STRUCTURAL))
@@ -81,7 +81,7 @@ def test_failing_specs_are_refuted_on_their_own_id(failing, name):
 
 def test_heading_witness_shows_two_values_at_one_body_point(failing):
     system = failing["heading_obstacle"]
-    ev = structure.check_decoupled_obstacles(system, 0)
+    ev = structure.search_decoupled_obstacles(system)
     assert ev.certificate["entry"] == "obstacles[3]" and ev.certificate["coordinate"] == "s"
     a, b = ev.witness.values["values"]
     assert a != b
@@ -98,14 +98,14 @@ def test_heading_witness_shows_two_values_at_one_body_point(failing):
 
 
 def test_coupled_inputs_witness_has_delta_nonzero(failing):
-    ev = inputs.check_decoupled(failing["coupled_inputs"])
+    ev = inputs.search_decoupled(failing["coupled_inputs"])
     u0, u1 = ev.witness.point
     assert u0 == 0.0 and u1 != 0.0
     assert ev.witness.values["delta"] == pytest.approx(u1)  # delta(0, u1) = u1
 
 
 def test_steering_witness_is_the_box_itself(failing):
-    ev = inputs.check_full_steering_range(failing["steering_excludes_zero"])
+    ev = inputs.search_full_steering_range(failing["steering_excludes_zero"])
     assert ev.witness.point == (0.1, 1.0)
 
 
@@ -119,7 +119,7 @@ def _variant(tmp_path, name, old, new):
 
 def test_a_steering_box_touching_zero_is_refuted(tmp_path):
     system = _variant(tmp_path, "touch", "u1 = [-1.0, 1.0]", "u1 = [0.0, 1.0]")
-    assert inputs.check_full_steering_range(system).claim == "REFUTED"
+    assert inputs.search_full_steering_range(system).claim == "REFUTED"
 
 
 def test_an_obstacle_mentioning_s_with_zero_weight_is_not_refuted(tmp_path):
@@ -128,17 +128,17 @@ def test_an_obstacle_mentioning_s_with_zero_weight_is_not_refuted(tmp_path):
     text = (ROOT / "systems" / "failing" / "heading_obstacle.toml").read_text()
     path.write_text(text.replace("(0.8 + 0.2 * sin(s))^2", "(0.8 + 0 * sin(s))^2"))
     system = load_system(path)
-    assert structure.check_decoupled_obstacles(system, 0).claim == "PROVED"
+    assert structure.search_decoupled_obstacles(system).claim == "PROVED"
 
 
 def test_a_one_signed_delta_over_the_box_is_refuted(tmp_path):
     system = _variant(tmp_path, "onesided", "u0 = [-1.0, 1.0]   # drive speed", "u0 = [0.0, 1.0]")
-    assert inputs.check_full_driving_range(system).claim == "REFUTED"
+    assert inputs.search_full_driving_range(system).claim == "REFUTED"
 
 
 def test_the_kernel_rejects_a_proof_copied_onto_a_failing_spec(paper_systems, failing, tmp_path):
     """A known-false claim: unicycle's PROVED evidence, presented as the failing spec's."""
-    kernel = pytest.importorskip("certify.kernel")
+    import certify.kernel as kernel
     for name, (oid, _, _) in STRUCTURAL.items():
         ev = CHECKS[oid](paper_systems["unicycle"])
         system = failing[name]
@@ -148,7 +148,7 @@ def test_the_kernel_rejects_a_proof_copied_onto_a_failing_spec(paper_systems, fa
 
 
 def test_the_kernel_accepts_the_paper_proofs_and_refuses_them_on_tampered_bytes(paper_systems):
-    kernel = pytest.importorskip("certify.kernel")
+    import certify.kernel as kernel
     system = paper_systems["unicycle"]
     for oid, check in CHECKS.items():
         ev = check(system)

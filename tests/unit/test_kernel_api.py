@@ -29,8 +29,9 @@ def test_fixtures_are_accepted_with_their_claim(path):
 
 def test_every_obligation_has_a_fixture_and_a_method():
     committed = sorted((FIXTURES.parents[2] / "proofs").glob("*/*.json"))
-    assert {p.stem for p in PROOFS + committed} >= set(CHECKERS)
-    assert all(getattr(fn, "method", None) in ("interval", "exact") for fn in CHECKERS.values())
+    with_spec = {oid for oid, method in CHECKERS if not oid.startswith("sos.")}
+    assert {p.stem for p in PROOFS + committed} >= with_spec
+    assert {method for _, method in CHECKERS} == {"interval", "exact", "sos"}
 
 
 def test_changed_spec_is_stale(tmp_path):

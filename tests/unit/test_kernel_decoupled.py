@@ -63,7 +63,7 @@ def test_an_entry_that_only_mentions_s_has_no_witness(name, point, other):
 
 def test_the_engine_writes_a_witness_the_kernel_accepts():
     system = load_system(ROOT / "systems" / "failing" / "heading_obstacle.toml")
-    ev = structure.check_decoupled_obstacles(system, 0)
+    ev = structure.search_decoupled_obstacles(system)
     assert ev.claim == "REFUTED"
     spec = (ROOT / "systems" / "failing" / "heading_obstacle.toml").read_bytes()
     cert = {"format": 1, "certify_version": "0.1.0", "system": system.name, "spec_path": "spec.toml",

@@ -11,12 +11,14 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def _certify(spec: str, obligation: str):
-    navigation = pytest.importorskip("certify.obligations.navigation")
-    system = pytest.importorskip("certify.system").load_system(ROOT / spec)
-    check = navigation.check_morse if obligation == "navigation.morse" else navigation.check_boundary
-    evidence = check(system, navigation.Budget())
-    if evidence.certificate is None:
-        pytest.skip(f"the engine gave no certificate: {evidence.reason}")
+    from certify.obligations import navigation
+    from certify.obligations.declaration import SearchContext
+    from certify.system import load_system
+
+    system = load_system(ROOT / spec)
+    search = navigation.search_morse if obligation == "navigation.morse" else navigation.search_boundary
+    evidence = search(system, SearchContext(budget=navigation.Budget()))
+    assert evidence.certificate is not None, f"the engine gave no certificate: {evidence.reason}"
     data = (ROOT / spec).read_bytes()
     cert = {"format": 1, "certify_version": "0.1.0", "system": Path(spec).stem, "spec_path": spec,
             "spec_sha256": hashlib.sha256(data).hexdigest(), "obligation": obligation,

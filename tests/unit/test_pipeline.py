@@ -30,12 +30,11 @@ def test_json_lists_all_fourteen_ids(unicycle, tmp_path):
 
 def test_kernel_rejection_is_unknown(unicycle, tmp_path, monkeypatch):
     """A certificate the kernel rejects never becomes PROVED, and is not written."""
-    import certify.kernel as kernel
 
     class Rejecting:
         status, verdict, reason = "REJECTED", None, "tampered: test"
 
-    monkeypatch.setattr(kernel, "check_certificate", lambda cert, spec: Rejecting(), raising=False)
+    monkeypatch.setattr(pipeline, "check_certificate", lambda cert, spec: Rejecting())
     opts = pipeline.RunOptions(samples=64, proofs=tmp_path / "proofs", only=("inputs.full_steering_range",))
     (result,) = pipeline.run_system(unicycle, opts)
     assert result.verdict is Verdict.UNKNOWN
@@ -43,21 +42,20 @@ def test_kernel_rejection_is_unknown(unicycle, tmp_path, monkeypatch):
     assert not (tmp_path / "proofs").exists()
 
 
-def test_engine_exception_is_unknown(unicycle, tmp_path, monkeypatch):
-    def boom(system, options):
+def test_engine_exception_is_unknown(unicycle, tmp_path, stub_search):
+    def boom(system, ctx):
         raise RuntimeError("engine exploded")
 
-    monkeypatch.setitem(pipeline.EXACT, "inputs.decoupled", boom)
+    stub_search("inputs.decoupled", boom)
     opts = pipeline.RunOptions(samples=64, proofs=tmp_path / "proofs", only=("inputs.decoupled",))
     (result,) = pipeline.run_system(unicycle, opts)
     assert result.verdict is Verdict.UNKNOWN
     assert "engine exploded" in result.detail
 
 
-def test_unwitnessed_refutation_is_not_refuted(unicycle, tmp_path, monkeypatch):
+def test_unwitnessed_refutation_is_not_refuted(unicycle, tmp_path, stub_search):
     """A REFUTED claim without a witness or an accepted certificate stays UNKNOWN."""
-    monkeypatch.setitem(pipeline.EXACT, "inputs.decoupled",
-                        lambda s, o: Evidence("exact", "REFUTED", "says so", certificate=None, witness=None))
+    stub_search("inputs.decoupled", lambda s, ctx: Evidence("exact", "REFUTED", "says so", certificate=None))
     opts = pipeline.RunOptions(samples=64, proofs=tmp_path / "proofs", only=("inputs.decoupled",))
     (result,) = pipeline.run_system(unicycle, opts)
     assert result.verdict is Verdict.UNKNOWN

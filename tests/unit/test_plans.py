@@ -10,24 +10,16 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from certify import certificates
-from certify.kernel import CHECKERS, check_certificate
+from certify.kernel import check_certificate
 from certify.kernel import plans as kp
-from certify.kernel.checkers import uses
 from certify.obligations import plans
 from certify.system import load_system
 
 ROOT = Path(__file__).resolve().parents[2]
-IDS = {"plan.drive.realizes": (plans.check_drive_realizes, kp.check_drive_realizes),
-       "plan.drive.decrease": (plans.check_drive_decrease, kp.check_drive_decrease),
-       "plan.steer.decrease": (plans.check_steer_decrease, kp.check_steer_decrease),
-       "plan.done.decrease": (plans.check_done_decrease, kp.check_done_decrease)}
-
-
-@pytest.fixture(autouse=True)
-def registered(monkeypatch):
-    for oid, (_, fn) in IDS.items():
-        if oid not in CHECKERS:
-            monkeypatch.setitem(CHECKERS, oid, uses("exact", fn))
+IDS = {"plan.drive.realizes": (plans.search_drive_realizes, kp.check_drive_realizes),
+       "plan.drive.decrease": (plans.search_drive_decrease, kp.check_drive_decrease),
+       "plan.steer.decrease": (plans.search_steer_decrease, kp.check_steer_decrease),
+       "plan.done.decrease": (plans.search_done_decrease, kp.check_done_decrease)}
 
 
 def kernel(system, oid, ev):
@@ -54,14 +46,14 @@ def test_paper_plans_are_proved_through_the_kernel(paper_systems, oid):
 
 def test_drive_identity_failure_is_refuted(tmp_path):
     system = variant(tmp_path, 'u0 = "v"', 'u0 = "2*v"')  # delta = u0 = 2 v, not v
-    ev = plans.check_drive_realizes(system)
+    ev = plans.search_drive_realizes(system)
     assert ev.claim == "REFUTED" and ev.certificate["kind"] == "identity"
     assert kernel(system, "plan.drive.realizes", ev).verdict == "REFUTED"
 
 
 def test_drive_input_leaving_U_is_refuted(tmp_path):
     system = variant(tmp_path, 'drive_gain = 1.0', 'drive_gain = 2.0', base="beads")  # u1 = v leaves [-1, 1]
-    ev = plans.check_drive_realizes(system)
+    ev = plans.search_drive_realizes(system)
     assert ev.claim == "REFUTED" and ev.certificate["kind"] == "u1"
     verdict = kernel(system, "plan.drive.realizes", ev)
     assert verdict.status == "ACCEPTED" and verdict.verdict == "REFUTED"
@@ -73,21 +65,21 @@ def test_drive_input_leaving_U_is_refuted(tmp_path):
 
 
 def test_decrease_rejects_the_wrong_projection(unicycle):
-    ev = plans.check_drive_decrease(unicycle)
+    ev = plans.search_drive_decrease(unicycle)
     bad = type(ev)("exact", "PROVED", "", certificate=dict(ev.certificate, projection="phi"))
     assert kernel(unicycle, "plan.drive.decrease", bad).status == "REJECTED"
 
 
 def test_steer_needs_decoupled_inputs():
     system = load_system(ROOT / "systems" / "failing" / "coupled_inputs.toml")
-    assert plans.check_steer_decrease(system).claim is None
-    forged = plans.check_steer_decrease(load_system(ROOT / "systems" / "unicycle.toml"))
+    assert plans.search_steer_decrease(system).claim is None
+    forged = plans.search_steer_decrease(load_system(ROOT / "systems" / "unicycle.toml"))
     verdict = kernel(system, "plan.steer.decrease", forged)
     assert verdict.status == "REJECTED" and "decoupled" in verdict.reason
 
 
 def test_steer_rejects_the_wrong_plan(unicycle):
-    ev = plans.check_steer_decrease(unicycle)
+    ev = plans.search_steer_decrease(unicycle)
     bad = type(ev)("exact", "PROVED", "", certificate={"plan": "done"})
     assert kernel(unicycle, "plan.steer.decrease", bad).status == "REJECTED"
 

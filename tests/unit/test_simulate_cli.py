@@ -52,7 +52,7 @@ class FakeKernel:
 
 @pytest.fixture
 def fake_kernel(monkeypatch):
-    kernel = pytest.importorskip("certify.kernel")
+    import certify.kernel as kernel
     fake = FakeKernel()
     monkeypatch.setattr(kernel, "check_file", fake)
     return fake
@@ -124,15 +124,13 @@ def test_certificates_for_another_system_do_not_count(workspace, fake_kernel):
 
 
 def test_the_real_kernel_rejects_a_tampered_certificate(cli, workspace):
-    pytest.importorskip("certify.kernel")
     from certify.system import load_system
 
     assert cli("run", workspace / "systems" / "unicycle.toml", "--proofs", workspace / "proofs",
                "--only", "inputs.full_steering_range").exit_code in (0, 3)
     system = load_system(workspace / "systems" / "unicycle.toml")
     path = certificates.certificate_path(workspace / "proofs", "unicycle", "inputs.full_steering_range")
-    if not path.exists():
-        pytest.skip("the pipeline wrote no certificate for inputs.full_steering_range")
+    assert path.exists(), "the pipeline wrote no certificate for inputs.full_steering_range"
     ok = {s.obligation: s for s in gate.certificate_statuses(system, workspace / "proofs")}
     assert ok["inputs.full_steering_range"].accepted
     cert = json.loads(path.read_text())
@@ -184,8 +182,7 @@ def test_same_seed_same_bytes(cli, workspace):
 
 def test_spec_errors_exit_two(cli, workspace):
     bad = sorted(INVALID.glob("*.toml"))
-    if not bad:
-        pytest.skip("no invalid specs")
+    assert bad, "no invalid specs"
     run = cli("simulate", bad[0], "--force", "--no-figures")
     assert run.exit_code == 2 and run.exception is None
     assert run.stdout == "" and run.stderr.startswith("certify: ")

@@ -84,7 +84,7 @@ def test_rejects_tampered_certificates(tamper):
     cert = copy.deepcopy(GOOD)
     tamper(cert)
     ok, msg = check(cert, None)
-    assert not ok and msg.startswith("sos:")
+    assert not ok and msg.split(":")[0] in {"sos", "format", "envelope", "budget"}  # one "RULE: reason"
 
 
 def test_rejects_an_identity_with_an_indefinite_gram():

@@ -7,7 +7,7 @@ import pytest
 
 from certify.kernel.sos import check, plan_claim
 from certify.kernel.spec import read_spec
-from certify.obligations.plan_sos import check_done_decrease_sos, check_steer_decrease_sos, decrease_polynomials
+from certify.obligations.plan_sos import search_done_decrease_sos, search_steer_decrease_sos, decrease_polynomials
 from certify.system import load_system
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -21,8 +21,8 @@ def test_engine_and_kernel_derive_the_same_claim():
 
 
 @pytest.mark.parametrize("name", ["unicycle", "beads"])
-@pytest.mark.parametrize("fn,obligation", [(check_done_decrease_sos, "plan.done.decrease"),
-                                           (check_steer_decrease_sos, "plan.steer.decrease")])
+@pytest.mark.parametrize("fn,obligation", [(search_done_decrease_sos, "plan.done.decrease"),
+                                           (search_steer_decrease_sos, "plan.steer.decrease")])
 def test_plans_are_proved_and_rechecked(name, fn, obligation):
     path = ROOT / "systems" / f"{name}.toml"
     ev = fn(load_system(path))
@@ -34,7 +34,7 @@ def test_plans_are_proved_and_rechecked(name, fn, obligation):
 
 def test_certificate_is_rederived_from_the_spec_gain():
     path = ROOT / "systems" / "unicycle.toml"
-    ev = check_done_decrease_sos(load_system(path))
+    ev = search_done_decrease_sos(load_system(path))
     cert = {"obligation": "plan.done.decrease", "verdict": "PROVED", "evidence": ev.certificate}
     other = path.read_text().replace("nest_gain = 4.0", "nest_gain = 2.0")
     ok, msg = check(cert, read_spec(other.encode()))
@@ -44,7 +44,7 @@ def test_certificate_is_rederived_from_the_spec_gain():
 
 def test_margin_above_the_rate_is_rejected():
     path = ROOT / "systems" / "unicycle.toml"
-    ev = check_done_decrease_sos(load_system(path))
+    ev = search_done_decrease_sos(load_system(path))
     evidence = dict(ev.certificate, margin="5")       # gain 4: the best rate is 4
     cert = {"obligation": "plan.done.decrease", "verdict": "PROVED", "evidence": evidence}
     assert not check(cert, read_spec(path.read_bytes()))[0]

@@ -35,7 +35,7 @@ SHRINK = 0.75
 
 
 @dataclass(frozen=True)
-class Zero:
+class IsolatedZero:
     """A certified zero of N: exactly one zero in [lo, hi], DN nonsingular on it."""
 
     lo: tuple[float, ...]
@@ -169,7 +169,7 @@ class MorseSearch:
         self.can_hi = np.asarray(canonical_hi, dtype=float)
         self.destination = destination
         self.scale = scale
-        self.zeros: list[Zero] = []
+        self.zeros: list[IsolatedZero] = []
         self.failed: list[tuple[float, ...]] = []
         self.seam_conflicts: list[tuple[float, ...]] = []
         self._z_lo = np.zeros((0, maps.n))
@@ -180,7 +180,7 @@ class MorseSearch:
         self.stuck_reach = scale * 2.0 ** -7
 
     # certification of one zero -----------------------------------------------
-    def certify(self, m: tuple[Fraction, ...] | np.ndarray, is_destination: bool) -> Zero | None:
+    def certify(self, m: tuple[Fraction, ...] | np.ndarray, is_destination: bool) -> IsolatedZero | None:
         """Try Krawczyk boxes of decreasing radius about m; return the largest that works."""
         n = self.maps.n
         if is_destination:
@@ -220,7 +220,7 @@ class MorseSearch:
             if idx < 0:
                 continue
             Yq = tuple(tuple(Fraction(float(v)) for v in row) for row in Y[k])
-            return Zero(tuple(x_lo[k].tolist()), tuple(x_hi[k].tolist()), m_exact, Yq, idx, is_destination,
+            return IsolatedZero(tuple(x_lo[k].tolist()), tuple(x_hi[k].tolist()), m_exact, Yq, idx, is_destination,
                         float(radii[k]))
         if np.any(ok & ~inside):
             self.seam_conflicts.append(tuple(float(v) for v in 0.5 * (ml + mh)))
@@ -234,7 +234,7 @@ class MorseSearch:
                 return True
         return False
 
-    def add(self, z: Zero) -> None:
+    def add(self, z: IsolatedZero) -> None:
         self.zeros.append(z)
         self._z_lo = np.vstack([self._z_lo, np.array(z.lo)[None]])
         self._z_hi = np.vstack([self._z_hi, np.array(z.hi)[None]])

@@ -2,25 +2,22 @@
 
 from __future__ import annotations
 
-import json
-
+from certify.engines.sos.polys import to_terms
 from certify.engines.sos.rationalize import ExactCertificate
-from certify.kernel import poly as P
+from certify.kernel.boxes import canonical_bytes
 from certify.kernel.sos import claim_sha256
 
 FORMAT = 1
 
 
 def _version() -> str:
-    try:
-        from certify import __version__
-        return str(__version__)
-    except ImportError:
-        return "0.1.0"
+    from certify import __version__
+
+    return str(__version__)
 
 
 def canonical(obj) -> str:
-    return json.dumps(obj, sort_keys=True, separators=(",", ":"), ensure_ascii=True) + "\n"
+    return canonical_bytes(obj).decode("ascii")
 
 
 def sos_evidence(coords, cert: ExactCertificate) -> dict:
@@ -29,7 +26,7 @@ def sos_evidence(coords, cert: ExactCertificate) -> dict:
         "coordinates": list(coords),
         "sigma": [{"multiplier": list(b.multiplier), "basis": [list(m) for m in b.basis],
                    "gram": [[str(x) for x in row] for row in b.gram]} for b in cert.blocks],
-        "lambda": [P.to_terms(lam) for lam in cert.lambdas],
+        "lambda": [to_terms(lam) for lam in cert.lambdas],
     }
 
 

@@ -10,6 +10,7 @@ Polynomials are dicts {exponent tuple: Fraction}, the kernel's representation.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Sequence
 from fractions import Fraction
 
 import sympy
@@ -130,3 +131,19 @@ def substitute_decisions(parts, values) -> dict:
     for part, v in zip(parts[1:], values):
         out = P.add(out, P.scale(part, v))
     return out
+
+
+def to_terms(p: dict) -> list:
+    return [[list(m), str(c)] for m, c in sorted(p.items())]
+
+
+def to_text(p: dict, coords: Sequence[str]) -> str:
+    """p in the expression language, monomials in sorted order (deterministic)."""
+    parts = []
+    for m, c in sorted(p.items(), reverse=True):
+        factors = [f"{v}^{e}" if e > 1 else v for v, e in zip(coords, m) if e]
+        mag = abs(c)
+        coef = "" if (mag == 1 and factors) else (f"({mag})" if mag.denominator != 1 else str(mag))
+        parts.append(("- " if c < 0 else "+ ") + "*".join(([coef] if coef else []) + factors))
+    text = " ".join(parts) or "+ 0"
+    return text[2:] if text.startswith("+ ") else "-" + text[2:]
