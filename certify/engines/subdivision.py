@@ -1,9 +1,15 @@
-"""Pre-order subdivision trees (docs/certificates.md) grown under a time and box budget.
+"""Pre-order subdivision trees (docs/certificates.md) grown under a box budget and a CPU-time safety cap.
 
 Claim of a finished tree: its leaves, rebuilt from the root box by exact midpoint
 bisections, cover the root box, and every leaf carries the tag `classify` gave it.
 When a budget runs out no tree is returned: BudgetExceeded names the budget and the
 part of the root box left undecided, and the caller's verdict is UNKNOWN.
+
+The box budget is the budget: the work it allows is the same on every machine, so the same
+spec gives the same verdict and the same certificate bytes however loaded the machine is.
+`seconds` is a safety cap on the CPU time of this process (time.process_time, which does
+not count the time other jobs take from it); its expiry is reported as such, a property
+of the machine and not of the spec.
 """
 
 from __future__ import annotations
@@ -32,11 +38,11 @@ class BudgetExceeded(Exception):
 
 @dataclass(frozen=True)
 class Deadline:
-    """The wall-clock limit of one engine call: Budget.seconds from `start` (time.monotonic)."""
+    """The CPU-time safety cap of one engine call: Budget.seconds of process time from `start`."""
 
     seconds: float = SECONDS
     max_boxes: int = MAX_BOXES
-    start: float = field(default_factory=time.monotonic)
+    start: float = field(default_factory=time.process_time)
 
     @classmethod
     def of(cls, budget) -> "Deadline":
@@ -46,7 +52,7 @@ class Deadline:
         return cls(float(getattr(budget, "seconds", SECONDS)), int(getattr(budget, "max_boxes", MAX_BOXES)))
 
     def elapsed(self) -> float:
-        return time.monotonic() - self.start
+        return time.process_time() - self.start
 
     def expired(self) -> bool:
         return self.elapsed() > self.seconds
@@ -61,7 +67,8 @@ class Deadline:
         return BudgetExceeded(self.ran_out() + ("" if undecided is None else f"; undecided: {undecided}"), "time")
 
     def ran_out(self) -> str:
-        return f"the time budget of {self.seconds:g} s ran out ({self.elapsed():.2f} s elapsed)"
+        return (f"the CPU-time safety cap of {self.seconds:g} s ran out ({self.elapsed():.2f} CPU-s used; a limit of "
+                "this machine, not a property of the spec: raise --seconds)")
 
 
 def _volume(lo, hi, dims) -> float:

@@ -59,7 +59,7 @@ def search_complete(system, ctx: SearchContext = SearchContext()) -> Evidence:
     for pos, (probes, heads) in enumerate(sets):
         if deadline.expired():
             untried = ", ".join(str(len(p)) for p, _ in sets[pos:])
-            said = any("time budget" in r for r in reasons)
+            said = any("CPU-time safety cap" in r for r in reasons)
             reasons.append(("" if said else f"{deadline.ran_out()}; ") + f"the probe sets of {untried} headings "
                            "were not tried")
             break

@@ -187,7 +187,7 @@ def _run_morse(system, maps, seams, budget, progress, t0):
         state.add(z)
     else:
         state.failed.append(tuple(float(q) for q in system.destination))
-    left = Budget(budget.max_boxes, max(0.0, budget.seconds - (time.monotonic() - t0)))
+    left = Budget(budget.max_boxes, max(0.0, budget.seconds - (time.process_time() - t0)))
     search = branch_and_bound(lo, hi, state.classify, left, progress, min_width=np.full(lo.size, scale * 2.0 ** -40))
     return state, search
 
@@ -195,7 +195,7 @@ def _run_morse(system, maps, seams, budget, progress, t0):
 def search_morse(system, ctx: SearchContext = SearchContext()) -> Evidence:
     """navigation.morse: the complete list of zeros of N in B, certified, with indices."""
     budget, progress = ctx.budget or Budget(), ctx.progress
-    t0 = time.monotonic()
+    t0 = time.process_time()
     why = _precondition(system)
     if why:
         return _unknown(why)

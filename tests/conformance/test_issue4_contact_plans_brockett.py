@@ -81,7 +81,7 @@ def test_a_short_time_budget_leaves_the_cover_unknown(tmp_path):
     options = RunOptions(only=("contact.smooth_cover",), proofs=tmp_path / "proofs", samples=200, seconds=0.2)
     r = run_system(system, options)[0]
     assert r.verdict is Verdict.UNKNOWN, r.detail
-    assert "time budget of 0.2 s" in r.detail and "undecided" in r.detail
+    assert "CPU-time safety cap of 0.2 s" in r.detail and "undecided" in r.detail
     assert not (tmp_path / "proofs" / system.name / "contact.smooth_cover.json").exists()
 
 

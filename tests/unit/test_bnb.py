@@ -82,7 +82,7 @@ def test_box_budget_ends_incomplete():
 
 def test_time_budget_ends_incomplete():
     s = branch_and_bound([-2.0, -2.0], [2.0, 2.0], _disk_classifier, Budget(seconds=0.0))
-    assert not s.complete and "time budget" in s.reason and s.undecided_volume == 1.0
+    assert not s.complete and "CPU-time safety cap" in s.reason and s.undecided_volume == 1.0
 
 
 def test_progress_is_monotone_and_reaches_one():

@@ -35,7 +35,7 @@ class CountedDeadline(Deadline):
 
 
 def expired() -> Deadline:
-    return Deadline(seconds=0.5, start=time.monotonic() - 10.0)
+    return Deadline(seconds=0.5, start=time.process_time() - 10.0)
 
 
 def disk(lo, hi):
@@ -108,7 +108,7 @@ def test_an_expired_deadline_stops_before_the_first_box():
         with pytest.raises(BudgetExceeded) as info:
             run([-2.0, -2.0], [2.0, 2.0], fn, [0, 1], deadline=expired())
         assert info.value.kind == "time" and info.value.fraction == 1.0
-        assert "time budget of 0.5 s" in str(info.value) and "1 box," in str(info.value)
+        assert "CPU-time safety cap of 0.5 s" in str(info.value) and "1 box," in str(info.value)
 
 
 def test_a_deadline_in_the_middle_of_a_level_counts_the_open_boxes():
@@ -150,7 +150,7 @@ def test_a_box_at_float_resolution_is_reported():
 def test_complete_out_of_time_is_unknown_and_names_what_was_not_tried(beads):
     ev = contact.search_complete(beads, SearchContext(budget=expired()))
     assert ev.claim is None and ev.certificate is None
-    assert "time budget of 0.5 s" in ev.reason and "4, 8, 16 headings were not tried" in ev.reason
+    assert "CPU-time safety cap of 0.5 s" in ev.reason and "4, 8, 16 headings were not tried" in ev.reason
     ev = contact.search_complete(beads, SearchContext(budget=Budget(max_boxes=10)))
     assert ev.claim is None and ev.certificate is None and "box budget of 10 boxes" in ev.reason
 
@@ -159,7 +159,7 @@ def test_complete_out_of_time_is_unknown_and_names_what_was_not_tried(beads):
 def test_cover_out_of_time_is_unknown_with_the_undecided_boxes(name, calls, where, paper_systems):
     ev = contact.search_smooth_cover(paper_systems[name], SearchContext(budget=CountedDeadline(seconds=7.0, calls=calls)))
     assert ev.claim is None and ev.certificate is None
-    assert "time budget of 7 s" in ev.reason and f"{where} root box" in ev.reason
+    assert "CPU-time safety cap of 7 s" in ev.reason and f"{where} root box" in ev.reason
     assert ev.detail["ran_out"] == "time" and ev.detail["undecided_boxes"] >= 1
     assert 0 < ev.detail["undecided_fraction"] <= 1
 

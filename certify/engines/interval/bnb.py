@@ -25,7 +25,7 @@ STUCK = "?"
 
 @dataclass(frozen=True)
 class Budget:
-    """Limits of one search: nodes of the subdivision tree, and wall-clock seconds."""
+    """Limits of one search: nodes of the subdivision tree (the budget), and a CPU-time safety cap in seconds."""
 
     max_boxes: int = 200_000
     seconds: float = 60.0
@@ -76,7 +76,7 @@ def branch_and_bound(root_lo, root_hi, classify: Classifier, budget: Budget, pro
     undecided (STUCK).  progress(done, total) is called with the decided volume
     fraction and 1.0 after each batch.
     """
-    t0 = time.monotonic()
+    t0 = time.process_time()
     root_lo = np.asarray(root_lo, dtype=float)
     root_hi = np.asarray(root_hi, dtype=float)
     n = root_lo.size
@@ -94,8 +94,9 @@ def branch_and_bound(root_lo, root_hi, classify: Classifier, budget: Budget, pro
     reason = ""
     stuck_lo, stuck_hi = [], []
     while q_id.size:
-        if time.monotonic() - t0 > budget.seconds:
-            reason = f"time budget of {budget.seconds:g} s ran out"
+        if time.process_time() - t0 > budget.seconds:
+            reason = (f"the CPU-time safety cap of {budget.seconds:g} s ran out (a limit of this machine, not a "
+                      "property of the spec: raise --seconds)")
             break
         take = min(batch, q_id.size)
         lo, hi, ids = q_lo[:take], q_hi[:take], q_id[:take]
