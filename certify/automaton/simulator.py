@@ -128,210 +128,249 @@ class _Recorder:
         return tuple(out)
 
 
+@dataclass(eq=False)
+class _Fleet:
+    """Every run's state, one column per run: the automaton's mode, the clock, the integrator's memory."""
+
+    plans: Plans
+    th: Thresholds
+    tol: Tolerances
+    horizon: float
+    Y: np.ndarray                 # (1 + n, N): s then b
+    t: np.ndarray
+    h: np.ndarray                 # the next DRIVE step size
+    lp: np.ndarray                # log phi(b)
+    mode: np.ndarray
+    outcome: np.ndarray
+    end_time: np.ndarray
+    switches: np.ndarray
+    rises: np.ndarray
+    mode_start: np.ndarray
+    fsal: np.ndarray              # the field at Y (first-same-as-last), valid where fsal_ok
+    fsal_ok: np.ndarray
+    rec: _Recorder
+    zero_length: dict = field(default_factory=lambda: {m.name: 0 for m in Mode})
+    counters: dict = field(default_factory=lambda: {"drive_steps": 0, "rejected": 0, "residual": 0.0})
+
+    def switch(self, idx, new_mode) -> None:
+        # a mode left at the instant it was entered is the chattering that hysteresis prevents
+        short = idx[self.t[idx] - self.mode_start[idx] <= ZERO_LENGTH * (1.0 + self.t[idx])]
+        for m in Mode:
+            self.zero_length[m.name] += int(np.sum(self.mode[short] == m))
+        self.mode_start[idx] = self.t[idx]
+        self.switches[idx] += 1
+        self.mode[idx] = new_mode
+        self.fsal_ok[idx] = False
+
+    def finish(self, idx, code, when) -> None:
+        self.outcome[idx] = code
+        self.end_time[idx] = when
+
+
+def _start(system, starts: np.ndarray, options: Options, plans: Plans) -> _Fleet:
+    """Every run at its start: outside B it has left B; else the mode the guards give (initial_mode)."""
+    th = options.thresholds or Thresholds.from_system(system)
+    N = starts.shape[0]
+    Y = starts.T.astype(float).copy()
+    body = plans.body(Y[1:])
+    outcome = np.full(N, Outcome.RUNNING, dtype=np.int8)
+    outcome[~body.inside] = Outcome.LEFT_B
+    ratio = plans.alignment(plans.contact(Y[0], Y[1:], body.g), plans.branches(Y[1:], body.g).peak)
+    fleet = _Fleet(plans=plans, th=th, tol=options.tolerances, horizon=float(options.horizon), Y=Y, t=np.zeros(N),
+                   h=np.full(N, options.tolerances.h_initial), lp=body.log_phi.copy(),
+                   mode=initial_mode(body.log_phi, ratio, th), outcome=outcome, end_time=np.zeros(N),
+                   switches=np.zeros(N, dtype=np.int64), rises=np.zeros(N, dtype=np.int64), mode_start=np.zeros(N),
+                   fsal=np.zeros_like(Y), fsal_ok=np.zeros(N, dtype=bool), rec=_Recorder(min(options.record, N)))
+    fleet.rec.add(np.arange(N), fleet.t, fleet.mode, Y, fleet.lp)
+    return fleet
+
+
+def _resolve_done(f: _Fleet, idx) -> None:
+    """DONE: the exact flow towards n; success when DIST(s - n) <= nest_tol in time."""
+    plans, Y = f.plans, f.Y
+    w0 = wrap_angle(Y[0, idx] - plans.nest) if plans.periodic_s else Y[0, idx] - plans.nest
+    w1 = np.sign(w0) * np.minimum(np.abs(w0), f.th.nest_angle)
+    dt = rotation_time(w0, w1, plans.nest_gain, plans.u1)
+    ok = f.t[idx] + dt <= f.horizon
+    dt = np.where(ok, dt, f.horizon - f.t[idx])
+    w_end = np.where(ok, w1, rotate(w0, plans.nest_gain, dt, plans.u1))
+    _record_rotation(f.rec, idx, f.t, w0, w_end, plans.nest, plans.nest_gain, Mode.DONE, Y, f.lp, plans.u1)
+    Y[0, idx] = np.mod(plans.nest + w_end, TWO_PI) if plans.periodic_s else plans.nest + w_end
+    f.t[idx] += dt
+    f.finish(idx[ok], Outcome.REACHED, f.t[idx[ok]])
+    f.finish(idx[~ok], Outcome.HORIZON, f.t[idx[~ok]])
+
+
+def _steer_target(f: _Fleet, w0, z, B, g, peak):
+    """The w = s - z at which the STEER flow from w0 first reaches align_enter (bisected), and whether it does."""
+    frac = 1.0 - np.linspace(0.0, 1.0, STEER_SAMPLES)
+    W = w0[:, None] * frac[None, :]
+    r = f.plans.alignment(f.plans.contact_grid(z[:, None] + W, B, g), peak[:, None])
+    ok = enters_drive(r, f.th)
+    found = ok.any(axis=1)
+    first = np.argmax(ok, axis=1)
+    lo = W[np.arange(w0.size), np.maximum(first - 1, 0)]
+    hi = W[np.arange(w0.size), first]
+    for _ in range(BISECTIONS):
+        mid = 0.5 * (lo + hi)
+        passed = enters_drive(f.plans.alignment(f.plans.contact(z + mid, B, g), peak), f.th)
+        hi = np.where(passed, mid, hi)
+        lo = np.where(passed, lo, mid)
+    return np.where(found & (first > 0), hi, np.where(found, w0, 0.0)), found
+
+
+def _resolve_steer(f: _Fleet, idx) -> None:
+    """STEER: b fixed; the exact flow towards z_mu(b) until the alignment reaches align_enter, then DRIVE."""
+    plans, Y = f.plans, f.Y
+    B, S = Y[1:, idx], Y[0, idx]
+    bv = plans.body(B)
+    branches = plans.branches(B, bv.g)
+    z = choose_branch(S, branches, plans.periodic_s)
+    w0 = wrap_angle(S - z) if plans.periodic_s else S - z
+    w1, found = _steer_target(f, w0, z, B, bv.g, branches.peak)
+    dt = rotation_time(w0, w1, plans.steer_gain, plans.u1)
+    ok = found & (f.t[idx] + dt <= f.horizon)
+    dt_run = np.where(ok, dt, f.horizon - f.t[idx])
+    w_end = np.where(ok, w1, rotate(w0, plans.steer_gain, dt_run, plans.u1))
+    _record_rotation(f.rec, idx, f.t, w0, w_end, z, plans.steer_gain, Mode.STEER, Y, f.lp, plans.u1)
+    Y[0, idx] = np.mod(z + w_end, TWO_PI) if plans.periodic_s else z + w_end
+    f.t[idx] += dt_run
+    go = idx[ok]
+    f.switch(go, Mode.DRIVE)
+    f.rec.add(go, f.t[go], Mode.DRIVE, Y[:, go], f.lp[go])
+    stop = idx[~ok]
+    f.finish(stop, Outcome.HORIZON, f.t[stop])
+
+
+def _drive_guards(f: _Fleet, Yx, bv, pi):
+    """(enter DONE, leave DRIVE for STEER, left B, alignment ratio) at states Yx under DRIVE."""
+    ratio = f.plans.alignment(pi, f.plans.peak(Yx[1:], bv.g))
+    return is_done(bv.log_phi, f.th), leaves_drive(ratio, f.th), ~bv.inside, ratio
+
+
+def _guard_value(f: _Fleet, Yx):
+    """min of the DRIVE guards' margins: > 0 while DRIVE goes on, <= 0 once a guard holds."""
+    bv = f.plans.body(Yx[1:])
+    ratio = f.plans.alignment(f.plans.contact(Yx[0], Yx[1:], bv.g), f.plans.peak(Yx[1:], bv.g))
+    value = np.minimum(ratio - f.th.align_leave, bv.log_phi - f.th.log_done_phi)
+    return np.where(bv.inside & np.isfinite(value), value, -1.0)
+
+
+def _drive_step(f: _Fleet, idx):
+    """One Dormand-Prince step of DRIVE for the runs idx: (the step, the accepted ones); runs stuck outside B end."""
+    Y0 = f.Y[:, idx]
+    need = ~f.fsal_ok[idx]
+    if np.any(need):
+        f.fsal[:, idx[need]] = f.plans.drive_field(Y0[:, need])[0]
+        f.fsal_ok[idx[need]] = True
+    hh = np.minimum(f.h[idx], f.horizon - f.t[idx])
+    st = dp_step(f.plans.drive_field, Y0, f.fsal[:, idx], hh, f.tol)
+    floor = hh <= f.tol.h_min
+    # at the smallest step a finite error is accepted; a stage outside B there means b has left B
+    accept = (st.error <= 1.0) | (floor & np.isfinite(st.error))
+    stuck = floor & ~np.isfinite(st.error)
+    f.counters["drive_steps"] += int(np.sum(accept))
+    f.counters["rejected"] += int(np.sum(~accept))
+    f.h[idx] = np.maximum(next_step_size(hh, st.error, f.tol), f.tol.h_min)
+    if np.any(stuck):
+        f.finish(idx[stuck], Outcome.LEFT_B, f.t[idx[stuck]])
+    return st, hh, accept
+
+
+def _locate_guards(f: _Fleet, st, accept, done, leave, out, Y_new, lp_new, ha) -> None:
+    """Where a guard fired inside the step, move the end of the step back to the guard (bisection in theta)."""
+    fired = np.flatnonzero(done | leave | out)
+    sub = st.take(np.flatnonzero(accept)[fired])
+    theta = _locate(lambda Yx: _guard_value(f, Yx), sub)
+    Yf = sub.dense(theta)
+    bf = f.plans.body(Yf[1:])
+    df, _, of, rf = _drive_guards(f, Yf, bf, f.plans.contact(Yf[0], Yf[1:], bf.g))
+    # the located state has margin <= 0: a guard's boundary belongs to the switch
+    lf = ~df & ~of
+    Y_new[:, fired] = Yf
+    lp_new[fired] = bf.log_phi
+    ha[fired] = ha[fired] * theta
+    done[fired], leave[fired], out[fired] = df, lf, of
+    if np.any(lf & ~df):
+        f.counters["residual"] = max(f.counters["residual"], float(np.max(np.abs(rf[lf & ~df] - f.th.align_leave))))
+
+
+def _advance_drive(f: _Fleet, idx) -> None:
+    """DRIVE for the runs idx: one step, its guards located, phi's rises counted, the switches made."""
+    st, hh, accept = _drive_step(f, idx)
+    if not np.any(accept):
+        return
+    a_idx = idx[accept]
+    bv, pi = st.extra
+    done, leave, out, _ = _drive_guards(f, st.Y[:, accept], _take(bv, accept), pi[accept])
+    lp_new = bv.log_phi[accept].copy()
+    Y_new = st.Y[:, accept].copy()
+    ha = hh[accept].copy()
+    if np.any(done | leave | out):
+        _locate_guards(f, st, accept, done, leave, out, Y_new, lp_new, ha)
+    f.rises[a_idx] += lp_new - f.lp[a_idx] > RISE_TOL * (1.0 + np.abs(f.lp[a_idx]))
+    f.Y[:, a_idx] = Y_new
+    if f.plans.periodic_s:
+        f.Y[0, a_idx] = np.mod(f.Y[0, a_idx], TWO_PI)
+    f.t[a_idx] += ha
+    f.lp[a_idx] = lp_new
+    f.fsal[:, a_idx] = st.K_end[:, accept]
+    f.rec.add(a_idx, f.t[a_idx], Mode.DRIVE, f.Y[:, a_idx], f.lp[a_idx])
+    left = a_idx[out]
+    f.finish(left, Outcome.LEFT_B, f.t[left])
+    f.switch(a_idx[done & ~out], Mode.DONE)
+    f.switch(a_idx[leave & ~done & ~out], Mode.STEER)
+    # a DRIVE that reached its end before the horizon keeps running; one at the horizon stops
+    at_end = a_idx[(f.mode[a_idx] == Mode.DRIVE) & (f.t[a_idx] >= f.horizon) & (f.outcome[a_idx] == Outcome.RUNNING)]
+    f.finish(at_end, Outcome.HORIZON, f.t[at_end])
+
+
+def _round(f: _Fleet) -> None:
+    """One round of the automaton: DONE and STEER resolved in closed form, one DRIVE step for the others."""
+    for m, action in ((Mode.DONE, _resolve_done), (Mode.STEER, _resolve_steer)):
+        idx = np.flatnonzero((f.outcome == Outcome.RUNNING) & (f.mode == m))
+        if idx.size:
+            action(f, idx)
+    idx = np.flatnonzero((f.outcome == Outcome.RUNNING) & (f.mode == Mode.DRIVE))
+    if idx.size:
+        _advance_drive(f, idx)
+
+
+def _classify_stalls(f: _Fleet) -> None:
+    """A run that ran out of time where phi has no gradient sits at a critical point of phi."""
+    hz = np.flatnonzero(f.outcome == Outcome.HORIZON)
+    if hz.size:
+        gnorm = np.linalg.norm(f.plans.body(f.Y[1:, hz]).g, axis=0)
+        f.outcome[hz[gnorm < SADDLE_TOL]] = Outcome.SADDLE
+
+
 def simulate(system, starts: np.ndarray, options: Options = Options(),
              progress: Callable[[int, int], None] | None = None, plans: Plans | None = None) -> Runs:
-    """Run the automaton from every start (rows of `starts`: s then b) up to the horizon."""
+    """Run the automaton from every start (rows of `starts`: s then b) up to the horizon.
+
+    The steps: `_start` (modes from the guards), then rounds of `_round` (`_resolve_done`, `_resolve_steer`,
+    `_advance_drive`) until every run has ended or `max_rounds` is spent, then `_classify_stalls`."""
     plans = plans or Plans.from_system(system)
-    th = options.thresholds or Thresholds.from_system(system)
     if plans.steering_moves_body() > 0:
         raise ValueError(f"{system.name}: delta(0, u1) is not 0 on U1, so STEER and DONE would move b "
                          f"(inputs.decoupled fails); the automaton cannot be simulated")
-    tol = options.tolerances
-    horizon = float(options.horizon)
+    f = _start(system, starts, options, plans)
     N = starts.shape[0]
-    Y = starts.T.astype(float).copy()
-    t = np.zeros(N)
-    h = np.full(N, tol.h_initial)
-    outcome = np.full(N, Outcome.RUNNING, dtype=np.int8)
-    end_time = np.zeros(N)
-    switches = np.zeros(N, dtype=np.int64)
-    rises = np.zeros(N, dtype=np.int64)
-    zero_length = {m.name: 0 for m in Mode}
-    fsal = np.zeros_like(Y)
-    fsal_ok = np.zeros(N, dtype=bool)
-    mode_start = np.zeros(N)
-    counters = {"drive_steps": 0, "rejected": 0, "residual": 0.0}
-    rec = _Recorder(min(options.record, N))
-
-    body = plans.body(Y[1:])
-    lp = body.log_phi.copy()
-    outside = ~body.inside
-    outcome[outside] = Outcome.LEFT_B
-    br = plans.branches(Y[1:], body.g)
-    ratio = plans.alignment(plans.contact(Y[0], Y[1:], body.g), br.peak)
-    mode = initial_mode(lp, ratio, th)
-    everyone = np.arange(N)
-    rec.add(everyone, t, mode, Y, lp)
-
-    def switch(idx, new_mode):
-        # a mode left at the instant it was entered is the chattering that hysteresis prevents
-        short = idx[t[idx] - mode_start[idx] <= ZERO_LENGTH * (1.0 + t[idx])]
-        for m in Mode:
-            zero_length[m.name] += int(np.sum(mode[short] == m))
-        mode_start[idx] = t[idx]
-        switches[idx] += 1
-        mode[idx] = new_mode
-        fsal_ok[idx] = False
-
-    def finish(idx, code, when):
-        outcome[idx] = code
-        end_time[idx] = when
-
-    def resolve_done(idx):
-        """DONE: the exact flow towards n; success when DIST(s - n) <= nest_tol in time."""
-        w0 = wrap_angle(Y[0, idx] - plans.nest) if plans.periodic_s else Y[0, idx] - plans.nest
-        a = th.nest_angle
-        w1 = np.sign(w0) * np.minimum(np.abs(w0), a)
-        dt = rotation_time(w0, w1, plans.nest_gain, plans.u1)
-        ok = t[idx] + dt <= horizon
-        dt = np.where(ok, dt, horizon - t[idx])
-        w_end = np.where(ok, w1, rotate(w0, plans.nest_gain, dt, plans.u1))
-        _record_rotation(rec, idx, t, w0, w_end, plans.nest, plans.nest_gain, Mode.DONE, Y, lp, plans.u1)
-        Y[0, idx] = np.mod(plans.nest + w_end, TWO_PI) if plans.periodic_s else plans.nest + w_end
-        t[idx] += dt
-        finish(idx[ok], Outcome.REACHED, t[idx[ok]])
-        finish(idx[~ok], Outcome.HORIZON, t[idx[~ok]])
-
-    def resolve_steer(idx):
-        """STEER: b fixed; the exact flow towards z_mu(b) until the alignment reaches align_enter."""
-        B, S = Y[1:, idx], Y[0, idx]
-        bv = plans.body(B)
-        branches = plans.branches(B, bv.g)
-        z = choose_branch(S, branches, plans.periodic_s)
-        peak = branches.peak
-        w0 = wrap_angle(S - z) if plans.periodic_s else S - z
-        frac = 1.0 - np.linspace(0.0, 1.0, STEER_SAMPLES)
-        W = w0[:, None] * frac[None, :]
-        r = plans.alignment(plans.contact_grid(z[:, None] + W, B, bv.g), peak[:, None])
-        ok = enters_drive(r, th)
-        found = ok.any(axis=1)
-        first = np.argmax(ok, axis=1)
-        lo = W[np.arange(len(idx)), np.maximum(first - 1, 0)]
-        hi = W[np.arange(len(idx)), first]
-        for _ in range(BISECTIONS):
-            mid = 0.5 * (lo + hi)
-            passed = enters_drive(plans.alignment(plans.contact(z + mid, B, bv.g), peak), th)
-            hi = np.where(passed, mid, hi)
-            lo = np.where(passed, lo, mid)
-        w1 = np.where(found & (first > 0), hi, np.where(found, w0, 0.0))
-        dt = rotation_time(w0, w1, plans.steer_gain, plans.u1)
-        ok_t = found & (t[idx] + dt <= horizon)
-        dt_run = np.where(ok_t, dt, horizon - t[idx])
-        w_end = np.where(ok_t, w1, rotate(w0, plans.steer_gain, dt_run, plans.u1))
-        _record_rotation(rec, idx, t, w0, w_end, z, plans.steer_gain, Mode.STEER, Y, lp, plans.u1)
-        Y[0, idx] = np.mod(z + w_end, TWO_PI) if plans.periodic_s else z + w_end
-        t[idx] += dt_run
-        go = idx[ok_t]
-        switch(go, Mode.DRIVE)
-        rec.add(go, t[go], Mode.DRIVE, Y[:, go], lp[go])
-        stop = idx[~ok_t]
-        finish(stop, Outcome.HORIZON, t[stop])
-
-    def guards(Yx, bv, pi):
-        ratio = plans.alignment(pi, plans.peak(Yx[1:], bv.g))
-        done = is_done(bv.log_phi, th)
-        leave = leaves_drive(ratio, th)
-        return done, leave, ~bv.inside, ratio
-
-    def guard_value(Yx):
-        """min of the DRIVE guards' margins: > 0 while DRIVE goes on, <= 0 once a guard holds."""
-        bv = plans.body(Yx[1:])
-        ratio = plans.alignment(plans.contact(Yx[0], Yx[1:], bv.g), plans.peak(Yx[1:], bv.g))
-        value = np.minimum(ratio - th.align_leave, bv.log_phi - th.log_done_phi)
-        return np.where(bv.inside & np.isfinite(value), value, -1.0)
-
-    def step_drive(idx):
-        Y0 = Y[:, idx]
-        need = ~fsal_ok[idx]
-        if np.any(need):
-            fsal[:, idx[need]] = plans.drive_field(Y0[:, need])[0]
-            fsal_ok[idx[need]] = True
-        K1 = fsal[:, idx]
-        hh = np.minimum(h[idx], horizon - t[idx])
-        st = dp_step(plans.drive_field, Y0, K1, hh, tol)
-        floor = hh <= tol.h_min
-        # at the smallest step a finite error is accepted; a stage outside B there means b has left B
-        accept = (st.error <= 1.0) | (floor & np.isfinite(st.error))
-        stuck = floor & ~np.isfinite(st.error)
-        bv, pi = st.extra
-        counters["drive_steps"] += int(np.sum(accept))
-        counters["rejected"] += int(np.sum(~accept))
-        h[idx] = np.maximum(next_step_size(hh, st.error, tol), tol.h_min)
-        if np.any(stuck):
-            bad = idx[stuck]
-            finish(bad, Outcome.LEFT_B, t[bad])
-        if not np.any(accept):
-            return
-        a_idx = idx[accept]
-        Ya, Y0a, K1a, ha = st.Y[:, accept], Y0[:, accept], K1[:, accept], hh[accept]
-        done, leave, out, _ = guards(Ya, _take(bv, accept), pi[accept])
-        fired = done | leave | out
-        lp_new = bv.log_phi[accept].copy()
-        Y_new = Ya.copy()
-        K_new = st.K_end[:, accept].copy()
-        if np.any(fired):
-            f = np.flatnonzero(fired)
-            sub = st.take(np.flatnonzero(accept)[f])
-            theta = _locate(guard_value, sub)
-            Yf = sub.dense(theta)
-            bf = plans.body(Yf[1:])
-            df, _, of, rf = guards(Yf, bf, plans.contact(Yf[0], Yf[1:], bf.g))
-            # the located state has margin <= 0: a guard's boundary belongs to the switch
-            lf = ~df & ~of
-            Y_new[:, f] = Yf
-            lp_new[f] = bf.log_phi
-            ha = ha.copy()
-            ha[f] = ha[f] * theta
-            done[f], leave[f], out[f] = df, lf, of
-            if np.any(lf & ~df):
-                counters["residual"] = max(counters["residual"],
-                                           float(np.max(np.abs(rf[lf & ~df] - th.align_leave))))
-        rise = lp_new - lp[a_idx] > RISE_TOL * (1.0 + np.abs(lp[a_idx]))
-        rises[a_idx] += rise
-        Y[:, a_idx] = Y_new
-        if plans.periodic_s:
-            Y[0, a_idx] = np.mod(Y[0, a_idx], TWO_PI)
-        t[a_idx] += ha
-        lp[a_idx] = lp_new
-        fsal[:, a_idx] = K_new
-        rec.add(a_idx, t[a_idx], Mode.DRIVE, Y[:, a_idx], lp[a_idx])
-        left = a_idx[out]
-        finish(left, Outcome.LEFT_B, t[left])
-        to_done = a_idx[done & ~out]
-        switch(to_done, Mode.DONE)
-        to_steer = a_idx[leave & ~done & ~out]
-        switch(to_steer, Mode.STEER)
-        # a DRIVE that reached its end before the horizon keeps running; one at the horizon stops
-        at_end = a_idx[(mode[a_idx] == Mode.DRIVE) & (t[a_idx] >= horizon) & (outcome[a_idx] == Outcome.RUNNING)]
-        finish(at_end, Outcome.HORIZON, t[at_end])
-
     for _ in range(options.max_rounds):
-        running = outcome == Outcome.RUNNING
-        if not np.any(running):
+        if not np.any(f.outcome == Outcome.RUNNING):
             break
-        for m, action in ((Mode.DONE, resolve_done), (Mode.STEER, resolve_steer)):
-            idx = np.flatnonzero(running & (mode == m))
-            if idx.size:
-                action(idx)
-            running = outcome == Outcome.RUNNING
-        idx = np.flatnonzero(running & (mode == Mode.DRIVE))
-        if idx.size:
-            step_drive(idx)
+        _round(f)
         if progress is not None:
-            progress(int(np.sum(outcome != Outcome.RUNNING)), N)
+            progress(int(np.sum(f.outcome != Outcome.RUNNING)), N)
     else:
-        still = np.flatnonzero(outcome == Outcome.RUNNING)
-        finish(still, Outcome.BUDGET, t[still])
-
-    # a run that ran out of time where phi has no gradient sits at a saddle (or another critical point)
-    hz = np.flatnonzero(outcome == Outcome.HORIZON)
-    if hz.size:
-        gnorm = np.linalg.norm(plans.body(Y[1:, hz]).g, axis=0)
-        outcome[hz[gnorm < SADDLE_TOL]] = Outcome.SADDLE
+        still = np.flatnonzero(f.outcome == Outcome.RUNNING)
+        f.finish(still, Outcome.BUDGET, f.t[still])
+    _classify_stalls(f)
     return Runs(coords=tuple(system.steer_coords) + tuple(system.body_coords), starts=starts.copy(),
-                finals=Y.T.copy(), outcome=outcome, time=end_time, switches=switches, phi_rises=rises,
-                zero_length=zero_length, drive_steps=counters["drive_steps"], rejected_steps=counters["rejected"],
-                guard_residual=counters["residual"], trajectories=rec.arrays())
+                finals=f.Y.T.copy(), outcome=f.outcome, time=f.end_time, switches=f.switches, phi_rises=f.rises,
+                zero_length=f.zero_length, drive_steps=f.counters["drive_steps"],
+                rejected_steps=f.counters["rejected"], guard_residual=f.counters["residual"],
+                trajectories=f.rec.arrays())
 
 
 def _take(bv, mask):
