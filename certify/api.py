@@ -70,6 +70,10 @@ class Report:
     def __iter__(self):
         return iter(self.results)
 
+    def __repr__(self) -> str:
+        verdicts = ", ".join(f"{r.id}: {r.verdict.value}" for r in self.results)
+        return f"<Report {self.system.name} ({self.system.spec_path}), exit code {self.exit_code}: {verdicts}>"
+
     def __len__(self) -> int:
         return len(self.results)
 
