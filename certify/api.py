@@ -47,13 +47,13 @@ class Result(_verdict.Result):
     def _repr_html_(self) -> str:
         from certify.notebook import result_html
 
-        system, options = self._context
+        system, options = self._context if self._context is not None else (None, None)
         return result_html(system, self, options)
 
 
 @dataclass(frozen=True)
 class Report:
-    """The Results of one `check_system` run, in registry order; `report["navigation.morse"]` picks one."""
+    """The Results of one `check_system` run, in the order they ran; `report["navigation.morse"]` picks one."""
 
     system: System
     results: tuple[Result, ...]

@@ -30,8 +30,7 @@ def report_html(system, results, options) -> str:
 
 def _picture(system, result) -> str:
     """The report's phi contours with this result's body witness, or with the critical points it lists."""
-    planar = len(system.body_syms) == 2 and system.body_box is not None
-    if not planar:
+    if system is None or len(system.body_syms) != 2 or system.body_box is None:
         return ""
     marks = []
     if result.verdict is Verdict.REFUTED and result.witness is not None:
@@ -48,7 +47,10 @@ def _picture(system, result) -> str:
 
 
 def result_html(system, result, options) -> str:
-    """One obligation as the report shows it: claim, verdict, method, key fact, reason, facts, witness, replay."""
+    """One obligation as the report shows it: claim, verdict, method, key fact, reason, facts, witness, replay.
+
+    Without its system (a Result made by hand) it shows no picture and no replay command.
+    """
     e = _html.escape
     ob = OBLIGATIONS.get(result.id)
     verdict = result.verdict.value
@@ -64,7 +66,8 @@ def result_html(system, result, options) -> str:
         values = ", ".join(f"{k} = {F.fmt(v)}" for k, v in sorted(w.values.items()))
         rows.append((f"witness ({e(w.kind)})", f"<code>{e(point)}</code>" + (f"; {e(values)}" if values else "")))
     rows.append(("certificate", f"<code>{e(result.certificate)}</code>" if result.certificate else "none"))
-    rows.append(("replay", f"<code>{e(report.replay_command(system, result.id, options))}</code>"))
+    if system is not None:
+        rows.append(("replay", f"<code>{e(report.replay_command(system, result.id, options))}</code>"))
     cells = "".join(f'<tr><th style="text-align: left; vertical-align: top; padding-right: 12px;">{k}</th>'
                     f"<td style=\"text-align: left;\">{v}</td></tr>" for k, v in rows)
     title = f" {e(ob.title)}" if ob else ""

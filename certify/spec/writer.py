@@ -5,12 +5,13 @@ written exactly: a float as its shortest round-trip decimal (`repr`, the text th
 and the kernel both read as an exact rational), an int in full, a string with TOML's
 escapes.  Tables are written in the order given, each table's plain keys before its
 sub-tables; `tomllib.loads(to_toml(d)) == d` for every dict of TOML values (str, int,
-float, bool, list, dict; a tuple is written as a list).  Anything TOML cannot hold
+float, bool, date and time, list, dict; a tuple is written as a list).  Anything TOML cannot hold
 (None, a Fraction, an array object, a non-string key) is a `TomlValueError` naming the key.
 """
 
 from __future__ import annotations
 
+import datetime
 import math
 import numbers
 import re
@@ -121,6 +122,9 @@ def _value(value, path: tuple) -> str:
         return _float(value)
     if isinstance(value, numbers.Integral):
         return int.__repr__(int(value))  # numpy's integers are Integral without being int
+    if isinstance(value, (datetime.date, datetime.time)) and not (
+            isinstance(value, datetime.time) and value.tzinfo is not None):
+        return value.isoformat()  # TOML's dates and times are RFC 3339, as isoformat writes them
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(_value(v, path + (i,)) for i, v in enumerate(value)) + "]"
     if isinstance(value, Mapping):

@@ -131,8 +131,8 @@ def test_simulate_refuses_an_uncertified_system_with_the_cli_message(unicycle, c
 
 def test_forced_simulation_is_the_cli_s_labelled_uncertified(unicycle, cli, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    run = cli("simulate", ROOT / "systems" / "unicycle.toml", "--runs", "4", "--seed", "2", "--horizon", "20", "--force", "--json",
-              "--no-figures")
+    run = cli("simulate", ROOT / "systems" / "unicycle.toml", "--runs", "4", "--seed", "2", "--horizon", "20",
+              "--force", "--json", "--no-figures")
     expected = json.loads(run.stdout)
     summary = certify.simulate(unicycle, runs=4, seed=2, horizon=20, force=True)
     assert summary == expected
@@ -146,3 +146,19 @@ def test_a_certified_system_simulates_as_the_cli_does(unicycle, cli, tmp_path, m
     run = cli("simulate", "systems/unicycle.toml", "--runs", "20", "--json", "--no-figures")
     assert run.exit_code == 0, run.stderr
     assert certify.simulate(certify.load_spec("systems/unicycle.toml"), runs=20, seed=0) == json.loads(run.stdout)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["unicycle", "beads"])
+def test_every_obligation_gives_the_cli_json(name, cli, tmp_path, monkeypatch):
+    """All fourteen, with box budgets (not time) deciding, as the CLI's own full reproducibility test runs them."""
+    spec = ROOT / "systems" / f"{name}.toml"
+    for side in ("cli", "api"):
+        (tmp_path / side).mkdir()
+    monkeypatch.chdir(tmp_path / "cli")
+    run = cli("run", spec, "--json", "--reproducible", "--seed", "3", "--max-boxes", "20000", "--seconds", "1000")
+    expected = json.loads(run.stdout)
+    monkeypatch.chdir(tmp_path / "api")
+    report = certify.check_system(certify.load_spec(spec), seed=3, seconds=1000, max_boxes=20000)
+    assert report.to_json(reproducible=True) == expected
+    assert _certificates(tmp_path / "api") == _certificates(tmp_path / "cli")

@@ -50,3 +50,11 @@ def test_result_html_escapes_what_it_shows(refuted):
     hostile = replace(morse, detail="<script>alert(1)</script>")
     shown = hostile._repr_html_()
     assert "<script>" not in shown and "&lt;script&gt;" in shown
+
+
+def test_a_result_without_its_run_shows_its_facts_only(refuted):
+    from dataclasses import replace
+
+    alone = replace(refuted["navigation.morse"], _context=None)
+    shown = alone._repr_html_()
+    assert "REFUTED" in shown and "<svg" not in shown and "certify run" not in shown

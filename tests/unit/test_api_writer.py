@@ -19,7 +19,7 @@ SHIPPED = sorted((ROOT / "systems").rglob("*.toml"))
 
 keys = st.text(min_size=0, max_size=8)
 scalars = st.one_of(st.booleans(), st.integers(min_value=-10**30, max_value=10**30),
-                    st.floats(allow_nan=False), st.text(max_size=12))
+                    st.floats(allow_nan=False), st.text(max_size=12), st.datetimes(), st.dates(), st.times())
 values = st.recursive(scalars, lambda inner: st.one_of(st.lists(inner, max_size=4),
                                                        st.dictionaries(keys, inner, max_size=3)), max_leaves=12)
 documents = st.dictionaries(keys, st.one_of(values, st.dictionaries(keys, st.one_of(
@@ -60,6 +60,14 @@ def test_strings_are_escaped_and_keys_quoted_when_not_bare():
     text = to_toml(doc)
     assert '"a b" = ' in text and '"" = 1' in text and "\\u0007" in text and "\\u007F" in text
     assert tomllib.loads(text) == doc
+
+
+def test_offset_datetimes_round_trip():
+    import datetime
+
+    doc = {"t": {"when": datetime.datetime(1979, 5, 27, 7, 32, 0, 999, tzinfo=datetime.timezone(
+        datetime.timedelta(hours=-7)))}}
+    assert tomllib.loads(to_toml(doc)) == doc
 
 
 def test_tuples_are_written_as_arrays():
