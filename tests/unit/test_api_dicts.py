@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import tomllib
 from pathlib import Path
 
@@ -101,3 +102,38 @@ def test_tuples_count_as_lists():
     data = tomllib.loads((ROOT / "systems" / "unicycle.toml").read_text())
     as_tuples = dict(data, task={"destination": (3.5, 0.0), "nest": (0.0,)})
     assert certify.spec_from_dict(as_tuples).destination == certify.spec_from_dict(data).destination
+
+
+def _file_and_dict_errors(text: str, tmp_path: Path):
+    """The SpecError of `text` as a file (certify run's loading) and as the dict tomllib reads from it."""
+    path = tmp_path / "hostile.toml"
+    path.write_text(text)
+    with pytest.raises(certify.SpecError) as from_file:
+        load_system(path)
+    with pytest.raises(certify.SpecError) as from_dict:
+        certify.spec_from_dict(tomllib.loads(text), name=str(path))
+    return from_file.value, from_dict.value
+
+
+def _adversarial():
+    from tests.conformance import test_adversarial_loader as adversarial
+
+    texts = [adversarial._spec(gamma=json.dumps(t)) for t in adversarial.INJECTIONS]
+    for where in ("constants", "functions"):
+        for name in ("sin", "pi", "x", "v", "s", "exp", "1a", "a-b", "a b", ""):
+            body = f'"{name}" = 2' if where == "constants" else f'"{name}" = "x + 1"'
+            texts.append(adversarial._spec(**{where: body}))
+    return adversarial.MARKER, texts
+
+
+def test_the_hostile_specs_of_the_conformance_suite_get_the_file_s_message(tmp_path, monkeypatch):
+    """The refused expressions and names of tests/conformance/test_adversarial_loader.py, as dicts."""
+    monkeypatch.chdir(tmp_path)
+    marker, texts = _adversarial()
+    assert len(texts) >= 50
+    for text in texts:
+        from_file, from_dict = _file_and_dict_errors(text, tmp_path)
+        assert (from_dict.key, from_dict.value, from_dict.message) == (from_file.key, from_file.value,
+                                                                      from_file.message), text
+        assert from_dict.line is None
+    assert not (tmp_path / marker).exists()
