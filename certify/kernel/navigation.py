@@ -31,17 +31,20 @@ class Field:
 
 
 def navigation_field(spec) -> Field:
-    """N = k beta grad(gamma) - gamma grad(beta), grad(beta) = sum_j prod_{l != j} e_l grad(e_j)."""
-    entries, field = spec.entries, []
-    beta = entries[0]
-    for e in entries[1:]:
-        beta = mul(beta, e)
+    """N = k beta grad(gamma) - gamma grad(beta), grad(beta) = sum_j prod_{l != j} e_l grad(e_j).
+
+    prod_{l != j} e_l = (e_0 ... e_{j-1}) (e_{j+1} ... e_{m-1}): shared prefix and suffix products, so the
+    tape of N grows like the number of entries M, not M^2."""
+    entries, field, m = spec.entries, [], len(spec.entries)
+    prefix, suffix = [num(1)], [num(1)]
+    for j in range(m):
+        prefix.append(mul(prefix[-1], entries[j]))
+        suffix.append(mul(suffix[-1], entries[m - 1 - j]))
+    beta = prefix[m]
     for name in spec.body:
         dbeta = None
         for j, e in enumerate(entries):
-            term = derivative(e, name)
-            for other in entries[:j] + entries[j + 1:]:
-                term = mul(term, other)
+            term = mul(mul(prefix[j], suffix[m - 1 - j]), derivative(e, name))
             dbeta = term if dbeta is None else add(dbeta, term)
         field.append(sub(mul(mul(num(spec.k), beta), derivative(spec.gamma, name)), mul(spec.gamma, dbeta)))
     jac = [derivative(f, name) for f in field for name in spec.body]
