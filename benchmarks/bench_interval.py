@@ -1,9 +1,12 @@
 """Benchmark of the interval engine: ratios against baselines measured in the same run.
 
 1. Interval enclosures of the unicycle's critical map N over 10^6 boxes, against float
-   evaluation of the same program at 10^6 points (aim: at most 30x slower).
-2. The same enclosures against python-flint arb balls, box by box on a sample
-   (extrapolated per box; aim: at least 100x faster).
+   evaluation of the same program at 10^6 points, in chunks of the size the interval
+   engine uses (a fair baseline: unchunked 8 MB arrays are several times slower), and
+   for reference unchunked (aim: at most 30x slower than the chunked floats).
+2. The same enclosures against python-flint arb balls, box by box on a sample, with the
+   program compiled once to straight-line calls and its constants built once (the fair
+   baseline), and through the shared interpreter `execute` for reference.
 3. The same enclosures against a reference backend with np.nextafter outward rounding
    after every operation and a TwoSum exactness mask on every sum (the engine's
    previous rounding, kept here as the baseline of the padded rounding).
@@ -11,7 +14,8 @@
    each of the paper's systems, from a freshly loaded spec (aim: under 10 s).
 
 Run: python benchmarks/bench_interval.py [--boxes N] [--arb-sample N]
-Times are the best of a few repeats (shared machines are noisy); nothing is asserted.
+Times are CPU seconds of this process (time.process_time), the best of a few repeats;
+nothing is asserted.
 """
 
 from __future__ import annotations
@@ -36,12 +40,49 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def best(fn, repeats=3):
+    """The least CPU time of `repeats` calls (other jobs on the machine do not count)."""
     times = []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         fn()
-        times.append(time.perf_counter() - t0)
+        times.append(time.process_time() - t0)
     return min(times)
+
+
+def straight_line_arb(program):
+    """The program as a list of closures over arb balls, constants built once: the fair arb baseline."""
+    steps, consts = [], {}
+    for k, ins in enumerate(program.code):
+        op, a = ins.op, ins.args
+        if op == "var":
+            steps.append(lambda regs, vals, i=ins.param: vals[i])
+        elif op == "rat":
+            consts[k] = arb(fmpq(*Fraction(ins.param).as_integer_ratio()))
+            steps.append(lambda regs, vals, c=consts[k]: c)
+        elif op == "add":
+            steps.append(lambda regs, vals, a=a: sum((regs[i] for i in a[1:]), regs[a[0]]))
+        elif op == "mul":
+            def product(regs, vals, a=a):
+                r = regs[a[0]]
+                for i in a[1:]:
+                    r = r * regs[i]
+                return r
+            steps.append(product)
+        elif op == "neg":
+            steps.append(lambda regs, vals, i=a[0]: -regs[i])
+        elif op == "ipow":
+            steps.append(lambda regs, vals, i=a[0], e=ins.param: regs[i] ** e)
+        else:
+            raise NotImplementedError(op)
+    outputs = program.outputs
+
+    def run(vals):
+        regs = []
+        for step in steps:
+            regs.append(step(regs, vals))
+        return [regs[o] for o in outputs]
+
+    return run
 
 
 def arb_box_eval(program, lo, hi):
@@ -112,13 +153,20 @@ def main() -> None:
     lo, hi = centres - half, centres + half
     xs, ys = np.ascontiguousarray(centres[:, 0]), np.ascontiguousarray(centres[:, 1])
 
-    t_float = best(lambda: g(xs, ys))
-    t_iv = best(lambda: f(lo, hi))
-    print(f"N of {system.name} ({len(f.program)} instructions), {n} boxes / points")
-    print(f"  float evaluation at {n} points   : {t_float:8.3f} s")
-    print(f"  interval enclosures over {n} boxes: {t_iv:8.3f} s   ratio {t_iv / t_float:6.1f}x slower (aim <= 30x)")
-
     chunk = 16384
+
+    def floats_in_chunks():
+        for s in range(0, n, chunk):
+            g(xs[s:s + chunk], ys[s:s + chunk])
+
+    t_float_whole = best(lambda: g(xs, ys))
+    t_float = best(floats_in_chunks)
+    t_iv = best(lambda: f(lo, hi))
+    print(f"N of {system.name} ({len(f.program)} instructions), {n} boxes / points, CPU seconds")
+    print(f"  float evaluation, chunks of {chunk} : {t_float:8.3f} s   (unchunked: {t_float_whole:.3f} s)")
+    print(f"  interval enclosures over {n} boxes: {t_iv:8.3f} s   ratio {t_iv / t_float:6.1f}x slower than the "
+          f"chunked floats (aim <= 30x; against unchunked floats {t_iv / t_float_whole:.1f}x, unfair)")
+
     lo_cols, hi_cols = np.ascontiguousarray(lo.T), np.ascontiguousarray(hi.T)
 
     def reference():
@@ -131,24 +179,33 @@ def main() -> None:
 
     ctx.prec = 53
     k = args.arb_sample
-    t0 = time.perf_counter()
+    balls = [[arb(fmpq(*Fraction(0.5 * (a + b)).as_integer_ratio()), 0.5 * (b - a)) for a, b in zip(lo[i], hi[i])]
+             for i in range(k)]
+    fast = straight_line_arb(f.program)
+    t0 = time.process_time()
+    for vals in balls:
+        fast(vals)
+    t_arb = (time.process_time() - t0) / k
+    t0 = time.process_time()
     for i in range(k):
         arb_box_eval(f.program, lo[i], hi[i])
-    t_arb = (time.perf_counter() - t0) / k
+    t_interp = (time.process_time() - t0) / k
     per_box = t_iv / n
-    print(f"  arb balls (53 bits), box by box   : {t_arb * 1e6:8.1f} us per box (sample of {k})")
+    print(f"  arb balls (53 bits), straight-line code, box by box: {t_arb * 1e6:8.1f} us per box (sample of {k}); "
+          f"through the interpreter with per-box constants {t_interp * 1e6:.1f} us")
     print(f"  numpy intervals                   : {per_box * 1e6:8.3f} us per box   "
-          f"ratio {t_arb / per_box:6.0f}x faster (aim >= 100x)")
+          f"ratio {t_arb / per_box:6.0f}x faster than straight-line arb (against the interpreter "
+          f"{t_interp / per_box:.0f}x, unfair)")
 
     print("certificates (fresh spec load, engine only):")
     for rel in ("systems/unicycle.toml", "systems/beads.toml"):
         for name, fn in (("navigation.morse", search_morse), ("navigation.boundary", search_boundary)):
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             s = load_system(ROOT / rel)
             ev = fn(s, SearchContext(budget=Budget()))
-            dt = time.perf_counter() - t0
+            dt = time.process_time() - t0
             leaves = ev.detail.get("leaves")
-            print(f"  {s.name:10s} {name:20s} {dt:6.2f} s  claim {ev.claim}  leaves {leaves}  (aim < 10 s)")
+            print(f"  {s.name:10s} {name:20s} {dt:6.2f} CPU-s  claim {ev.claim}  leaves {leaves}  (aim < 10 s)")
 
 
 if __name__ == "__main__":

@@ -1,11 +1,14 @@
 """Benchmark: the vectorised simulator against per-trajectory scipy solve_ivp with events.
 
-Both run the same automaton with the same compiled plans and tolerances: the baseline
-integrates each run alone, mode by mode, with solve_ivp (RK45) and terminal events for
-the guards; the vectorised simulator integrates all runs together.  The baseline is
-timed on a subsample of the same starts (it is far slower) and compared per run; the
-printed ratio is baseline seconds per run / vectorised seconds per run, measured in
-this one process.  No assertion is made on time.
+Both run the same automaton with the same tolerances: the baseline integrates each run
+alone, mode by mode, with solve_ivp (RK45) and terminal events for the guards, its DRIVE
+right-hand side a plain scalar function (math on floats, compiled once with
+sympy.lambdify: the fair baseline, not the vectorised field called one column at a
+time), STEER and DONE saturated to U1 as the automaton applies them; the vectorised
+simulator integrates all runs together.  The baseline is timed on a subsample of the
+same starts and compared per run; the printed ratio is baseline CPU seconds per run /
+vectorised CPU seconds per run, measured in this one process.  No assertion is made on
+time.
 
     python benchmarks/bench_simulate.py [--runs 10000] [--baseline-runs 40] [SPEC ...]
 """
@@ -24,10 +27,39 @@ from certify.automaton.switching import Thresholds, choose_branch
 from certify.system import load_system
 
 
-def baseline_run(plans: Plans, th: Thresholds, start: np.ndarray, horizon: float, tol) -> tuple[bool, float]:
+def scalar_drive_field(system):
+    """q -> q' under DRIVE as plain float math: the fair scalar right-hand side (log projection)."""
+    import math
+
+    import sympy
+
+    def bump(x):
+        return math.exp(1.0 - 1.0 / (1.0 - x)) if x < 1.0 else 0.0
+
+    scalar = [{"bump": bump, "DIST": lambda x: (1.0 - math.cos(x)) / 2.0}, "math"]
+    args = list(system.steer_syms) + list(system.body_syms)
+    g_fn = sympy.lambdify(args, list(system.log_gradient), modules=scalar)
+    c_fn = sympy.lambdify(args, list(system.c), modules=scalar)
+    u_fn = sympy.lambdify([system.v], [system.plans.drive_u0, system.plans.drive_u1], modules=scalar)
+    d_fn = sympy.lambdify([system.u0, system.u1], system.delta, modules=scalar)
+    gain = float(system.plans.drive_gain)
+
+    def field(_t, q):
+        gq, cq = g_fn(*q), c_fn(*q)
+        p = sum(x * y for x, y in zip(gq, cq))
+        u0, u1 = u_fn(-gain * p / (1.0 + math.fabs(p)))
+        d = d_fn(u0, u1)
+        return [u1] + [ci * d for ci in cq]
+
+    return field
+
+
+def baseline_run(plans: Plans, th: Thresholds, start: np.ndarray, horizon: float, tol,
+                 drive=None) -> tuple[bool, float]:
     """One run of the automaton with solve_ivp per mode; returns (reached (n, d), time)."""
     y = start.astype(float).copy()
     t = 0.0
+    lo, hi = plans.u1
 
     def col(v):
         return np.asarray(v, dtype=float).reshape(-1, 1)
@@ -44,7 +76,7 @@ def baseline_run(plans: Plans, th: Thresholds, start: np.ndarray, horizon: float
     while t < horizon:
         if mode == "DONE":
             def f(_t, s):
-                return [-plans.nest_gain * np.sin(s[0] - plans.nest) / 2]
+                return [min(max(-plans.nest_gain * np.sin(s[0] - plans.nest) / 2, lo), hi)]
 
             def nested(_t, s):
                 return np.sin((s[0] - plans.nest) / 2) ** 2 - th.nest_tol
@@ -59,7 +91,7 @@ def baseline_run(plans: Plans, th: Thresholds, start: np.ndarray, horizon: float
             z = float(choose_branch(np.array([y[0]]), plans.branches(col(b), bv.g), plans.periodic_s)[0])
 
             def f(_t, s):
-                return [-plans.steer_gain * np.sin(s[0] - z) / 2]
+                return [min(max(-plans.steer_gain * np.sin(s[0] - z) / 2, lo), hi)]
 
             def aligned(_t, s):
                 return ratio_at(s[0], b) - th.align_enter
@@ -72,6 +104,8 @@ def baseline_run(plans: Plans, th: Thresholds, start: np.ndarray, horizon: float
             continue
 
         def f(_t, q):
+            if drive is not None:
+                return drive(_t, q)
             dY, _, _ = plans.drive_field(col(q))
             return dY[:, 0]
 
@@ -99,23 +133,28 @@ def bench(path: str, runs: int, baseline_runs: int, seed: int) -> None:
     options = Options(horizon=float(system.simulation.horizon))
     starts = sample_starts(system, runs, seed)
 
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     result = simulate(system, starts, options, plans=plans)
-    vec = time.perf_counter() - t0
+    vec = time.process_time() - t0
     ok = result.outcome == 1
-
-    t0 = time.perf_counter()
-    base = [baseline_run(plans, th, starts[i], options.horizon, options.tolerances) for i in range(baseline_runs)]
-    scalar = time.perf_counter() - t0
-    agree = sum(int(b[0] == bool(ok[i])) for i, b in enumerate(base))
-
-    per_vec, per_base = vec / runs, scalar / baseline_runs
-    print(f"{system.name}: vectorised {runs} runs in {vec:.2f} s ({1e3 * per_vec:.3f} ms/run), "
+    per_vec = vec / runs
+    print(f"{system.name}: vectorised {runs} runs in {vec:.2f} CPU-s ({1e3 * per_vec:.3f} ms/run), "
           f"success {ok.mean():.4f}, phi rises {int(result.phi_rises.sum())}, "
           f"zero-length modes {sum(result.zero_length.values())}")
-    print(f"{system.name}: solve_ivp baseline {baseline_runs} runs in {scalar:.2f} s ({1e3 * per_base:.1f} ms/run), "
-          f"success {np.mean([b[0] for b in base]):.4f}, outcome agrees on {agree}/{baseline_runs}")
-    print(f"{system.name}: speed-up per run (baseline / vectorised) = {per_base / per_vec:.1f}x")
+    scalar_field = None if system.plans.projection != "log" else scalar_drive_field(system)
+    for label, drive in (("scalar right-hand side (fair)", scalar_field),
+                         ("vectorised field one column at a time (unfair)", None)):
+        if label.startswith("scalar") and drive is None:
+            continue
+        t0 = time.process_time()
+        base = [baseline_run(plans, th, starts[i], options.horizon, options.tolerances, drive)
+                for i in range(baseline_runs)]
+        scalar = time.process_time() - t0
+        agree = sum(int(b[0] == bool(ok[i])) for i, b in enumerate(base))
+        per_base = scalar / baseline_runs
+        print(f"{system.name}: solve_ivp, {label}: {baseline_runs} runs in {scalar:.2f} CPU-s "
+              f"({1e3 * per_base:.1f} ms/run), success {np.mean([b[0] for b in base]):.4f}, outcome agrees on "
+              f"{agree}/{baseline_runs}; speed-up per run = {per_base / per_vec:.1f}x")
 
 
 def main() -> None:
