@@ -10,11 +10,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.stats import qmc
 
 
 def sobol(box, n: int, seed: int) -> np.ndarray:
     """n scrambled Sobol points in the box [(lo, hi), ...]; shape (dim, n)."""
+    from scipy.stats import qmc  # imported here: scipy.stats costs ~1 s, and structural obligations never sample
+
     dim = len(box)
     engine = qmc.Sobol(d=dim, scramble=True, seed=np.random.default_rng(seed))
     m = max(1, math.ceil(math.log2(max(n, 2))))

@@ -11,7 +11,6 @@ import math
 
 import numpy as np
 
-from certify.engines import sampling
 from certify.expr.numeric import run
 from certify.expr.program import Program
 
@@ -24,7 +23,8 @@ def check_c_periodic(system) -> None:
         return
     body_box = system.body_box or tuple((-1, 1) for _ in system.body_syms)
     box = list(system.steer_box) + list(body_box)
-    pts = sampling.sobol(box, SAMPLES, 1)
+    rng = np.random.default_rng(1)
+    pts = np.array([rng.uniform(float(lo), float(hi), SAMPLES) for lo, hi in box])
     program = Program.from_sympy(list(system.c), system.steer_syms + system.body_syms)
     for k in range(len(system.steer_syms)):
         shifted = pts.copy()
