@@ -34,15 +34,13 @@ class RunOptions:
     box_progress: Callable | None = None
 
 
-def _budget(options):
+def _context(options, cpu_start: float) -> SearchContext:
+    """The context of the next search: the box budget, and what is left of the obligation's CPU-time cap."""
     from certify.engines.interval.bnb import Budget
 
-    return Budget(max_boxes=options.max_boxes, seconds=options.seconds)
-
-
-def _context(options) -> SearchContext:
-    return SearchContext(budget=_budget(options), progress=options.box_progress, seed=options.seed,
-                         samples=options.samples)
+    left = max(options.seconds - (time.process_time() - cpu_start), 0.01)
+    return SearchContext(budget=Budget(max_boxes=options.max_boxes, seconds=left), progress=options.box_progress,
+                         seed=options.seed, samples=options.samples)
 
 
 def run_system(system, options: RunOptions) -> list[Result]:
@@ -60,25 +58,25 @@ def _run_one(system, oid: str, options: RunOptions, start: float) -> Result:
     """The obligation's falsifier, then each of its provers; the kernel decides what their certificates show.
 
     A declared search that cannot be imported is an internal error (it propagates), never UNKNOWN."""
-    declared, ctx = OBLIGATIONS[oid], _context(options)
+    declared, cpu_start = OBLIGATIONS[oid], time.process_time()
     tried: list[Evidence] = []
     if declared.falsifier is not None:
-        falsifier = resolve(declared.falsifier)
+        falsifier, ctx = resolve(declared.falsifier), _context(options, cpu_start)
         ev = _safe(lambda: falsifier(system, ctx), "sampling")
         if ev.claim == "REFUTED":  # a sampled witness counts only as a certificate the kernel accepts
-            decided = _decide(system, oid, [ev], options, start)
+            decided = _decide(system, oid, [ev], options, start, cpu_start)
             if decided.verdict is Verdict.REFUTED:
                 return decided
             ev = Evidence(ev.method, None, decided.detail, detail=ev.detail)
         tried.append(ev)
     for prover in declared.provers:
-        search = resolve(prover.search)
+        search, ctx = resolve(prover.search), _context(options, cpu_start)
         # every method runs: the JSON and the report list each one that proved the claim
         ev = _safe(lambda: search(system, ctx), prover.search.partition(":")[2])
         if ev.certificate is not None and ev.method != prover.method:
             raise RuntimeError(f"{prover.search} wrote a {ev.method!r} certificate; {oid} declares {prover.method!r}")
         tried.append(ev)
-    return _decide(system, oid, tried, options, start)
+    return _decide(system, oid, tried, options, start, cpu_start)
 
 
 def _safe(thunk, method) -> Evidence:
@@ -92,13 +90,14 @@ def _safe(thunk, method) -> Evidence:
         return Evidence(method, None, f"engine error ({type(exc).__name__}: {exc})")
 
 
-def _decide(system, oid, tried: list[Evidence], options, start) -> Result:
+def _decide(system, oid, tried: list[Evidence], options, start, cpu_start: float | None = None) -> Result:
     reasons = []
     proved_by: list[str] = []
     accepted = None
     for ev in tried:
         if ev.claim in ("PROVED", "REFUTED") and ev.certificate is not None:
-            status, verdict, why, path = _kernel(system, oid, ev, options)
+            cpu_left = None if cpu_start is None else options.seconds - (time.process_time() - cpu_start)
+            status, verdict, why, path = _kernel(system, oid, ev, options, cpu_left)
             if status == "ACCEPTED":
                 if verdict == "PROVED":
                     proved_by.append(ev.method)
@@ -136,11 +135,16 @@ def _result(oid, verdict, ev: Evidence, detail, start, witness=None, certificate
                   certificate=certificate, methods=methods or (ev.method,), facts=dict(ev.detail))
 
 
-def _kernel(system, oid, ev: Evidence, options) -> tuple[str, str | None, str, str | None]:
+def _kernel(system, oid, ev: Evidence, options, cpu_left: float | None = None
+            ) -> tuple[str, str | None, str, str | None]:
     root = options.proofs.resolve().parent
     cert = certificates.envelope(system, oid, ev.claim, ev.method, ev.certificate, root)
     path = certificates.certificate_path(options.proofs, system.name, oid)
-    verdict = check_certificate(cert, Path(system.spec_path).read_bytes())
+    verdict = check_certificate(cert, Path(system.spec_path).read_bytes(), cpu_seconds=cpu_left)
+    if verdict.status == "OUT_OF_TIME":
+        return verdict.status, None, (f"the CPU-time safety cap of {options.seconds:g} s ran out during the kernel "
+                                      "re-check (a limit of this machine, not a property of the spec: raise "
+                                      "--seconds)"), None
     if verdict.status != "ACCEPTED":
         return verdict.status, None, f"the kernel rejected the certificate ({verdict.reason})", None
     return "ACCEPTED", verdict.verdict, verdict.reason, (path, cert)

@@ -8,12 +8,13 @@ from __future__ import annotations
 import hashlib
 import json
 import re
+import time
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
 
 from flint import ctx
 
-from certify.kernel.balls import DomainError
+from certify.kernel.balls import CPU_DEADLINE, DomainError, OutOfTime
 from certify.kernel.boxes import CertError, canonical_bytes, rational
 from certify.kernel.checkers import CHECKERS
 from certify.kernel.spec import SpecError, read_spec
@@ -29,7 +30,8 @@ __all__ = ["KernelVerdict", "check_certificate", "check_file", "canonical_bytes"
 
 @dataclass(frozen=True)
 class KernelVerdict:
-    """ACCEPTED (then `verdict` is the certificate's claim), REJECTED or STALE, with a "RULE: reason"."""
+    """ACCEPTED (then `verdict` is the certificate's claim), REJECTED, STALE, or OUT_OF_TIME (only under a caller's
+    CPU-time cap), with a "RULE: reason"."""
 
     path: str
     system: str
@@ -88,8 +90,13 @@ def _check(cert: dict, spec_bytes: bytes | None) -> str:
     return checker(cert, spec)
 
 
-def check_certificate(cert: dict, spec_bytes: bytes | None, path: str = "") -> KernelVerdict:
-    """Check one certificate against the bytes of its spec file (None for an ad hoc claim)."""
+def check_certificate(cert: dict, spec_bytes: bytes | None, path: str = "", cpu_seconds: float | None = None
+                      ) -> KernelVerdict:
+    """Check one certificate against the bytes of its spec file (None for an ad hoc claim).
+
+    cpu_seconds: a CPU-time cap for this re-check (the pipeline's budget of the whole obligation); past it the
+    status is OUT_OF_TIME, never ACCEPTED.  None (what `certify check` uses): no cap."""
+    token = CPU_DEADLINE.set(None if cpu_seconds is None else time.process_time() + max(cpu_seconds, 0.0))
     try:
         _envelope(cert)
         actual = None if _adhoc(cert) else hashlib.sha256(spec_bytes or b"").hexdigest()
@@ -106,10 +113,14 @@ def check_certificate(cert: dict, spec_bytes: bytes | None, path: str = "") -> K
         return _verdict(cert, path, "REJECTED", f"evidence: {type(err).__name__}: {err}")
     except (KeyError, TypeError, AttributeError, IndexError) as err:
         return _verdict(cert, path, "REJECTED", f"format: malformed evidence ({type(err).__name__}: {err})")
+    except OutOfTime as err:
+        return _verdict(cert, path, "OUT_OF_TIME", str(err))
     except RecursionError:
         return _verdict(cert, path, "REJECTED", "kernel: an expression is too deeply nested for the checker")
     except Exception as err:  # a kernel fault must never turn into an acceptance
         return _verdict(cert, path, "REJECTED", f"kernel: internal error {type(err).__name__}: {err}")
+    finally:
+        CPU_DEADLINE.reset(token)
 
 
 def _no_duplicates(pairs):

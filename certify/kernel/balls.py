@@ -9,6 +9,8 @@ cut; SMOOTH asks for a C^1 expression (no sqrt, abs or fractional power at 0), a
 
 from __future__ import annotations
 
+import time
+from contextvars import ContextVar
 from fractions import Fraction
 from functools import lru_cache
 
@@ -18,6 +20,15 @@ from certify.kernel.calculus import simplify
 
 ENCLOSE, CONTINUOUS, SMOOTH = 0, 1, 2
 EXACT_BITS = 1024  # past this an endpoint is rounded outward to a dyadic, to bound the work
+
+
+# The CPU time (time.process_time) past which a re-check stops, set only by a caller that bounds a whole
+# obligation (the pipeline); `certify check` sets none, so its verdicts depend on the certificate alone.
+CPU_DEADLINE: ContextVar[float | None] = ContextVar("cpu_deadline", default=None)
+
+
+class OutOfTime(Exception):
+    """The caller's CPU-time cap ran out during the re-check: no verdict (never an acceptance)."""
 
 
 class DomainError(ArithmeticError):
@@ -325,6 +336,9 @@ class Tape:
 
     def run(self, values: dict, mode: int = ENCLOSE, which=None) -> list:
         """Values of the outputs `which` (default all) over values (name -> fmpq or Iv)."""
+        deadline = CPU_DEADLINE.get()
+        if deadline is not None and time.process_time() > deadline:
+            raise OutOfTime("the CPU-time cap ran out during the kernel re-check")
         which = tuple(range(len(self.outputs))) if which is None else tuple(which)
         vals: dict = {}
         for slot in self._slice(which):

@@ -65,9 +65,25 @@ def _unknown(reason: str, detail: dict | None = None) -> Evidence:
                     detail=detail or {})
 
 
+# Work estimate of building N and DN symbolically: (operations of the entries and gamma) x (M + 1)^2 x (dim B)^2
+# (DN differentiates products of all entries).  About 0.1 ms per unit here: past the cap, sympy's differentiation
+# and lowering alone would take minutes, outside any box budget, so the search is not started.
+MAX_MAP_WORK = 1_500_000
+
+
+def map_work(system) -> int:
+    """A deterministic estimate of the work to build N = k beta grad(gamma) - gamma grad(beta) and DN."""
+    ops = sum(int(e.count_ops()) + 1 for e in system.obstacles) + int(system.gamma.count_ops()) + 1
+    return ops * (len(system.obstacles) + 1) ** 2 * len(system.body_syms) ** 2
+
+
 def _precondition(system) -> str | None:
     if system.body_box is None and system.body_space != "torus":
         return "B is not known to be bounded (declare [body] bounds): no root box to subdivide"
+    work = map_work(system)
+    if work > MAX_MAP_WORK:
+        return (f"the obstacle entries and gamma are too large for the interval engine (about {work} operations "
+                f"for N and DN, cap {MAX_MAP_WORK}): a work budget, the same on every machine")
     steer = set(system.steer_syms)
     for j, e in enumerate(system.obstacles):
         if e.free_symbols & steer:

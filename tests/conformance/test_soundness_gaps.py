@@ -361,3 +361,13 @@ def test_canonical_bytes_of_a_refutation_repeat(tmp_path):
     first = Path(_run(path, "plan.done.decrease")["plan.done.decrease"].certificate).read_bytes()
     second = Path(_run(path, "plan.done.decrease")["plan.done.decrease"].certificate).read_bytes()
     assert first == second == canonical_bytes(json.loads(first))
+
+
+def test_expressions_too_large_for_the_engine_are_unknown_by_a_work_budget(tmp_path, monkeypatch):
+    # the symbolic build of N and DN is outside the box budget: a deterministic work estimate bounds it
+    from certify.obligations import navigation
+
+    monkeypatch.setattr(navigation, "MAX_MAP_WORK", 100)
+    path = _write(tmp_path, "neg", _spec("gamma_negative").replace('gamma = "x^2 + y^2 - 1/4"\n', ""))
+    result = _run(path, "navigation.morse")["navigation.morse"]
+    assert result.verdict is Verdict.UNKNOWN and "too large for the interval engine" in result.detail

@@ -34,7 +34,7 @@ def test_kernel_rejection_is_unknown(unicycle, tmp_path, monkeypatch):
     class Rejecting:
         status, verdict, reason = "REJECTED", None, "tampered: test"
 
-    monkeypatch.setattr(pipeline, "check_certificate", lambda cert, spec: Rejecting())
+    monkeypatch.setattr(pipeline, "check_certificate", lambda cert, spec, cpu_seconds=None: Rejecting())
     opts = pipeline.RunOptions(samples=64, proofs=tmp_path / "proofs", only=("inputs.full_steering_range",))
     (result,) = pipeline.run_system(unicycle, opts)
     assert result.verdict is Verdict.UNKNOWN
@@ -70,3 +70,19 @@ def test_exit_code_priorities():
     assert pipeline.exit_code([r(Verdict.PROVED), r(Verdict.NOT_APPLICABLE)]) == 0
     assert pipeline.exit_code([r(Verdict.PROVED), r(Verdict.UNKNOWN)]) == 3
     assert pipeline.exit_code([r(Verdict.UNKNOWN), r(Verdict.REFUTED)]) == 1
+
+
+def test_the_cpu_cap_bounds_the_kernel_re_check_too(unicycle, tmp_path):
+    # a cap spent before the re-check: the kernel stops at once, and the verdict is UNKNOWN naming the cap
+    from certify.kernel import check_certificate
+
+    proofs = tmp_path / "proofs"
+    (proved,) = pipeline.run_system(unicycle, pipeline.RunOptions(samples=64, proofs=proofs,
+                                                                  only=("navigation.boundary",)))
+    assert proved.verdict is Verdict.PROVED
+    import json
+
+    cert = json.loads(Path(proved.certificate).read_bytes())
+    spec = Path(unicycle.spec_path).read_bytes()
+    assert check_certificate(cert, spec, cpu_seconds=0.0).status == "OUT_OF_TIME"
+    assert check_certificate(cert, spec).status == "ACCEPTED"  # `certify check` has no cap
