@@ -275,13 +275,31 @@ def _sphere_world_entries(spec: Spec, body_syms) -> tuple[tuple[sympy.Expr, ...]
 
 
 def _check_destination(system: System) -> None:
-    """A destination outside the interior of B is a spec error (the obligation re-checks it rigorously)."""
-    subs = {b: _rat(q) for b, q in zip(system.body_syms, system.destination)}
+    """A destination outside the interior of B is a spec error (the obligation re-checks it rigorously).
+
+    Each entry is evaluated with arb balls on its lowered program, never by sympy substitution: an
+    entry may be undefined or complex at d (a fractional power of a negative number), and sympy's
+    folding of an arbitrary constant is not bounded work.
+    """
+    from certify.engines.arb_eval import ArbDomainError, run_arb
+    from certify.expr.program import LoweringError, Program
+
+    point = list(system.destination)
+    shown = [float(q) for q in system.destination]
     for j, e in enumerate(system.obstacles):
         if e.free_symbols - set(system.body_syms):
             continue  # depends on s: structure.decoupled_obstacles is refuted instead
-        value = float(sympy.N(e.xreplace(subs), 30))
-        if not value > 0:
-            raise system.spec.error("task", "destination", f"lies outside the interior of B "
-                                    f"(obstacle entry {j} is {value:.4g} there; it must be > 0)",
-                                    [float(q) for q in system.destination])
+        try:
+            ball = run_arb(Program.from_sympy([e], system.body_syms, cse=False), point, prec=128)[0]
+        except (ArbDomainError, LoweringError, ArithmeticError, ValueError) as exc:
+            raise system.spec.error("task", "destination", f"obstacle entry {j} is not a real number there "
+                                    f"({str(exc)[:80]}); it must be > 0", shown) from None
+        if ball > 0:
+            continue
+        if ball.is_finite() and ball <= 0:
+            value = f"{float(ball.mid()):.4g}"
+        else:
+            value = "not decidedly positive" if ball.is_finite() else "not finite"
+            value = f"{value} ({ball.str(5, radius=True)[:60]})"
+        raise system.spec.error("task", "destination", f"lies outside the interior of B "
+                                f"(obstacle entry {j} is {value} there; it must be > 0)", shown)

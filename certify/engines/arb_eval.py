@@ -13,7 +13,7 @@ from typing import Sequence
 
 from flint import arb, ctx, fmpq
 
-from certify.expr.functions import bump_poly
+from certify.expr.constants import bump_ball
 from certify.expr.program import Program
 
 
@@ -37,15 +37,10 @@ def _ipow(x: arb, n: int) -> arb:
 
 
 def _bump(x: arb, n: int) -> arb:
-    if x >= 1:
-        return arb(0)
-    if x < 1:
-        u = 1 / (1 - x)
-        poly = arb(0)
-        for c in reversed(bump_poly(n)):
-            poly = poly * u + c
-        return (1 - u).exp() * poly
-    raise ArbDomainError("bump argument straddles 1")
+    r = bump_ball(x, n)
+    if r is None:
+        raise ArbDomainError("bump argument straddles 1")
+    return r
 
 
 def run_arb(program: Program, point: Sequence, prec: int = 200) -> list[arb]:

@@ -14,7 +14,10 @@ must resolve in the `Scope` given by the caller.  Numbers stay exact (decimal te
 becomes a sympy Rational).  Resources are bounded: text length, nesting depth,
 constant exponents, the bits of every exact number built, and the size of the built
 tree (user functions are inlined, so an argument counts once per use of the parameter)
-are all capped.  Constant subexpressions must be real: sqrt(-1) is refused.
+are all capped.  Constant subexpressions must be finite reals that a fixed number of
+arb operations decides (certify.expr.constants): sqrt(-1), log(0), exp(1e300) and towers
+of transcendental constants are refused before sympy folds them, since sympy's folding of
+such constants can recurse without bound or take exponential time.
 """
 
 from __future__ import annotations
@@ -27,7 +30,9 @@ from typing import Callable, Mapping
 
 import sympy
 
-from certify.expr.functions import DIST, bump
+from certify.expr import constants
+from certify.expr.constants import ConstantError
+from certify.expr.functions import DIST, bump, bump_derivative
 
 MAX_TEXT = 4000
 MAX_DEPTH = 60
@@ -37,6 +42,9 @@ MAX_NUMBER_DIGITS = 60
 MAX_DECIMAL_EXPONENT = 300
 MAX_NUMBER_BITS = 4096
 MAX_EXPONENT_BITS = 256
+MAX_FUNCTION_NESTING = 20
+# what sympy may raise while folding a constant that slipped past the arb check
+_FOLDING_ERRORS = (RecursionError, OverflowError, TypeError, ValueError, ArithmeticError, MemoryError)
 
 
 class ExprError(ValueError):
@@ -77,6 +85,8 @@ class UserFunction:
     body: sympy.Expr
     size: int
     uses: int = 1  # occurrences of the parameter in the body's text: each copies the argument
+    text: str = ""
+    scope: "Scope | None" = None  # the names the body may use (the functions defined before it)
 
 
 @dataclass(frozen=True)
@@ -117,19 +127,26 @@ def _exact_number(text: str) -> sympy.Rational:
     mantissa, _, exponent = text.lower().partition("e")
     digits = mantissa.replace(".", "").lstrip("0")
     if len(digits) > MAX_NUMBER_DIGITS:
-        raise ExprError(f"number {text!r} has more than {MAX_NUMBER_DIGITS} digits", text)
-    if exponent and abs(int(exponent)) > MAX_DECIMAL_EXPONENT:
-        raise ExprError(f"number {text!r} is out of range (|exponent| > {MAX_DECIMAL_EXPONENT})", text)
+        raise ExprError(f"number {text[:40]!r} has more than {MAX_NUMBER_DIGITS} digits", text[:40])
+    if exponent and (len(exponent.lstrip("+-").lstrip("0")) > 6 or abs(int(exponent)) > MAX_DECIMAL_EXPONENT):
+        raise ExprError(f"number {text[:40]!r} is out of range (|exponent| > {MAX_DECIMAL_EXPONENT})", text[:40])
     return sympy.Rational(text)
 
 
+# sympy heads of constant subexpressions, and how certify.expr.constants evaluates them
+_HEADS = {sympy.sin: "sin", sympy.cos: "cos", sympy.tan: "tan", sympy.cot: "cot", sympy.exp: "exp",
+          sympy.log: "log", sympy.Abs: "abs", sympy.sign: "sign", sympy.atan: "atan", sympy.atan2: "atan2"}
+
+
 class _Parser:
-    def __init__(self, text: str, scope: Scope):
+    def __init__(self, text: str, scope: Scope, nesting: int = 0, balls: dict | None = None):
         self.text = text
         self.scope = scope
         self.tokens = _tokenize(text)
         self.i = 0
         self.depth = 0
+        self.nesting = nesting  # how many user-function bodies enclose this text
+        self.balls = {} if balls is None else balls  # constant -> (arb ball, depth of non-rational operations)
 
     # helpers -------------------------------------------------------------
     def peek(self):
@@ -151,6 +168,64 @@ class _Parser:
         if self.depth > MAX_DEPTH:
             raise ExprError(f"expression nests deeper than {MAX_DEPTH} levels", self.text[:40])
 
+    # constants -------------------------------------------------------------
+    def ball(self, value, where: str):
+        """(arb ball, depth) of a constant built by this parser (or by sympy folding one)."""
+        if value.is_Rational:
+            return constants.rational(int(value.p), int(value.q)), 0
+        known = self.balls.get(value)
+        if known is not None:
+            return known
+        if value is sympy.pi or value is sympy.E:
+            return constants.named(str(value)), 0
+        if value.is_Add or value.is_Mul:
+            op, parts = ("add" if value.is_Add else "mul"), value.args
+        elif value.is_Pow:
+            op, parts = "pow", value.args
+        elif value.func in _HEADS:
+            op, parts = _HEADS[value.func], value.args
+        elif value.func is bump:
+            op, parts = "bump", value.args
+        elif value.func is bump_derivative and value.args[0].is_Integer:
+            return self.fold("bump", value.args[1:], where, int(value.args[0]))
+        else:
+            raise ExprError(f"cannot evaluate the constant {str(value)[:40]} rigorously", where)
+        return self.fold(op, parts, where)
+
+    def fold(self, op: str, parts, where: str, param: int = 0):
+        """Decide the constant op(parts) with arb balls before sympy folds it; remember its ball."""
+        if all(p.is_Rational for p in parts) and (op in ("add", "mul") or (op == "pow" and parts[1].is_Integer)):
+            return None, 0  # exact rational arithmetic: sympy computes it, _check_bits bounds it
+        pairs = [self.ball(p, where) for p in parts]
+        try:
+            ball = constants.apply(op, tuple(b for b, _ in pairs), param)
+        except ConstantError as exc:
+            raise ExprError(f"{exc} (write a number instead)" if "decide" in str(exc) else str(exc), where) from None
+        rational_op = op in ("add", "mul") or (op == "pow" and parts[1].is_Integer)
+        depth = max((d for _, d in pairs), default=0) + (0 if rational_op else 1)
+        if depth > constants.MAX_CONSTANT_DEPTH:
+            raise ExprError(f"a constant nests more than {constants.MAX_CONSTANT_DEPTH} functions or powers"
+                            " (write its value as a number)", where)
+        return ball, depth
+
+    def build(self, op: str, args, make, where: str, param: int = 0):
+        """make(*args), with every constant result decided first (constants.py) and sympy's folding guarded."""
+        constant = all(a.is_number for a in args)
+        if constant:
+            ball, depth = self.fold(op, args, where, param)
+        try:
+            value = make(*args)
+        except _FOLDING_ERRORS as exc:
+            raise ExprError(f"cannot fold this constant ({type(exc).__name__})", where) from None
+        if value.has(sympy.zoo, sympy.nan, sympy.oo, -sympy.oo):
+            raise ExprError("a constant subexpression is not finite (a pole or division by zero)", where)
+        if value.has(sympy.I):
+            raise ExprError("a constant subexpression is not real (a root or log of a negative number)", where)
+        if constant and not value.is_Rational and ball is not None:
+            self.balls[value] = (ball, depth)
+        _check_bits(value, self.text)
+        return value
+
     # grammar ---------------------------------------------------------------
     def parse(self) -> tuple[sympy.Expr, int]:
         node = self.expr()
@@ -165,8 +240,9 @@ class _Parser:
         while self.peek()[1] in ("+", "-") and self.peek()[0] == "op":
             op = self.take()[1]
             rhs, rsize = self.term()
-            value = value + rhs if op == "+" else value - rhs
-            _check_bits(value, self.text)
+            if op == "-":
+                rhs = self.build("mul", (sympy.S.NegativeOne, rhs), sympy.Mul, self.text[:40])
+            value = self.build("add", (value, rhs), sympy.Add, self.text[:40])
             size = _grow(size + rsize + 1, self.text)
         self.depth -= 1
         return value, size
@@ -180,8 +256,9 @@ class _Parser:
                 raise ExprError("division by zero", self.text)
             _check_bits(value, self.text)
             _check_bits(rhs, self.text)
-            value = value * rhs if op == "*" else value / rhs
-            _check_bits(value, self.text)
+            if op == "/":
+                rhs = self.build("inv", (rhs,), lambda a: sympy.Pow(a, -1), self.text[:40])
+            value = self.build("mul", (value, rhs), sympy.Mul, self.text[:40])
             size = _grow(size + rsize + 1, self.text)
         return value, size
 
@@ -192,7 +269,9 @@ class _Parser:
             self.enter()
             value, size = self.unary()
             self.depth -= 1
-            return (-value if val == "-" else value), size + 1
+            if val == "-":
+                value = self.build("mul", (sympy.S.NegativeOne, value), sympy.Mul, self.text[:40])
+            return value, size + 1
         return self.power()
 
     def power(self):
@@ -203,24 +282,20 @@ class _Parser:
             self.enter()
             exponent, esize = self.unary()
             self.depth -= 1
+            where = self.text[pos:pos + 20]
             if exponent.is_number:
-                if not exponent.is_real:
-                    raise ExprError("a constant exponent must be real", self.text[pos:pos + 20])
                 if _bits(exponent) > MAX_EXPONENT_BITS:
-                    raise ExprError(f"a constant exponent may have at most {MAX_EXPONENT_BITS} bits",
-                                    self.text[pos:pos + 20])
-                if abs(float(exponent)) > MAX_EXPONENT:
-                    raise ExprError(f"exponent {exponent} is outside [-{MAX_EXPONENT}, {MAX_EXPONENT}]",
-                                    self.text[pos:pos + 20])
+                    raise ExprError(f"a constant exponent may have at most {MAX_EXPONENT_BITS} bits", where)
+                ball, _ = self.ball(exponent, where)
+                if not abs(ball) <= MAX_EXPONENT:
+                    raise ExprError(f"exponent {str(exponent)[:40]} is outside [-{MAX_EXPONENT}, {MAX_EXPONENT}]"
+                                    " (or too close to its ends to decide)", where)
                 # estimate before computing: an exact power of a big number is computed eagerly
-                if _bits(base) * max(1, abs(int(exponent))) > MAX_NUMBER_BITS:
-                    raise ExprError(f"a number in this power would exceed {MAX_NUMBER_BITS} bits",
-                                    self.text[pos:pos + 20])
-            if base == 0 and exponent.is_number and exponent <= 0:
-                raise ExprError("0 raised to a non-positive power", self.text[pos:pos + 20])
-            value = sympy.Pow(base, exponent)
-            _check_bits(value, self.text)
-            _check_real(value, self.text[pos:pos + 20])
+                if _bits(base) * max(1, int(abs(ball).upper().ceil().unique_fmpz())) > MAX_NUMBER_BITS:
+                    raise ExprError(f"a number in this power would exceed {MAX_NUMBER_BITS} bits", where)
+                if base == 0 and not ball > 0:
+                    raise ExprError("0 raised to a non-positive power", where)
+            value = self.build("pow", (base, exponent), sympy.Pow, where)
             return value, _grow(bsize + esize + 1, self.text)
         return base, bsize
 
@@ -271,20 +346,39 @@ class _Parser:
             if len(args) != 1:
                 raise ExprError(f"function {name!r} takes 1 argument, given {len(args)}", name)
             grown = _grow(fn.size + fn.uses * size, self.text)
-            value = fn.body.xreplace({fn.param: args[0]})
-            _check_bits(value, self.text)
-            _check_real(value, name)
-            return value, grown
+            return self.inline(fn, args[0]), grown
         if name in BUILTINS:
             arity, make = BUILTINS[name]
             if len(args) != arity:
                 raise ExprError(f"function {name!r} takes {arity} argument{'s' if arity > 1 else ''},"
                                 f" given {len(args)}", name)
-            value = make(*args)
-            _check_real(value, name)
-            return value, _grow(size, self.text)
+            if name == "DIST":  # (1 - cos t) / 2, built one guarded operation at a time
+                c = self.build("cos", (args[0],), sympy.cos, name)
+                d = self.build("add", (sympy.S.One, self.build("mul", (sympy.S.NegativeOne, c), sympy.Mul, name)),
+                               sympy.Add, name)
+                return self.build("mul", (sympy.Rational(1, 2), d), sympy.Mul, name), _grow(size, self.text)
+            op = {"sqrt": "sqrt", "abs": "abs"}.get(name, name)
+            return self.build(op, tuple(args), make, name), _grow(size, self.text)
         raise ExprError(f"unknown function {name!r}{_suggest(name, sorted(set(BUILTINS) | set(self.scope.functions)))}",
                         name)
+
+    def inline(self, fn: UserFunction, arg):
+        """The body of `fn` with its parameter bound to `arg`: the body's text is parsed again, so every
+        constant it makes from `arg` goes through the same checks as one written out."""
+        if fn.scope is None:  # built by hand, not by make_function
+            try:
+                return fn.body.xreplace({fn.param: arg})
+            except _FOLDING_ERRORS as exc:
+                raise ExprError(f"cannot fold this constant ({type(exc).__name__})", fn.name) from None
+        if self.nesting >= MAX_FUNCTION_NESTING:
+            raise ExprError(f"functions call each other more than {MAX_FUNCTION_NESTING} levels deep", fn.name)
+        inner = Scope(symbols={"x": arg}, constants=fn.scope.constants, functions=fn.scope.functions)
+        try:
+            value, _ = _Parser(fn.text, inner, self.nesting + 1, self.balls).parse()
+        except ExprError as exc:
+            message = exc.message if exc.message.startswith("in ") else f"in {fn.name}(...): {exc.message}"
+            raise ExprError(message, exc.text) from None
+        return value
 
 
 def _grow(size: int, text: str) -> int:
@@ -308,16 +402,6 @@ def _check_bits(value, text: str) -> None:
         raise ExprError(f"a number in this expression exceeds {MAX_NUMBER_BITS} bits", text[:40])
 
 
-def _check_real(value, text: str) -> None:
-    # only constant subexpressions can leave the reals: every symbol is real
-    if not value.is_number:
-        return
-    if value.has(sympy.zoo, sympy.nan, sympy.oo, -sympy.oo):
-        raise ExprError("a constant subexpression is not finite (a pole or division by zero)", text[:40])
-    if value.has(sympy.I) or value.is_extended_real is False:
-        raise ExprError("a constant subexpression is not real (a root or log of a negative number)", text[:40])
-
-
 def _suggest(name: str, candidates: list[str]) -> str:
     close = difflib.get_close_matches(name, candidates, n=1)
     return f" (did you mean {close[0]!r}?)" if close else ""
@@ -336,7 +420,12 @@ def parse_sized(text: str, scope: Scope) -> tuple[sympy.Expr, int]:
         raise ExprError(f"expression is longer than {MAX_TEXT} characters", text[:40])
     if not text.strip():
         raise ExprError("empty expression", text)
-    expr, size = _Parser(text, scope).parse()
+    try:
+        expr, size = _Parser(text, scope).parse()
+    except ExprError:
+        raise
+    except _FOLDING_ERRORS as exc:  # RecursionError: sympy's own recursion on a deep tree
+        raise ExprError(f"cannot build this expression ({type(exc).__name__}: {str(exc)[:60]})", text[:40]) from None
     if expr.has(sympy.zoo, sympy.nan, sympy.oo, -sympy.oo):
         raise ExprError("expression is not finite (it divides by zero or overflows)", text[:40])
     return expr, size
@@ -348,4 +437,4 @@ def make_function(name: str, text: str, scope: Scope) -> UserFunction:
     inner = Scope(symbols={"x": x}, constants=scope.constants, functions=scope.functions)
     body, size = parse_sized(text, inner)
     uses = sum(1 for kind, val, _ in _tokenize(text) if kind == "name" and val == "x")
-    return UserFunction(name=name, param=x, body=body, size=size, uses=max(uses, 1))
+    return UserFunction(name=name, param=x, body=body, size=size, uses=max(uses, 1), text=text, scope=scope)

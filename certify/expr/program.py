@@ -171,6 +171,9 @@ class _Builder:
             return self.emit("bump", (self.lower(e.args[1]),), int(e.args[0]))
         if isinstance(e, sympy.atan):  # sympy rewrites atan2(y, x) as atan(y/x) when x > 0
             return self.emit("atan2", (self.lower(e.args[0]), self.emit("rat", (), Fraction(1))))
+        if isinstance(e, sympy.cot):  # sympy rewrites tan(t + pi/2) as -cot(t)
+            a = self.lower(e.args[0])
+            return self.emit("mul", (self.emit("cos", (a,)), self.emit("inv", (self.emit("sin", (a,)),))))
         if isinstance(e, sympy.atan2):
             return self.emit("atan2", (self.lower(e.args[0]), self.lower(e.args[1])))
         for cls, name in UNARY.items():
