@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
+import secrets
 from pathlib import Path
 
 from certify import __version__
@@ -43,11 +45,43 @@ def certificate_path(proofs: Path, system_name: str, obligation: str) -> Path:
     return proofs / system_name / f"{obligation}.json"
 
 
+class WriteError(Exception):
+    """A certificate that could not be written (read-only or full file system, a file size limit...)."""
+
+
 def write(path: Path, cert: dict) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
+    """Write atomically: a temp file with a unique name in the same folder, fsync, then rename.
+
+    Concurrent writers never share a temp file; a reader sees the old bytes or the new ones; on
+    any failure (or an interrupt) the temp file is removed and the old certificate is untouched.
+    """
     data = canonical_bytes(cert)
-    if path.exists() and path.read_bytes() == data:
-        return
-    tmp = path.with_suffix(".json.tmp")
-    tmp.write_bytes(data)
-    tmp.replace(path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if path.is_file() and not path.is_symlink() and path.stat().st_size == len(data) and path.read_bytes() == data:
+            return
+        tmp = path.parent / f".{path.name}.{os.getpid()}.{secrets.token_hex(6)}.tmp"
+        fd = os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666)
+    except OSError as exc:
+        raise WriteError(f"cannot write the certificate {path}: {exc.strerror or exc}") from None
+    try:
+        try:
+            view = memoryview(data)
+            while view:
+                view = view[os.write(fd, view):]
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+        os.replace(tmp, path)
+    except BaseException as exc:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        if isinstance(exc, OSError):
+            raise WriteError(f"cannot write the certificate {path}: {exc.strerror or exc}") from None
+        raise
+    with contextlib.suppress(OSError):  # make the rename itself durable
+        dirfd = os.open(path.parent, os.O_RDONLY)
+        try:
+            os.fsync(dirfd)
+        finally:
+            os.close(dirfd)

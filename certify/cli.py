@@ -16,8 +16,10 @@ from pathlib import Path
 import click
 
 from certify import __version__
+from certify.faults import RunLog
 
 EXIT_OK, EXIT_REFUTED, EXIT_USAGE, EXIT_UNKNOWN, EXIT_INTERNAL = 0, 1, 2, 3, 4
+RUN_LOG = RunLog()  # what `certify run` finished, for the message of an interrupt
 
 
 class UsageFailure(click.ClickException):
@@ -55,7 +57,19 @@ def _check_ids(only):
             raise UsageFailure(f"--only {oid}: unknown obligation id{hint}; known ids: {', '.join(IDS)}")
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+class _Group(click.Group):
+    def invoke(self, ctx):
+        from certify.faults import EXIT_INTERRUPTED, escape_unencodable_output
+
+        escape_unencodable_output()
+        try:
+            return super().invoke(ctx)
+        except KeyboardInterrupt:
+            click.echo(f"certify: interrupted (Ctrl-C); {RUN_LOG.summary()}", err=True)
+            sys.exit(EXIT_INTERRUPTED)
+
+
+@click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="certify")
 def main():
     """Certify hierarchical switched controllers built on navigation functions."""
@@ -90,6 +104,7 @@ def run(specs, only, as_json, seed, samples, proofs, seconds, max_boxes, reprodu
     """Check every obligation of each SPEC; PROVED only after the kernel's re-check."""
     _check_ids(only)
     systems = _load_all(specs)
+    _check_outputs(systems, Path(proofs), junit)
     from certify import pipeline
     from certify.ui import Progress, print_table
 
@@ -97,9 +112,10 @@ def run(specs, only, as_json, seed, samples, proofs, seconds, max_boxes, reprodu
     with Progress(enabled=not as_json) as bar:
         for system in systems:
             options = pipeline.RunOptions(samples=samples, seed=seed, proofs=Path(proofs), seconds=seconds,
-                                          max_boxes=max_boxes, only=tuple(only), progress=bar.obligation,
+                                          max_boxes=max_boxes, only=tuple(only), progress=_logged(bar.obligation),
                                           box_progress=bar.boxes)
             results = _guard(lambda: pipeline.run_system(system, options))
+            RUN_LOG.system_done(system.name, len(results))
             codes.append(pipeline.exit_code(results))
             outputs.append((system, results))
     if as_json:
@@ -112,7 +128,10 @@ def run(specs, only, as_json, seed, samples, proofs, seconds, max_boxes, reprodu
     if junit:
         from certify.report.junit import write_junit
 
-        write_junit(Path(junit), outputs, reproducible=reproducible)
+        try:
+            write_junit(Path(junit), outputs, reproducible=reproducible)
+        except OSError as exc:
+            raise UsageFailure(f"--junit {junit}: cannot write ({exc.strerror or exc})") from None
     if github:
         from certify.report.github import annotations
 
@@ -129,11 +148,32 @@ def _combine(codes) -> int:
     return EXIT_OK
 
 
+def _check_outputs(systems, proofs: Path, junit) -> None:
+    """Exit 2 before anything runs when the outputs cannot be written or could not be checked."""
+    from certify.faults import file_problem, folder_problem, root_problem
+
+    problem = (root_problem(systems, proofs) or (junit and file_problem(Path(junit), "--junit"))
+               or folder_problem(proofs, "--proofs"))
+    if problem:
+        raise UsageFailure(problem)
+
+
+def _logged(progress):
+    def both(system: str, oid: str) -> None:
+        RUN_LOG.obligation(system, oid)
+        progress(system, oid)
+    return both
+
+
 def _guard(thunk):
+    from certify.certificates import WriteError
+
     try:
         return thunk()
     except KeyboardInterrupt:
         raise
+    except WriteError as exc:  # the environment, not the program: a full or read-only file system
+        raise UsageFailure(str(exc)) from None
     except Exception as exc:
         click.echo(f"certify: internal error: {type(exc).__name__}: {exc}", err=True)
         if "--debug" in sys.argv or __import__("os").environ.get("CERTIFY_DEBUG"):

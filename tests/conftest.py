@@ -62,3 +62,13 @@ def paper_systems(unicycle, beads):
 @pytest.fixture
 def cli():
     return invoke
+
+
+def in_project(folder: Path, *specs: Path) -> Path | list[Path]:
+    """Copies of `specs` under folder/systems: `certify run` refuses a spec outside the folder that holds
+    its --proofs (certify check would reject the certificates), so a run with --proofs folder/proofs needs them."""
+    import shutil
+
+    (folder / "systems").mkdir(parents=True, exist_ok=True)
+    copies = [Path(shutil.copy(spec, folder / "systems" / Path(spec).name)) for spec in specs]
+    return copies[0] if len(copies) == 1 else copies

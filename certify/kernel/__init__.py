@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import re
+import stat
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
 
@@ -127,15 +129,40 @@ def _no_constant(name):
     raise ValueError(f"{name} is not a JSON number")
 
 
+MAX_CERTIFICATE_BYTES = 256 << 20
+MAX_SPEC_BYTES = 1_000_000  # the loader's cap: no certificate exists for a larger spec
+
+
+def _read_regular(path, cap: int) -> bytes:
+    """The bytes of a regular file of at most `cap` bytes; never blocks on a FIFO, never reads a device."""
+    fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+    try:
+        info = os.fstat(fd)
+        if not stat.S_ISREG(info.st_mode):
+            raise ValueError("not a regular file")
+        if info.st_size > cap:
+            raise ValueError(f"larger than {cap} bytes")
+        data = os.read(fd, cap + 1)
+        while len(data) <= cap and (more := os.read(fd, cap + 1 - len(data))):
+            data += more
+        if len(data) > cap:
+            raise ValueError(f"larger than {cap} bytes")
+        return data
+    finally:
+        os.close(fd)
+
+
 def check_file(path, root=None) -> KernelVerdict:
     """Check proofs/<system>/<obligation>.json; spec_path is resolved against `root` (default: the folder of proofs/).
 
     The file must be canonical JSON in its own place; a missing spec or an unreadable certificate is REJECTED.
+    Only regular files are read (with a size cap), and the default root is found from the path as given,
+    not through symlinks: a certificate linked in from another project is checked against this project's spec.
     """
     path = Path(path)
     shown = str(path)
     try:
-        data = path.read_bytes()
+        data = _read_regular(path, MAX_CERTIFICATE_BYTES)
         cert = json.loads(data.decode("ascii"), object_pairs_hook=_no_duplicates, parse_constant=_no_constant)
         canonical = isinstance(cert, dict) and canonical_bytes(cert) == data
     except (OSError, ValueError, RecursionError) as err:  # deep nesting: the decoder's recursion limit
@@ -146,7 +173,7 @@ def check_file(path, root=None) -> KernelVerdict:
     if not canonical:
         return reject("format: the file is not in canonical JSON form")
     if root is None:
-        proofs = next((p for p in path.resolve().parents if p.name == "proofs"), None)
+        proofs = next((p for p in Path(os.path.abspath(path)).parents if p.name == "proofs"), None)
         if proofs is None:
             return reject("envelope: the file is not inside a proofs/ folder")
         root = proofs.parent
@@ -158,13 +185,19 @@ def check_file(path, root=None) -> KernelVerdict:
         return check_certificate(cert, None, shown)
     if path.name != f"{obligation}.json" or path.parent.name != system:
         return reject(f"envelope: a certificate for {system}/{obligation} stored as {path.parent.name}/{path.name}")
-    if not isinstance(spec_path, str) or "\\" in spec_path or not spec_path or PurePosixPath(spec_path).is_absolute():
+    if (not isinstance(spec_path, str) or "\\" in spec_path or "\0" in spec_path or not spec_path
+            or PurePosixPath(spec_path).is_absolute()):
         return reject(f"envelope: spec_path {spec_path!r:.60} is not a relative POSIX path")
-    target = (Path(root) / PurePosixPath(spec_path)).resolve()
+    try:
+        target = (Path(root) / PurePosixPath(spec_path)).resolve()
+    except (OSError, RuntimeError) as err:  # a symlink loop
+        return reject(f"envelope: cannot resolve the spec path {spec_path!r:.60}: {err}"[:200])
     if not target.is_relative_to(Path(root).resolve()):
         return reject(f"envelope: spec_path {spec_path!r:.60} leaves the project folder")
     try:
-        spec_bytes = target.read_bytes()
+        spec_bytes = _read_regular(target, MAX_SPEC_BYTES)
     except OSError as err:
         return reject(f"envelope: cannot read the spec {spec_path}: {err.strerror}")
+    except ValueError as err:
+        return reject(f"envelope: cannot read the spec {spec_path}: {err}")
     return check_certificate(cert, spec_bytes, shown)

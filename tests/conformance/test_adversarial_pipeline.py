@@ -18,6 +18,7 @@ from certify import pipeline
 from certify.cli import main
 from certify.system import load_system
 from certify.verdict import Evidence, Verdict, Witness
+from tests.conftest import in_project
 
 sys.path.insert(0, str(Path(__file__).resolve().parent / "adversarial"))
 import craft  # noqa: E402
@@ -102,7 +103,7 @@ def test_an_exhausted_budget_is_unknown(budget, tmp_path):
 
 
 def test_an_exhausted_budget_exits_3_from_the_cli(tmp_path):
-    out = CliRunner().invoke(main, ["run", str(DISK1), "--only", "navigation.boundary", "--max-boxes", "2",
+    out = CliRunner().invoke(main, ["run", str(in_project(tmp_path, DISK1)), "--only", "navigation.boundary", "--max-boxes", "2",
                                     "--proofs", str(tmp_path / "proofs")])
     assert out.exit_code == 3, out.output
 

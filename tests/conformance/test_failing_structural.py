@@ -12,6 +12,8 @@ from pathlib import Path
 
 import pytest
 
+from tests.conftest import in_project
+
 ROOT = Path(__file__).resolve().parents[2]
 FAILING = ROOT / "systems" / "failing"
 
@@ -26,7 +28,7 @@ CASES = [
 @pytest.mark.parametrize("name, oid, coords, kind", CASES)
 def test_structural_spec_is_refuted_with_its_witness(name, oid, coords, kind, cli, tmp_path):
     proofs = tmp_path / "proofs"
-    run = cli("run", FAILING / f"{name}.toml", "--json", "--only", oid, "--proofs", proofs, "--samples", "256",
+    run = cli("run", in_project(tmp_path, FAILING / f"{name}.toml"), "--json", "--only", oid, "--proofs", proofs, "--samples", "256",
               "--reproducible")
     assert run.exception is None, run.exception
     assert "Traceback" not in run.stderr
@@ -43,7 +45,7 @@ def test_structural_spec_is_refuted_with_its_witness(name, oid, coords, kind, cl
 @pytest.mark.parametrize("name", ["heading_obstacle", "delta_squared", "coupled_inputs", "steering_excludes_zero"])
 def test_structural_specs_are_otherwise_valid(name, cli, tmp_path):
     """Each spec loads and runs: its refutation is about the system, not the file."""
-    run = cli("run", FAILING / f"{name}.toml", "--json", "--only", "plan.done.decrease", "--proofs",
+    run = cli("run", in_project(tmp_path, FAILING / f"{name}.toml"), "--json", "--only", "plan.done.decrease", "--proofs",
               tmp_path / "proofs", "--samples", "64")
     assert run.exit_code in (0, 1, 3), run.stderr
     assert json.loads(run.stdout)["system"] == name.replace("_", "-")

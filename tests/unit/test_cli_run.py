@@ -15,6 +15,8 @@ from pathlib import Path
 
 import pytest
 
+from tests.conftest import in_project
+
 ROOT = Path(__file__).resolve().parents[2]
 UNICYCLE = ROOT / "systems" / "unicycle.toml"
 BEADS = ROOT / "systems" / "beads.toml"
@@ -56,6 +58,7 @@ def _ids(args):
 
 @pytest.mark.parametrize("spec", [UNICYCLE, BEADS], ids=["unicycle", "beads"])
 def test_json_follows_the_contract_and_the_exit_code_follows_the_verdicts(spec, cli, tmp_path):
+    spec = in_project(tmp_path, spec)
     run = cli("run", spec, "--json", "--proofs", tmp_path / "proofs", *SUBSET)
     assert run.exception is None and "Traceback" not in run.stderr
     obj = json.loads(run.stdout)
@@ -65,30 +68,30 @@ def test_json_follows_the_contract_and_the_exit_code_follows_the_verdicts(spec, 
 
 
 def test_reproducible_output_is_byte_identical_and_seed_dependent_only(cli, tmp_path):
-    proofs = tmp_path / "proofs"
-    args = ("run", UNICYCLE, "--json", "--reproducible", "--seed", "3", "--proofs", proofs, *SUBSET)
+    proofs, spec = tmp_path / "proofs", in_project(tmp_path, UNICYCLE)
+    args = ("run", spec, "--json", "--reproducible", "--seed", "3", "--proofs", proofs, *SUBSET)
     first, second = cli(*args), cli(*args)
     assert first.stdout and first.stdout == second.stdout
     assert first.exit_code == second.exit_code
     assert all(o["seconds"] == 0.0 for o in json.loads(first.stdout)["obligations"])
-    other = cli("run", UNICYCLE, "--json", "--reproducible", "--seed", "4", "--proofs", proofs, *SUBSET)
+    other = cli("run", spec, "--json", "--reproducible", "--seed", "4", "--proofs", proofs, *SUBSET)
     obj = json.loads(other.stdout)
     _check_object(obj, UNICYCLE, _ids(SUBSET))
     assert other.exit_code == obj["exit_code"]
 
 
 def test_certificates_written_twice_are_byte_identical(cli, tmp_path):
-    proofs = tmp_path / "proofs"
+    proofs, specs = tmp_path / "proofs", in_project(tmp_path, UNICYCLE, BEADS)
     only = ("--only", "structure.decoupled_obstacles", "--only", "inputs.full_driving_range",
             "--only", "navigation.destination", "--samples", "64")
-    cli("run", UNICYCLE, BEADS, "--json", "--proofs", proofs, *only)
+    cli("run", *specs, "--json", "--proofs", proofs, *only)
     files = sorted(proofs.rglob("*.json"))
     if not files:
         pytest.skip("no certificate was written (the kernel accepted nothing)")
     before = {p: p.read_bytes() for p in files}
     for p in files:
         p.unlink()
-    cli("run", UNICYCLE, BEADS, "--json", "--proofs", proofs, *only)
+    cli("run", *specs, "--json", "--proofs", proofs, *only)
     assert {p: p.read_bytes() for p in sorted(proofs.rglob("*.json"))} == before
     for data in before.values():
         obj = json.loads(data)
@@ -97,7 +100,8 @@ def test_certificates_written_twice_are_byte_identical(cli, tmp_path):
 
 
 def test_two_specs_give_one_object_with_a_combined_exit_code(cli, tmp_path):
-    run = cli("run", UNICYCLE, BEADS, "--json", "--proofs", tmp_path / "proofs", "--only", "navigation.destination",
+    run = cli("run", *in_project(tmp_path, UNICYCLE, BEADS), "--json", "--proofs", tmp_path / "proofs", "--only",
+              "navigation.destination",
               "--samples", "64")
     obj = json.loads(run.stdout)
     assert [s["system"] for s in obj["systems"]] == ["unicycle", "beads"]
@@ -107,7 +111,7 @@ def test_two_specs_give_one_object_with_a_combined_exit_code(cli, tmp_path):
 
 
 def test_table_output_names_every_obligation(cli, tmp_path):
-    run = cli("run", BEADS, "--proofs", tmp_path / "proofs", "--only", "inputs.decoupled", "--only",
+    run = cli("run", in_project(tmp_path, BEADS), "--proofs", tmp_path / "proofs", "--only", "inputs.decoupled", "--only",
               "plan.done.decrease", "--samples", "64")
     assert "inputs.decoupled" in run.stdout and "plan.done.decrease" in run.stdout
     assert run.exit_code in (0, 1, 3)
@@ -141,7 +145,7 @@ def test_an_engine_crash_is_an_internal_error_exit_4(cli, tmp_path, monkeypatch)
         raise RuntimeError("simulated failure")
 
     monkeypatch.setattr(pipeline, "run_system", boom)
-    run = cli("run", UNICYCLE, "--proofs", tmp_path / "proofs")
+    run = cli("run", in_project(tmp_path, UNICYCLE), "--proofs", tmp_path / "proofs")
     assert run.exit_code == 4
     assert "internal error: RuntimeError: simulated failure" in run.stderr
     assert "Traceback" not in run.stderr
@@ -154,7 +158,8 @@ def test_an_engine_exception_inside_an_obligation_is_unknown_not_proved(cli, tmp
         raise ZeroDivisionError("engine bug")
 
     monkeypatch.setitem(pipeline.EXACT, "inputs.full_driving_range", broken)
-    run = cli("run", UNICYCLE, "--json", "--proofs", tmp_path / "proofs", "--only", "inputs.full_driving_range")
+    run = cli("run", in_project(tmp_path, UNICYCLE), "--json", "--proofs", tmp_path / "proofs", "--only",
+              "inputs.full_driving_range")
     item = json.loads(run.stdout)["obligations"][0]
     assert item["verdict"] == "UNKNOWN" and "engine error (ZeroDivisionError" in item["detail"]
     assert run.exit_code == 3
@@ -187,7 +192,7 @@ def _without_wall_clock(data: bytes) -> bytes:
 
 
 def test_reproducible_json_holds_no_wall_clock_figure(cli, tmp_path):
-    run = cli("run", BEADS, "--json", "--reproducible", "--proofs", tmp_path / "proofs", *SUBSET)
+    run = cli("run", in_project(tmp_path, BEADS), "--json", "--reproducible", "--proofs", tmp_path / "proofs", *SUBSET)
     assert _wall_clock_figures(json.loads(run.stdout)) == []
 
 
@@ -196,7 +201,8 @@ def test_bytes_do_not_depend_on_the_hash_seed(tmp_path):
     outputs = []
     for seed in ("1", "2"):
         env = dict(os.environ, PYTHONHASHSEED=seed)
-        proc = subprocess.run([sys.executable, "-m", "certify.cli", "run", str(BEADS), "--json", "--reproducible",
+        proc = subprocess.run([sys.executable, "-m", "certify.cli", "run", str(in_project(tmp_path, BEADS)), "--json",
+                               "--reproducible",
                                "--seed", "3", "--proofs", str(tmp_path / "proofs"), *QUICK],
                               capture_output=True, env=env, cwd=tmp_path, timeout=300)
         assert proc.returncode in (0, 1, 3), proc.stderr.decode()[-2000:]
@@ -210,7 +216,8 @@ def test_full_run_is_reproducible(spec, tmp_path):
     outputs = []
     for seed in ("1", "2"):
         env = dict(os.environ, PYTHONHASHSEED=seed)
-        proc = subprocess.run([sys.executable, "-m", "certify.cli", "run", str(spec), "--json", "--reproducible",
+        proc = subprocess.run([sys.executable, "-m", "certify.cli", "run", str(in_project(tmp_path, spec)), "--json",
+                               "--reproducible",
                                "--seed", "3", "--max-boxes", "20000", "--seconds", "1000",
                                "--proofs", str(tmp_path / "proofs")], capture_output=True, env=env, timeout=3000)
         outputs.append(_without_wall_clock(proc.stdout))
