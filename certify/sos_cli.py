@@ -32,30 +32,41 @@ def _usage(message: str):
 
 
 def _write(env: dict, out: str | None) -> str:
-    from certify.engines.sos.certificate import canonical
+    """Store the certificate: atomically for a file path; streamed for a device or FIFO (--out /dev/null)."""
+    from certify import certificates
 
     path = Path(out) if out else Path("proofs") / "adhoc" / f"{env['obligation']}-{env['spec_sha256'][:16]}.json"
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(canonical(env), encoding="ascii")
-    except OSError as exc:
-        _usage(f"cannot write the certificate to {str(path)!r}: {exc.strerror or exc}")
+        if path.exists() and not path.is_file():
+            if path.is_dir():
+                _usage(f"--out {str(path)!r} is a folder")
+            with open(path, "wb") as stream:  # never rename over a device
+                stream.write(certificates.canonical_bytes(env))
+        else:
+            certificates.write(path, env)
+    except (OSError, certificates.WriteError) as exc:
+        _usage(f"cannot write the certificate to {str(path)!r}: {getattr(exc, 'strerror', None) or exc}")
     return path.as_posix()
 
 
-def _recheck(env: dict, path: str) -> tuple[bool, str]:
-    """Re-read the file just written and let the kernel decide."""
+def _recheck(env: dict) -> tuple[bool, str]:
+    """Let the kernel decide on the bytes that were written (re-read as JSON, not taken from memory)."""
+    from certify import certificates
     from certify.kernel.sos import check
 
-    return check(json.loads(Path(path).read_text(encoding="ascii")), None)
+    return check(json.loads(certificates.canonical_bytes(env)), None)
 
 
 def _guarded(run):
-    """Run the engine; an unexpected failure is exit 4 with one line, never a verdict."""
+    """Run the engine; a program beyond the size caps is a usage error, any other failure exit 4, never a verdict."""
+    from certify.engines.sos.program import TooLarge
+
     try:
         return run()
     except SystemExit:
         raise
+    except TooLarge as exc:
+        _usage(f"refused before building the SDP: {exc}")
     except Exception as exc:  # the engine is untrusted search: report, do not conclude
         click.echo(f"certify sos: internal error ({type(exc).__name__}: {exc})", err=True)
         sys.exit(4)
@@ -127,7 +138,7 @@ def nonnegative(expr, more_vars, variables, where, degree, as_json, out):
               "claim": claim.text()}
     if ev.certificate is not None:
         path = _write(ev.certificate, out)
-        ok, msg = _recheck(ev.certificate, path)
+        ok, msg = _recheck(ev.certificate)
         if ok:
             result.update(verdict=ev.claim, detail=msg, certificate=path)
             if ev.claim == "REFUTED":
@@ -149,7 +160,7 @@ def lower_bound(expr, more_vars, variables, where, degree, as_json, out):
               "claim": claim.text()}
     if ev.certificate is not None:
         path = _write(ev.certificate, out)
-        ok, msg = _recheck(ev.certificate, path)
+        ok, msg = _recheck(ev.certificate)
         if ok:
             result.update(verdict="PROVED", detail=msg, certificate=path, lower_bound=str(bound))
         else:

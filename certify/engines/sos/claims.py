@@ -17,7 +17,7 @@ from fractions import Fraction
 from certify.engines.sos import certificate as C
 from certify.engines.sos import search
 from certify.engines.sos.polys import Claim, substitute_decisions
-from certify.engines.sos.program import Constraint, Program, build_constraint
+from certify.engines.sos.program import Constraint, Program, build_constraint, check_size
 from certify.engines.sos.rationalize import ExactCertificate, exact_certificate
 from certify.engines.sos.sdp import build_and_solve
 from certify.kernel import poly as P
@@ -59,6 +59,7 @@ def certify_constraint(con: Constraint, target: dict, timings: dict | None = Non
 def prove_nonnegative(claim: Claim, degree: int | None = None, obligation: str = "sos.nonnegative") -> Evidence:
     """Evidence for p >= 0 on K: a certificate envelope, a witness, or a reason."""
     timings: dict = {}
+    check_size(len(claim.coords), (claim.p,), claim.inequalities, claim.equalities, degree)
     start = time.perf_counter()
     witness = search.find_witness(claim)
     timings["search"] = time.perf_counter() - start
@@ -84,6 +85,7 @@ def certify_lower_bound(claim: Claim, degree: int | None = None) -> tuple[Eviden
     """Evidence for p >= t_c on K with t_c rational and below the SOS bound; (evidence, t_c)."""
     timings: dict = {}
     n = len(claim.coords)
+    check_size(n, (claim.p,), claim.inequalities, claim.equalities, degree)
     directions = search.find_directions_at_infinity(claim) if not claim.inequalities and not claim.equalities else []
     con = build_constraint(claim.coords, (claim.p, P.constant(-1, n)), claim.inequalities, claim.equalities, degree,
                            directions=directions)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from fractions import Fraction
+from math import comb
 
 import sympy
 
@@ -106,9 +107,34 @@ def _trig_variables(exprs, syms) -> set[str]:
     return found
 
 
+MAX_TERMS = 100_000  # monomials an expansion may produce, bounded before sympy expands
+
+
+def _degree_bound(e) -> int | None:
+    """An upper bound on the total degree of e as a polynomial (None: not visibly a polynomial)."""
+    if e.is_Symbol:
+        return 1
+    if e.is_number:
+        return 0
+    if e.is_Add or e.is_Mul:
+        parts = [_degree_bound(a) for a in e.args]
+        if None in parts:
+            return None
+        return max(parts) if e.is_Add else sum(parts)
+    if e.is_Pow and e.args[1].is_Integer and e.args[1] >= 0:
+        inner = _degree_bound(e.args[0])
+        return None if inner is None else inner * int(e.args[1])
+    return None
+
+
 def to_poly(expr, gens, lift, what: str) -> dict:
     """Exact polynomial of a sympy expression in gens (after lifting sin/cos); ClaimError otherwise."""
     lifted = expr.xreplace(lift) if lift else expr
+    degree = _degree_bound(lifted)
+    used = len(lifted.free_symbols)
+    if degree is not None and comb(used + degree, used) > MAX_TERMS:
+        raise ClaimError(f"{what} has degree up to {degree} in {used} variables: its expansion could have "
+                         f"{comb(used + degree, used)} terms (the cap is {MAX_TERMS})")
     lifted = sympy.expand(lifted)
     try:
         poly = sympy.Poly(lifted, *gens)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from fractions import Fraction
+from math import comb
 from typing import Sequence
 
 from certify.engines.sos import basis as B
@@ -57,6 +58,46 @@ def default_degree(target: Sequence[dict], inequalities: Sequence[dict], equalit
     return d + (d % 2)
 
 
+# Caps on the SDP, checked before any basis is listed: Clarabel aborts the process (an allocation
+# failure) on programs far below what these formulas allow for (x + y + 1)^100.
+MAX_GRAM_SIDE = 400
+MAX_GRAM_ENTRIES = 200_000  # sum over blocks of side (side + 1) / 2
+MAX_CANDIDATES = 1000  # monomials listed before the Newton polytope prunes them (pruning is quadratic)
+MAX_MULTIPLIER_TERMS = 20_000  # monomials of the equality multipliers
+
+
+class TooLarge(ValueError):
+    """An SDP beyond the caps, refused before it is built (a usage error: lower the degree)."""
+
+
+def _count_upto(n: int, degree: int) -> int:
+    return comb(n + degree, n) if degree >= 0 else 0
+
+
+def check_size(n: int, target: Sequence[dict], inequalities: Sequence[dict] = (), equalities: Sequence[dict] = (),
+               degree: int | None = None) -> None:
+    """Raise TooLarge when the Putinar program at `degree` could exceed the caps (counts only, nothing built)."""
+    degree = default_degree(target, inequalities, equalities) if degree is None else degree
+    active = len(B.active_coordinates(list(target) + list(inequalities) + list(equalities), n))
+    half = degree // 2
+    if _count_upto(active, half) > MAX_CANDIDATES:
+        raise TooLarge(f"degree {degree} in {active} coordinates needs up to {_count_upto(active, half)} monomials "
+                       f"per Gram block (the cap is {MAX_CANDIDATES}); lower --degree or use fewer variables")
+    for h in equalities:
+        terms = _count_upto(active, degree - P.degree(h))
+        if terms > MAX_MULTIPLIER_TERMS:
+            raise TooLarge(f"degree {degree} in {active} coordinates needs {terms} multiplier monomials per "
+                           f"equality (the cap is {MAX_MULTIPLIER_TERMS}); lower --degree")
+
+
+def _check_blocks(blocks, degree: int) -> None:
+    sides = [b.size for b in blocks]
+    entries = sum(k * (k + 1) // 2 for k in sides)
+    if max(sides, default=0) > MAX_GRAM_SIDE or entries > MAX_GRAM_ENTRIES:
+        raise TooLarge(f"degree {degree} needs Gram blocks of sides {sides} ({entries} unknowns; the caps are a side "
+                       f"of {MAX_GRAM_SIDE} and {MAX_GRAM_ENTRIES} unknowns); lower --degree or use fewer variables")
+
+
 def build_constraint(coords, target, inequalities=(), equalities=(), degree: int | None = None,
                      products: bool = False, zeros: Sequence[Sequence[Fraction]] = (),
                      directions: Sequence[Sequence[Fraction]] = ()) -> Constraint:
@@ -73,6 +114,7 @@ def build_constraint(coords, target, inequalities=(), equalities=(), degree: int
     target = tuple(target)
     inequalities, equalities = tuple(inequalities), tuple(equalities)
     degree = default_degree(target, inequalities, equalities) if degree is None else degree
+    check_size(n, target, inequalities, equalities, degree)
     active = B.active_coordinates(list(target) + list(inequalities) + list(equalities), n)
     mults: list[tuple[int, ...]] = [()] + [(i,) for i in range(len(inequalities))]
     if products:
@@ -100,6 +142,7 @@ def build_constraint(coords, target, inequalities=(), equalities=(), degree: int
             face = _face(monos, rows)
             if face != ():
                 blocks.append(Block(mult, tuple(monos), face))
+    _check_blocks(blocks, degree)
     lambdas = tuple(tuple(B.monomials_upto(n, degree - P.degree(h), active)) for h in equalities)
     return Constraint(tuple(coords), target, inequalities, equalities, tuple(blocks), lambdas, degree)
 

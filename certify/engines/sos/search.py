@@ -46,8 +46,19 @@ def _lift(claim: Claim, x: np.ndarray) -> np.ndarray:
     return np.stack(cols, axis=1)
 
 
-def local_minima(claim: Claim, p: dict | None = None) -> list[tuple[np.ndarray, float]]:
-    """Local minima of p on K from deterministic starts (feasible ones only), best first."""
+class _Below(Exception):
+    """A local search reached a value below its stop level (p may be unbounded below: stop there)."""
+
+    def __init__(self, x):
+        self.x = np.array(x, dtype=float)
+
+
+def local_minima(claim: Claim, p: dict | None = None, stop_below: float | None = None) -> list[tuple[np.ndarray, float]]:
+    """Local minima of p on K from deterministic starts (feasible ones only), best first.
+
+    With `stop_below`, an unconstrained search stops at the first point where p < stop_below:
+    on p = t that is a start point, where BFGS would otherwise walk to t = -1e152.
+    """
     p = claim.p if p is None else p
     n, nv = len(claim.coords), len(claim.variables)
     f = _Compiled(p, n)
@@ -64,16 +75,26 @@ def local_minima(claim: Claim, p: dict | None = None) -> list[tuple[np.ndarray, 
     cons = [{"type": "ineq", "fun": (lambda x, g=g: g(_lift(claim, x[None, :]))[0])} for g in gs]
     cons += [{"type": "eq", "fun": (lambda x, h=h: h(_lift(claim, x[None, :]))[0])} for h in hs]
     found = []
+    def objective(x):
+        value = f(_lift(claim, x[None, :]))[0]
+        if stop_below is not None and not cons and value < stop_below:
+            raise _Below(x)
+        return value
+
     for i in order:
         x0 = samples[i]
-        with np.errstate(all="ignore"):
-            res = minimize(lambda x: f(_lift(claim, x[None, :]))[0], x0, method="SLSQP" if cons else "BFGS",
-                           constraints=cons, options={"maxiter": 200})
-        x = res.x
+        try:
+            with np.errstate(all="ignore"):
+                x = minimize(objective, x0, method="SLSQP" if cons else "BFGS", constraints=cons,
+                             options={"maxiter": 200}).x
+        except _Below as below:
+            x = below.x
         yy = _lift(claim, x[None, :])
         ok = all(g(yy)[0] >= -1e-9 for g in gs) and all(abs(h(yy)[0]) <= 1e-9 for h in hs)
-        if ok and np.isfinite(res.fun):
-            found.append((x, float(f(yy)[0])))
+        with np.errstate(all="ignore"):
+            value = float(f(yy)[0])
+        if ok and np.isfinite(value):
+            found.append((x, value))
     found.sort(key=lambda t: t[1])
     return found
 
@@ -103,7 +124,7 @@ def find_witness(claim: Claim, p: dict | None = None) -> dict | None:
     """A rational point of K where p < 0, shown exactly (or rigorously with arb), or None."""
     p = claim.p if p is None else p
     exact = not any(c.startswith("cos(") for c in claim.coords)
-    for x, val in local_minima(claim, p):
+    for x, val in local_minima(claim, p, stop_below=0.0):
         if val >= 0:
             break
         for den in (1, 10, 1000, 10**6, 10**9):
