@@ -65,7 +65,8 @@ class _Group(click.Group):
         try:
             return super().invoke(ctx)
         except KeyboardInterrupt:
-            click.echo(f"certify: interrupted (Ctrl-C); {RUN_LOG.summary()}", err=True)
+            done = f"; {RUN_LOG.summary()}" if ctx.invoked_subcommand == "run" else ""
+            click.echo(f"certify: interrupted (Ctrl-C){done}", err=True)
             sys.exit(EXIT_INTERRUPTED)
 
 
@@ -200,7 +201,7 @@ def check(paths, root, as_json):
         elif path.is_file():
             files.append(path)
         else:
-            raise UsageFailure(f"{p}: no such file or folder")
+            raise UsageFailure(f"{p}: {'not a regular file or folder' if path.exists() else 'no such file or folder'}")
     if not files:
         raise UsageFailure("no certificate files found in " + ", ".join(paths))
     verdicts = [_guard(lambda f=f: check_file(f, Path(root) if root else None)) for f in files]

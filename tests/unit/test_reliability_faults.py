@@ -239,3 +239,24 @@ def test_ascii_streams_and_a_non_ascii_path_give_no_traceback(tmp_path):
     err = done.stderr.decode("utf-8", "replace")  # click re-encodes an ASCII stderr as UTF-8; either is fine
     assert done.returncode == 2 and "Traceback" not in err and "UnicodeEncodeError" not in err
     assert err.count("\n") == 1 and ".toml" in err and "k=0" in err
+
+
+def test_ctrl_c_in_check_exits_130(tmp_path, cli, monkeypatch):
+    import certify.kernel as kernel
+
+    spec = project(tmp_path)
+    assert cli("run", spec, *ONLY, "--proofs", tmp_path / "proofs").exit_code == 0
+
+    def interrupted(*_args):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(kernel, "check_file", interrupted)
+    run = cli("check", tmp_path / "proofs")
+    assert run.exit_code == 130 and run.stderr.strip() == "certify: interrupted (Ctrl-C)"
+
+
+def test_check_names_a_path_that_is_not_a_regular_file(tmp_path, cli):
+    fifo = tmp_path / "x.json"
+    os.mkfifo(fifo)
+    run = cli("check", fifo)
+    assert run.exit_code == 2 and "not a regular file or folder" in run.stderr
