@@ -106,6 +106,7 @@ def run(specs, only, as_json, seed, samples, proofs, seconds, max_boxes, reprodu
     _check_ids(only)
     systems = _load_all(specs)
     _check_outputs(systems, Path(proofs), junit)
+    RUN_LOG.reset()
     from certify import pipeline
     from certify.ui import Progress, print_table
 

@@ -93,6 +93,9 @@ class RunLog:
     done: list[str] = field(default_factory=list)
     running: str | None = None
 
+    def reset(self) -> None:
+        self.finished, self.current, self.done, self.running = [], None, [], None
+
     def obligation(self, system: str, oid: str) -> None:
         if self.current != system:
             self.current, self.done, self.running = system, [], None

@@ -209,6 +209,8 @@ def test_run_log_summaries():
     log.system_done("a", 3)
     log.obligation("b", "y")
     assert log.summary().startswith("finished: a (3 obligations); interrupted in b during y;")
+    log.reset()  # each run starts a fresh log (the CLI's log is per process, runs in-process share it)
+    assert log.summary().startswith("finished: no system;")
 
 
 @pytest.mark.slow
