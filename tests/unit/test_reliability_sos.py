@@ -50,19 +50,20 @@ def test_the_written_certificate_is_atomic_and_checks(tmp_path):
     assert [p.name for p in out.parent.iterdir()] == ["c.json"]
 
 
-@pytest.mark.parametrize("command, expr, variables", [
-    ("lower-bound", "(x+y+1)^60", ["x", "y", "z"]),      # Newton basis of side 496 > MAX_GRAM_SIDE
-    ("nonnegative", "cos(x)^20*sin(y)^20", ["x", "y"]),  # 4 lifted coordinates at degree 40
-    ("nonnegative", "x^2*y^2*z^2*w^2 + 1", ["x", "y", "z", "w"]),
+@pytest.mark.parametrize("command, expr, variables, extra", [
+    ("lower-bound", "(x+y+1)^60", ["x", "y", "z"], []),      # Newton basis of side 496 > MAX_GRAM_SIDE
+    ("nonnegative", "cos(x)^20*sin(y)^20", ["x", "y"], []),  # 4 lifted coordinates at degree 40
+    ("nonnegative", "x^2*y^2*z^2*w^2 + 1", ["x", "y", "z", "w"], ["--degree", "40"]),
+    ("nonnegative", "y^40", ["x", "y"], ["--where", "x >= 0"]),  # blocks of 229 and 209: 5.7 GB of cone scaling
 ])
-def test_programs_beyond_the_caps_are_refused_before_the_sdp_is_built(tmp_path, monkeypatch, command, expr, variables):
+def test_programs_beyond_the_caps_are_refused_before_the_sdp_is_built(tmp_path, monkeypatch, command, expr, variables,
+                                                                     extra):
     def never(*_args, **_kw):
         raise AssertionError("the SDP was built")
 
     monkeypatch.setattr(claims, "build_and_solve", never)
-    degree = ["--degree", "40"] if variables == ["x", "y", "z", "w"] else []
     out = tmp_path / "c.json"
-    res = invoke(command, expr, "--vars", *variables, *degree, "--out", str(out))
+    res = invoke(command, expr, "--vars", *variables, *extra, "--out", str(out))
     assert res.exit_code == 2 and res.exception is None, res.output
     assert "refused before building the SDP" in res.output and not out.exists()
 
@@ -102,3 +103,10 @@ def test_a_polynomial_unbounded_below_is_refuted_with_few_evaluations(monkeypatc
     assert point is not None and P.evaluate(claim.p, [point["t"]]) < 0
     assert abs(point["t"]) < 10**6  # a modest witness, not t = -3.4e152
     assert calls["n"] <= 20 * search.STARTS  # each start stops at its first negative value (was 168,913 on t)
+
+
+def test_a_coefficient_beyond_the_float_range_is_a_usage_error(tmp_path):
+    out = tmp_path / "c.json"
+    res = invoke("nonnegative", "1e300*1e300 + x^2", "--vars", "x", "--where", "x >= 0", "--out", str(out))
+    assert res.exit_code == 2 and res.exception is None and "coefficient beyond 1e300" in res.output
+    assert not out.exists()

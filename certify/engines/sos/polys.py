@@ -108,6 +108,7 @@ def _trig_variables(exprs, syms) -> set[str]:
 
 
 MAX_TERMS = 100_000  # monomials an expansion may produce, bounded before sympy expands
+MAX_COEFFICIENT = 10**300
 
 
 def _degree_bound(e) -> int | None:
@@ -146,7 +147,11 @@ def to_poly(expr, gens, lift, what: str) -> dict:
         if not coef.is_Rational:
             raise ClaimError(f"{what} has the coefficient {coef}, which is not rational "
                              "(write an irrational constant as a variable r with r^2 == ...)")
-        out[tuple(int(e) for e in monom)] = Fraction(int(coef.p), int(coef.q))
+        value = Fraction(int(coef.p), int(coef.q))
+        if abs(value) > MAX_COEFFICIENT:
+            raise ClaimError(f"{what} has a coefficient beyond 1e300 (the search and the SDP work in floating point);"
+                             " rescale the claim")
+        out[tuple(int(e) for e in monom)] = value
     return {m: c for m, c in out.items() if c}
 
 

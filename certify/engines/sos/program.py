@@ -58,12 +58,14 @@ def default_degree(target: Sequence[dict], inequalities: Sequence[dict], equalit
     return d + (d % 2)
 
 
-# Caps on the SDP, checked before any basis is listed: Clarabel aborts the process (an allocation
-# failure) on programs far below what these formulas allow for (x + y + 1)^100.
-MAX_GRAM_SIDE = 400
-MAX_GRAM_ENTRIES = 200_000  # sum over blocks of side (side + 1) / 2
+# Caps on the SDP, checked before anything is handed to the solver: Clarabel aborts the process (a
+# Rust allocation failure) when it runs out of memory, and its scaling of a PSD cone of side n is a
+# dense matrix of (n (n + 1) / 2)^2 numbers (5.7 GB for n = 231).
+MAX_GRAM_SIDE = 120
+MAX_CONE_ENTRIES = 60_000_000  # sum over blocks of (side (side + 1) / 2)^2: about 480 MB of scalings
 MAX_CANDIDATES = 1000  # monomials listed before the Newton polytope prunes them (pruning is quadratic)
 MAX_MULTIPLIER_TERMS = 20_000  # monomials of the equality multipliers
+MAX_FACE_ENTRIES = 20_000_000  # nonzeros of V kron V, the facial reduction of one block
 
 
 class TooLarge(ValueError):
@@ -91,11 +93,17 @@ def check_size(n: int, target: Sequence[dict], inequalities: Sequence[dict] = ()
 
 
 def _check_blocks(blocks, degree: int) -> None:
+    for b in blocks:
+        nonzeros = sum(1 for row in b.face or () for x in row if x) ** 2
+        if nonzeros > MAX_FACE_ENTRIES:
+            raise TooLarge(f"degree {degree}: the facial reduction of a Gram block of side {len(b.basis)} needs "
+                           f"{nonzeros} nonzeros (the cap is {MAX_FACE_ENTRIES}); lower --degree")
     sides = [b.size for b in blocks]
-    entries = sum(k * (k + 1) // 2 for k in sides)
-    if max(sides, default=0) > MAX_GRAM_SIDE or entries > MAX_GRAM_ENTRIES:
-        raise TooLarge(f"degree {degree} needs Gram blocks of sides {sides} ({entries} unknowns; the caps are a side "
-                       f"of {MAX_GRAM_SIDE} and {MAX_GRAM_ENTRIES} unknowns); lower --degree or use fewer variables")
+    entries = sum((k * (k + 1) // 2) ** 2 for k in sides)
+    if max(sides, default=0) > MAX_GRAM_SIDE or entries > MAX_CONE_ENTRIES:
+        raise TooLarge(f"degree {degree} needs Gram blocks of sides {sides[:8]}{'...' if len(sides) > 8 else ''} "
+                       f"(the caps are a side of {MAX_GRAM_SIDE} and {MAX_CONE_ENTRIES} entries of cone scalings, "
+                       f"the solver's memory); lower --degree or use fewer variables")
 
 
 def build_constraint(coords, target, inequalities=(), equalities=(), degree: int | None = None,

@@ -99,8 +99,8 @@ def build_and_solve(program: Program, mode: str = "optimize", fixed=None, object
                         trip_v.append(float(cg) * sg)
             a_q = sp.csc_matrix((trip_v, (trip_r, trip_c)), shape=(len(lay.rows), nb * nb))
             if block.face is not None:
-                v = np.array([[float(x) for x in row] for row in block.face])
-                a_q = a_q @ sp.csc_matrix(np.kron(v, v))
+                v = sp.csc_matrix(np.array([[float(x) for x in row] for row in block.face]))
+                a_q = a_q @ sp.kron(v, v, format="csc")  # sparse: nnz(V)^2 entries, not (side * rank)^2
                 r = v.shape[1]
             else:
                 r = nb
