@@ -17,8 +17,10 @@ from pathlib import Path
 import click
 
 from certify import __version__
+from certify.faults import RunLog
 
 EXIT_OK, EXIT_REFUTED, EXIT_USAGE, EXIT_UNKNOWN, EXIT_INTERNAL = 0, 1, 2, 3, 4
+RUN_LOG = RunLog()  # what `certify run` finished, for the message of an interrupt
 
 
 class UsageFailure(click.ClickException):
@@ -56,7 +58,20 @@ def _check_ids(only):
             raise UsageFailure(f"--only {oid}: unknown obligation id{hint}; known ids: {', '.join(IDS)}")
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+class _Group(click.Group):
+    def invoke(self, ctx):
+        from certify.faults import EXIT_INTERRUPTED, escape_unencodable_output
+
+        escape_unencodable_output()
+        try:
+            return super().invoke(ctx)
+        except KeyboardInterrupt:
+            done = f"; {RUN_LOG.summary()}" if ctx.invoked_subcommand == "run" else ""
+            click.echo(f"certify: interrupted (Ctrl-C){done}", err=True)
+            sys.exit(EXIT_INTERRUPTED)
+
+
+@click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="certify")
 def main():
     """Certify hierarchical switched controllers built on navigation functions."""
@@ -91,6 +106,8 @@ def run(specs, only, as_json, seed, samples, proofs, seconds, max_boxes, reprodu
     """Check every obligation of each SPEC; PROVED only after the kernel's re-check."""
     _check_ids(only)
     systems = _load_all(specs)
+    _check_outputs(systems, Path(proofs), junit)
+    RUN_LOG.reset()
     from certify import pipeline
     from certify.ui import Progress, print_table
 
@@ -98,9 +115,10 @@ def run(specs, only, as_json, seed, samples, proofs, seconds, max_boxes, reprodu
     with Progress(enabled=not as_json) as bar:
         for system in systems:
             options = pipeline.RunOptions(samples=samples, seed=seed, proofs=Path(proofs), seconds=seconds,
-                                          max_boxes=max_boxes, only=tuple(only), progress=bar.obligation,
+                                          max_boxes=max_boxes, only=tuple(only), progress=_logged(bar.obligation),
                                           box_progress=bar.boxes)
             results = _guard(lambda: pipeline.run_system(system, options))
+            RUN_LOG.system_done(system.name, len(results))
             codes.append(pipeline.exit_code(results))
             outputs.append((system, results))
     if as_json:
@@ -113,7 +131,10 @@ def run(specs, only, as_json, seed, samples, proofs, seconds, max_boxes, reprodu
     if junit:
         from certify.report.junit import write_junit
 
-        write_junit(Path(junit), outputs, reproducible=reproducible)
+        try:
+            write_junit(Path(junit), outputs, reproducible=reproducible)
+        except OSError as exc:
+            raise UsageFailure(f"--junit {junit}: cannot write ({exc.strerror or exc})") from None
     if github:
         from certify.report.github import annotations
 
@@ -130,11 +151,32 @@ def _combine(codes) -> int:
     return EXIT_OK
 
 
+def _check_outputs(systems, proofs: Path, junit) -> None:
+    """Exit 2 before anything runs when the outputs cannot be written or could not be checked."""
+    from certify.faults import file_problem, folder_problem, root_problem
+
+    problem = (root_problem(systems, proofs) or (junit and file_problem(Path(junit), "--junit"))
+               or folder_problem(proofs, "--proofs"))
+    if problem:
+        raise UsageFailure(problem)
+
+
+def _logged(progress):
+    def both(system: str, oid: str) -> None:
+        RUN_LOG.obligation(system, oid)
+        progress(system, oid)
+    return both
+
+
 def _guard(thunk):
+    from certify.certificates import WriteError
+
     try:
         return thunk()
     except KeyboardInterrupt:
         raise
+    except WriteError as exc:  # the environment, not the program: a full or read-only file system
+        raise UsageFailure(str(exc)) from None
     except Exception as exc:
         click.echo(f"certify: internal error: {type(exc).__name__}: {exc}", err=True)
         if "--debug" in sys.argv or __import__("os").environ.get("CERTIFY_DEBUG"):
@@ -161,7 +203,7 @@ def check(paths, root, as_json):
         elif path.is_file():
             files.append(path)
         else:
-            raise UsageFailure(f"{p}: no such file or folder")
+            raise UsageFailure(f"{p}: {'not a regular file or folder' if path.exists() else 'no such file or folder'}")
     if not files:
         raise UsageFailure("no certificate files found in " + ", ".join(paths))
     verdicts = [_guard(lambda f=f: check_file(f, Path(root) if root else None)) for f in files]

@@ -84,3 +84,13 @@ def stub_search(monkeypatch):
 
     monkeypatch.setattr(pipeline, "resolve", lambda dotted: stubs[dotted] if dotted in stubs else real(dotted))
     return install
+
+
+def in_project(folder: Path, *specs: Path) -> Path | list[Path]:
+    """Copies of `specs` under folder/systems: `certify run` refuses a spec outside the folder that holds
+    its --proofs (certify check would reject the certificates), so a run with --proofs folder/proofs needs them."""
+    import shutil
+
+    (folder / "systems").mkdir(parents=True, exist_ok=True)
+    copies = [Path(shutil.copy(spec, folder / "systems" / Path(spec).name)) for spec in specs]
+    return copies[0] if len(copies) == 1 else copies
