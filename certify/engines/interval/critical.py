@@ -20,6 +20,7 @@ from fractions import Fraction
 import numpy as np
 import sympy
 
+from certify.engines import small_linalg
 from certify.engines.interval import arith as A
 from certify.engines.interval.backend import IntervalFunction
 from certify.engines.interval.bnb import STUCK, UNDECIDED
@@ -113,11 +114,11 @@ class CriticalMaps:
                 break
             Nv, J = self.float_N_DN(P[ok])
             good = np.all(np.isfinite(J), axis=(1, 2)) & np.all(np.isfinite(Nv), axis=1)
-            good &= np.abs(np.linalg.det(np.where(np.isfinite(J), J, 0.0))) > 0
             step = np.zeros_like(Nv)
             if np.any(good):
-                with np.errstate(all="ignore"):
-                    step[good] = np.linalg.solve(J[good], Nv[good][..., None])[..., 0]
+                sol, solved = small_linalg.solve(J[good], Nv[good][..., None])  # not LAPACK: same bits on every machine
+                step[good] = np.where(solved[:, None], sol[..., 0], 0.0)
+                good[good] = solved
             idx = np.flatnonzero(ok)
             P[idx] -= step
             sn = np.max(np.abs(step), axis=1)

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from certify.engines import small_linalg
 from certify.engines.interval import arith as A
 
 
@@ -80,22 +81,10 @@ def float_inverse(jac: np.ndarray, mantissa_bits: int = 30) -> np.ndarray:
     out = np.full(jac.shape, np.nan)
     ok = np.all(np.isfinite(jac), axis=(1, 2))
     if np.any(ok):
-        with np.errstate(all="ignore"):
-            try:
-                inv = np.linalg.inv(jac[ok])
-            except np.linalg.LinAlgError:
-                inv = np.stack([_safe_inv(a) for a in jac[ok]])
-        out[ok] = inv
+        out[ok] = small_linalg.inverse(jac[ok])[0]  # not LAPACK: the certificate's Y is the same on every machine
     mant, expo = np.frexp(out)
     scale = float(2 ** mantissa_bits)
     return np.ldexp(np.round(mant * scale) / scale, expo)
-
-
-def _safe_inv(a: np.ndarray) -> np.ndarray:
-    try:
-        return np.linalg.inv(a)
-    except np.linalg.LinAlgError:
-        return np.full(a.shape, np.nan)
 
 
 def symmetric_member(j_lo: np.ndarray, j_hi: np.ndarray) -> np.ndarray:
