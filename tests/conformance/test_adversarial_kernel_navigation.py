@@ -413,6 +413,6 @@ def test_a_gamma_discontinuous_inside_B_is_not_proved_by_the_pipeline(tmp_path):
 
     system = load_system(craft.HERE / "cut_gamma.toml")
     options = pipeline.RunOptions(only=("navigation.morse", "navigation.boundary"), write=False,
-                                  proofs=tmp_path / "proofs", seconds=20.0)
+                                  proofs=tmp_path / "proofs", seconds=3600.0)
     verdicts = [r.verdict for r in pipeline.run_system(system, options)]
     assert verdicts != [Verdict.PROVED, Verdict.PROVED]

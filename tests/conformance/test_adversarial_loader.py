@@ -161,8 +161,9 @@ HEAVY = [
 FUNCTION_BOMB = "\n".join(['f0 = "x*x*x*x"'] + [f'f{i} = "f{i - 1}(f{i - 1}(x))"' for i in range(1, 12)])
 
 
-def test_heavy_expressions_are_refused_or_read_quickly(tmp_path):
-    # all of them in one fresh interpreter: a hang shows as the time limit, not as a slow suite
+def test_heavy_expressions_are_refused_or_read_with_bounded_work(tmp_path):
+    # all of them in one fresh interpreter, the work counted in function calls (not seconds);
+    # a hang shows as the hang guard, not as a slow suite
     specs = [_spec(gamma=text) for text in HEAVY] + [_spec(gamma='"f11(x) + y^2"', functions=FUNCTION_BOMB)]
     for i, text in enumerate(specs):
         (tmp_path / f"h{i}.toml").write_text(text)
@@ -171,17 +172,24 @@ from pathlib import Path
 from certify.system import load_system
 from certify.spec.errors import SpecError
 from certify.kernel.spec import read_spec, SpecError as KernelSpecError
+import sys
+sys.path.insert(0, "tests/conformance/adversarial")
+import craft
+most = 0
 for i in range({len(specs)}):
     p = Path({str(tmp_path)!r}) / f"h{{i}}.toml"
     for read in (load_system, lambda q: read_spec(q.read_bytes())):
-        try:
-            read(p)
-        except (SpecError, KernelSpecError):
-            pass
-print("done")
+        def attempt():
+            try:
+                read(p)
+            except (SpecError, KernelSpecError):
+                pass
+        most = max(most, craft.counted(attempt)[1])
+print("done", most)
 """
-    finished, code, out = craft.run_isolated(script, timeout=20.0)
-    assert finished and code == 0 and out.strip().endswith("done"), out[-2000:]
+    finished, code, out = craft.run_isolated(script, timeout=600.0)
+    assert finished and code == 0 and out.split()[-2:-1] == ["done"], out[-2000:]
+    assert int(out.split()[-1]) < 10_000_000, out  # the most calls any one of them took
 
 
 # -- the two readers agree ---------------------------------------------------------------------

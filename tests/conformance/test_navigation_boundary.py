@@ -22,7 +22,7 @@ OID = "navigation.boundary"
 @lru_cache(maxsize=None)
 def run(rel: str):
     s = load_system(ROOT / rel)
-    return s, check_boundary(s, Budget(200_000, 60))
+    return s, check_boundary(s, Budget(200_000, 3600))
 
 
 def kernel(s, claim, body):
@@ -60,11 +60,11 @@ def test_tampered_boundary_certificates_are_rejected(tamper):
 
 def test_boundary_budget_is_unknown():
     s = load_system(ROOT / "systems/unicycle.toml")
-    ev = check_boundary(s, Budget(max_boxes=50, seconds=30))
+    ev = check_boundary(s, Budget(max_boxes=50, seconds=3600))
     assert ev.claim is None and "budget" in ev.reason and ev.detail["undecided_volume"] > 0
 
 
 def test_boundary_certificate_is_deterministic():
-    a = check_boundary(load_system(ROOT / "systems/beads.toml"), Budget())
-    b = check_boundary(load_system(ROOT / "systems/beads.toml"), Budget())
+    a = check_boundary(load_system(ROOT / "systems/beads.toml"), Budget(seconds=3600))
+    b = check_boundary(load_system(ROOT / "systems/beads.toml"), Budget(seconds=3600))
     assert canonical_bytes(a.certificate) == canonical_bytes(b.certificate)

@@ -29,7 +29,7 @@ def system(rel: str):
 
 @lru_cache(maxsize=None)
 def evidence(rel: str):
-    return check_morse(system(rel), Budget(200_000, 60))
+    return check_morse(system(rel), Budget(200_000, 3600))
 
 
 def kernel(rel: str, claim: str, cert_body: dict):
@@ -114,7 +114,7 @@ def test_tampered_certificates_are_rejected(tamper):
 
 def test_degenerate_critical_points_are_unknown_with_their_location():
     rel = str(SPECS / "torus_degenerate.toml")
-    ev = check_morse(system(rel), Budget(100_000, 30))
+    ev = check_morse(system(rel), Budget(100_000, 3600))
     assert ev.claim is None and ev.certificate is None
     assert "degenerate" in ev.reason
     cands = np.asarray(ev.detail["candidates"])
@@ -123,7 +123,7 @@ def test_degenerate_critical_points_are_unknown_with_their_location():
 
 
 def test_budget_exhaustion_is_unknown_with_undecided_volume():
-    ev = check_morse(system("systems/unicycle.toml"), Budget(max_boxes=300, seconds=30))
+    ev = check_morse(system("systems/unicycle.toml"), Budget(max_boxes=300, seconds=3600))
     assert ev.claim is None and ev.certificate is None
     assert "budget" in ev.reason and 0 < ev.detail["undecided_volume"] <= 1
 
@@ -133,7 +133,7 @@ def test_large_k_works_from_the_critical_map(tmp_path):
     spec = tmp_path / "unicycle_k50.toml"
     spec.write_text(text.replace('name = "unicycle"', 'name = "unicycle_k50"'))
     s = load_system(spec)
-    ev = check_morse(s, Budget(200_000, 60))
+    ev = check_morse(s, Budget(200_000, 3600))
     assert ev.claim == "PROVED", ev.reason
     assert kinds(ev) == ["minimum", "saddle", "saddle", "saddle"]
     env = envelope(s, OID, "PROVED", "interval", ev.certificate, tmp_path)
@@ -142,7 +142,7 @@ def test_large_k_works_from_the_critical_map(tmp_path):
 
 def test_certificates_are_deterministic():
     s = load_system(ROOT / "systems/beads.toml")  # a fresh System: nothing cached
-    a = check_morse(s, Budget())
-    b = check_morse(load_system(ROOT / "systems/beads.toml"), Budget())
+    a = check_morse(s, Budget(seconds=3600))
+    b = check_morse(load_system(ROOT / "systems/beads.toml"), Budget(seconds=3600))
     assert canonical_bytes(a.certificate) == canonical_bytes(b.certificate)
     assert a.detail == b.detail

@@ -28,7 +28,8 @@ REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(FIXTURES))
 from oracle import EvidenceOracle, box_of, rebuild  # noqa: E402
 
-MUTATIONS = 200  # classified mutations per certificate kind
+MUTATIONS = 200  # classified mutations per certificate kind (the slow tests)
+QUICK_MUTATIONS = 60  # per kind in the default suite (each one a full kernel re-check); the full count is slow
 FLOOR = 6  # classified mutations of every certificate, however large
 EMPTY_EVIDENCE = {"structure.decoupled_obstacles", "inputs.decoupled", "inputs.full_steering_range",
                   "navigation.destination"}
@@ -498,9 +499,12 @@ def shares(sizes: list[int], total: int = MUTATIONS, floor: int = FLOOR) -> list
     return out
 
 
-def _tamper_kind(kind, total, floor):
+def _tamper_kind(kind, total, floor, smallest_only=False):
     accepted = []
-    for root, path in KINDS[kind]:
+    targets = KINDS[kind]
+    if smallest_only:  # one re-check of a large certificate takes seconds: the slow tests cover them all
+        targets = [min(targets, key=lambda rp: (rp[1].stat().st_size, str(rp[1])))]
+    for root, path in targets:
         cert, spec_bytes = _load(root, path)
         first = check_certificate(cert, spec_bytes)
         if root == REPO and first.status != "ACCEPTED":
@@ -522,6 +526,13 @@ def _tamper_kind(kind, total, floor):
 
 @pytest.mark.parametrize("kind", sorted(KINDS))
 def test_tampered_certificates_are_refused(kind):
+    """At least QUICK_MUTATIONS classified mutations of the smallest certificate of each kind."""
+    _tamper_kind(kind, QUICK_MUTATIONS, FLOOR, smallest_only=True)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", sorted(KINDS))
+def test_tampered_certificates_are_refused_at_the_full_count(kind):
     """At least MUTATIONS classified mutations per certificate kind, shared among its certificates."""
     _tamper_kind(kind, MUTATIONS, FLOOR)
 

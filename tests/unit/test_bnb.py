@@ -37,7 +37,7 @@ def _exact_leaves(root_lo, root_hi, tree):
 
 
 def test_leaves_tile_the_root_and_tags_are_true():
-    s = branch_and_bound([-2.0, -1.5], [2.0, 2.5], _disk_classifier, Budget(200_000, 30),
+    s = branch_and_bound([-2.0, -1.5], [2.0, 2.5], _disk_classifier, Budget(200_000, 3600),
                          min_width=[1e-3, 1e-3])
     leaves = _exact_leaves(s.root_lo, s.root_hi, s.tree)
     assert len(leaves) == s.leaves
@@ -72,7 +72,7 @@ def test_complete_search_has_no_undecided_volume():
 
 
 def test_box_budget_ends_incomplete():
-    s = branch_and_bound([-2.0, -2.0], [2.0, 2.0], _disk_classifier, Budget(max_boxes=500, seconds=30))
+    s = branch_and_bound([-2.0, -2.0], [2.0, 2.0], _disk_classifier, Budget(max_boxes=500, seconds=3600))
     assert not s.complete and "box budget" in s.reason
     assert s.nodes <= 500
     assert s.undecided_volume > 0

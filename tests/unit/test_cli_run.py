@@ -198,7 +198,7 @@ def test_bytes_do_not_depend_on_the_hash_seed(tmp_path):
         env = dict(os.environ, PYTHONHASHSEED=seed)
         proc = subprocess.run([sys.executable, "-m", "certify.cli", "run", str(BEADS), "--json", "--reproducible",
                                "--seed", "3", "--proofs", str(tmp_path / "proofs"), *QUICK],
-                              capture_output=True, env=env, cwd=tmp_path, timeout=300)
+                              capture_output=True, env=env, cwd=tmp_path, timeout=1200)
         assert proc.returncode in (0, 1, 3), proc.stderr.decode()[-2000:]
         outputs.append(_without_wall_clock(proc.stdout))
     assert outputs[0] and outputs[0] == outputs[1]

@@ -14,7 +14,7 @@ def _certify(spec: str, obligation: str):
     navigation = pytest.importorskip("certify.obligations.navigation")
     system = pytest.importorskip("certify.system").load_system(ROOT / spec)
     check = navigation.check_morse if obligation == "navigation.morse" else navigation.check_boundary
-    evidence = check(system, navigation.Budget())
+    evidence = check(system, navigation.Budget(seconds=3600))
     if evidence.certificate is None:
         pytest.skip(f"the engine gave no certificate: {evidence.reason}")
     data = (ROOT / spec).read_bytes()

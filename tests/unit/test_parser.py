@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import time
+import sys
 
 import numpy as np
 import pytest
@@ -68,13 +68,32 @@ def test_inlining_counts_every_use_of_the_parameter():
         parse("f(" * 10 + "x" + ")" * 10, scope)
 
 
-def test_inlining_blow_up_is_refused_quickly():
+def _calls(fn):
+    """Python and C function calls made by fn(): a measure of work that a busy machine does not change."""
+    calls = 0
+
+    def count(frame, event, arg):
+        nonlocal calls
+        calls += event in ("call", "c_call")
+
+    sys.setprofile(count)
+    try:
+        fn()
+    finally:
+        sys.setprofile(None)
+    return calls
+
+
+def test_inlining_blow_up_is_refused_with_bounded_work():
     g = make_function("g", "sin(x) + cos(x) + exp(x/9)", Scope())
     scope = Scope(symbols={"x": X}, functions={"g": g})
-    start = time.perf_counter()
-    with pytest.raises(ExprError, match="grows beyond"):
-        parse("g(" * 12 + "x" + ")" * 12, scope)
-    assert time.perf_counter() - start < 5  # generous: the point is that it stops, not how fast
+
+    def blow_up():
+        with pytest.raises(ExprError, match="grows beyond"):
+            parse("g(" * 12 + "x" + ")" * 12, scope)
+
+    # 3^12 copies of x if inlined in full; refused after building about the cap's 20000 nodes
+    assert _calls(blow_up) < 1_000_000
 
 
 @pytest.mark.parametrize("text, fragment", [

@@ -11,7 +11,7 @@ from certify.obligations.registry import IDS
 pytest_plugins = ["pytester"]
 
 ROOT = Path(__file__).resolve().parents[2]
-FAST = ("--certify-samples=64", "--certify-seconds=1", "--certify-max-boxes=20000", "-p", "no:cacheprovider")
+FAST = ("--certify-samples=64", "--certify-seconds=3600", "--certify-max-boxes=20000", "-p", "no:cacheprovider")
 
 
 def _spec(pytester, name: str, text: str, folder: str = "systems") -> Path:

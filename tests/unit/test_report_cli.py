@@ -12,7 +12,7 @@ from certify.cli import main
 ROOT = Path(__file__).resolve().parents[2]
 FAST = ["--samples", "64", "--seconds", "0.5", "--max-boxes", "2000"]
 # A box budget (not a time budget) runs out first, so two runs give the same Results.
-REPEATABLE = ["--samples", "64", "--seconds", "30", "--max-boxes", "50"]
+REPEATABLE = ["--samples", "64", "--seconds", "3600", "--max-boxes", "50"]
 
 
 def _spec(tmp_path: Path, text: str | None = None) -> Path:

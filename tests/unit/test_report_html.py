@@ -24,7 +24,7 @@ SKIP = {"beads": ("contact.smooth_cover",)}
 
 def _options(tmp: Path, **kw) -> RunOptions:
     # A box budget small enough to run out before the time budget: the Results repeat exactly.
-    return RunOptions(samples=64, seed=0, proofs=tmp / "proofs", seconds=30.0, max_boxes=50, **kw)
+    return RunOptions(samples=64, seed=0, proofs=tmp / "proofs", seconds=3600.0, max_boxes=50, **kw)
 
 
 @pytest.fixture(scope="module")

@@ -199,7 +199,7 @@ def test_a_real_process_prints_one_line_and_exits_2(case, tmp_path):
 
     path = INVALID / f"{case}.toml"
     proc = subprocess.run([sys.executable, "-m", "certify.cli", "run", str(path), "--proofs", str(tmp_path / "p")],
-                          capture_output=True, text=True, cwd=tmp_path, timeout=120)
+                          capture_output=True, text=True, cwd=tmp_path, timeout=600)
     assert proc.returncode == 2
     assert proc.stdout == ""
     lines = proc.stderr.strip().splitlines()

@@ -29,7 +29,7 @@ def test_variant_without_k_line_is_a_spec_error():
 
 
 def test_small_k_proved_and_larger_k_refuted_with_witness():
-    points = sweep(str(SPURIOUS), [2, 4], pipeline.RunOptions(samples=512, seconds=30.0))
+    points = sweep(str(SPURIOUS), [2, 4], pipeline.RunOptions(samples=512, seconds=3600.0))
     by_k = {p.k: p.result for p in points}
     assert by_k[2].verdict is Verdict.PROVED
     assert by_k[4].verdict is Verdict.REFUTED

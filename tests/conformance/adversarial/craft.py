@@ -133,3 +133,26 @@ def run_isolated(code: str, timeout: float, memory_mb: int = 2048):
     except subprocess.TimeoutExpired:
         return False, None, ""
     return True, done.returncode, done.stdout + done.stderr
+
+
+def counted(fn, *args):
+    """fn(*args) and the number of Python and C function calls made while it ran.
+
+    A measure of work that does not depend on how busy the machine is: the resource
+    tests bound it (linear in the input, say) instead of the seconds taken.
+    """
+    import sys
+
+    calls = 0
+
+    def count(frame, event, arg):
+        nonlocal calls
+        if event in ("call", "c_call"):
+            calls += 1
+
+    sys.setprofile(count)
+    try:
+        out = fn(*args)
+    finally:
+        sys.setprofile(None)
+    return out, calls
