@@ -135,9 +135,60 @@ def test_toml_files_outside_the_systems_folder_are_not_collected(pytester, folde
 
 def test_a_deeper_systems_folder_is_collected_when_named(pytester):
     _spec(pytester, "x", _unicycle(), "tests/fixtures/systems")
+    (pytester.path / "tests" / "test_something.py").write_text("def test_one():\n    pass\n")
     for arg in ("tests/fixtures/systems", "tests/fixtures/systems/x.toml"):
         result = pytester.runpytest("--collect-only", "-q", arg, *FAST)
         assert sum("x.toml::" in l for l in result.outlines) == 14
-    # Naming a folder above it does not reach in.
+    # Naming a folder of Python tests above it does not reach in.
     result = pytester.runpytest("--collect-only", "-q", "tests", *FAST)
-    assert "::" not in result.stdout.str()
+    assert "x.toml" not in result.stdout.str() and "test_something.py::test_one" in result.stdout.str()
+
+
+@pytest.mark.parametrize("arg", ["specs", "specs/", "specs/lab.toml", "specs/lab.toml::navigation.morse"])
+def test_a_spec_or_a_folder_of_specs_named_on_the_command_line_is_collected(pytester, arg):
+    _spec(pytester, "lab", _unicycle(), "specs")
+    result = pytester.runpytest("--collect-only", "-q", arg, *FAST)
+    lines = [l for l in result.outlines if "lab.toml::" in l]
+    assert len(lines) == (1 if "::" in arg else 14), result.outlines
+
+
+def test_a_toml_file_named_anywhere_is_collected(pytester):
+    _spec(pytester, "lab", _unicycle(), "tests/fixtures")
+    (pytester.path / "tests" / "test_something.py").write_text("def test_one():\n    pass\n")
+    result = pytester.runpytest("--collect-only", "-q", "tests/fixtures/lab.toml", *FAST)
+    assert sum("lab.toml::" in l for l in result.outlines) == 14
+
+
+def test_the_spec_folders_are_an_ini_option(pytester):
+    _spec(pytester, "lab", _unicycle(), "specs/lab")
+    _spec(pytester, "other", _unicycle(), "systems")
+    pytester.makeini("[pytest]\ncertify_specs =\n    specs\n")
+    result = pytester.runpytest("--collect-only", "-q", *FAST)
+    assert sum("specs/lab/lab.toml::" in l for l in result.outlines) == 14
+    assert not any("other.toml" in l for l in result.outlines)  # the default folder is replaced, not added to
+
+
+@pytest.mark.parametrize("args", [(), ("systems/",)], ids=["no-args", "systems"])
+def test_a_known_false_spec_is_an_expected_failure_with_its_witness(pytester, args):
+    # with "systems/" and no ini file, pytest's rootdir is systems/ itself
+    _spec(pytester, "bad", _unicycle(**GAMMA_BAD), "systems/failing")
+    result = pytester.runpytest(*args, "-rx", "-k", "navigation.boundary or navigation.destination or refuted", *FAST)
+    result.assert_outcomes(passed=2, xfailed=1)
+    out = result.stdout.str()
+    assert "navigation.boundary REFUTED: gamma = " in out and "witness gamma_negative: (x = " in out
+    assert not (pytester.path / "proofs").exists()  # a known-false spec's certificates are not kept
+
+
+def test_a_known_false_spec_that_is_not_refuted_fails(pytester):
+    _spec(pytester, "good", _unicycle(), "systems/failing")
+    result = pytester.runpytest("-k", "inputs or refuted", *FAST)
+    result.assert_outcomes(passed=3, failed=1)
+    out = result.stdout.str()
+    assert "must be REFUTED" in out and "inputs.decoupled PROVED" in out
+
+
+def test_the_known_false_folders_are_an_ini_option(pytester):
+    _spec(pytester, "bad", _unicycle(**GAMMA_BAD), "systems/wrong")
+    pytester.makeini("[pytest]\ncertify_refuted =\n    systems/wrong\n")
+    result = pytester.runpytest("-k", "navigation.boundary", *FAST)
+    result.assert_outcomes(xfailed=1)
