@@ -32,12 +32,14 @@ def _load_all(specs):
     from certify.spec.errors import SpecError
     from certify.system import load_system
 
-    systems = []
-    for path in specs:
+    systems, errors = [], []
+    for path in specs:  # every file's error at once (a file stops at its first: later keys may depend on it)
         try:
             systems.append(load_system(path))
         except SpecError as exc:
-            raise UsageFailure(str(exc)) from None
+            errors.append(str(exc))
+    if errors:
+        raise UsageFailure("\ncertify: ".join(errors))
     names = [s.name for s in systems]
     for name in set(names):
         if names.count(name) > 1:
@@ -78,7 +80,29 @@ def engine_options(command):
     return command
 
 
-@main.command()
+def _remember_quiet(ctx, param, value):
+    if value:
+        from certify.ui import QUIET_KEY
+
+        ctx.meta[QUIET_KEY] = True
+
+
+def terminal_options(command):
+    """--quiet and --debug, which every command takes (neither changes any result)."""
+    command = click.option("--debug", is_flag=True, expose_value=False,
+                           help="On an internal error (exit 4) also print the traceback "
+                                "(as CERTIFY_DEBUG=1 does).")(command)
+    return click.option("-q", "--quiet", is_flag=True, expose_value=False, callback=_remember_quiet,
+                        help="No progress on stderr (there is none either when stderr is not a terminal).")(command)
+
+
+RUN_EXIT_CODES = """\b
+Exit codes: 0 every obligation PROVED; 1 something REFUTED; 2 usage or spec
+error (nothing runs, nothing is written); 3 something UNKNOWN and nothing
+REFUTED; 4 internal error."""
+
+
+@main.command(epilog=RUN_EXIT_CODES)
 @click.argument("specs", nargs=-1, required=True, type=click.Path(dir_okay=False))
 @click.option("--only", multiple=True, metavar="ID", help="Check only these obligation ids (repeatable).")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
@@ -86,15 +110,17 @@ def engine_options(command):
 @click.option("--reproducible", is_flag=True, help="Report 0.0 seconds so the JSON bytes depend on spec and seed only.")
 @click.option("--junit", type=click.Path(dir_okay=False), default=None, help="Also write a JUnit XML file.")
 @click.option("--github", is_flag=True, help="Print GitHub workflow-command annotations for failures.")
+@terminal_options
 def run(specs, only, as_json, seed, samples, proofs, seconds, max_boxes, reproducible, junit, github):
     """Check every obligation of each SPEC; PROVED only after the kernel's re-check."""
     _check_ids(only)
     systems = _load_all(specs)
     from certify import pipeline
+    from certify.obligations import IDS
     from certify.ui import Progress, print_table
 
     outputs, codes = [], []
-    with Progress(enabled=not as_json) as bar:
+    with Progress(enabled=not as_json, total=len(systems) * len(only or IDS)) as bar:
         for system in systems:
             options = pipeline.RunOptions(samples=samples, seed=seed, proofs=Path(proofs), seconds=seconds,
                                           max_boxes=max_boxes, only=tuple(only), progress=bar.obligation,
@@ -103,8 +129,8 @@ def run(specs, only, as_json, seed, samples, proofs, seconds, max_boxes, reprodu
             codes.append(pipeline.exit_code(results))
             outputs.append((system, results))
     if as_json:
-        objs = [pipeline.to_json(s, r, reproducible) for s, r in outputs]
-        obj = objs[0] if len(objs) == 1 else {"systems": objs, "exit_code": _combine(codes)}
+        # one shape for one spec or many: {"systems": [...], "exit_code": n}
+        obj = {"systems": [pipeline.to_json(s, r, reproducible) for s, r in outputs], "exit_code": _combine(codes)}
         click.echo(json.dumps(obj, indent=2, sort_keys=False))
     else:
         for system, results in outputs:
@@ -141,11 +167,16 @@ def _guard(thunk):
         sys.exit(EXIT_INTERNAL)
 
 
-@main.command()
+@main.command(epilog="""\b
+Exit codes: 0 every certificate ACCEPTED; 1 a certificate REJECTED or STALE
+(STALE: its spec changed since; re-run `certify run <spec>`); 2 usage error
+(no such file, no certificate found); 4 internal error.""")
 @click.argument("paths", nargs=-1, required=True, type=click.Path())
 @click.option("--root", type=click.Path(file_okay=False), default=None,
               help="Folder that spec paths are relative to (default: the parent of proofs/).")
-@click.option("--json", "as_json", is_flag=True)
+@click.option("--json", "as_json", is_flag=True,
+              help='Print one JSON object on stdout: {"checked", "rejected", "certificates": [...]}.')
+@terminal_options
 def check(paths, root, as_json):
     """Re-check certificates (files or folders) with the kernel; exit 0 only if all check."""
     try:
@@ -163,7 +194,13 @@ def check(paths, root, as_json):
             raise UsageFailure(f"{p}: no such file or folder")
     if not files:
         raise UsageFailure("no certificate files found in " + ", ".join(paths))
-    verdicts = [_guard(lambda f=f: check_file(f, Path(root) if root else None)) for f in files]
+    from certify.ui import Progress
+
+    verdicts = []
+    with Progress(enabled=not as_json, total=len(files), unit="certificates") as bar:
+        for i, f in enumerate(files):
+            bar.step(f"checking {f.as_posix()}", i)
+            verdicts.append(_guard(lambda f=f: check_file(f, Path(root) if root else None)))
     bad = [v for v in verdicts if v.status != "ACCEPTED"]
     if as_json:
         click.echo(json.dumps({"checked": len(verdicts), "rejected": len(bad),
@@ -177,14 +214,22 @@ def check(paths, root, as_json):
     sys.exit(EXIT_OK if not bad else EXIT_REFUTED)
 
 
-@main.command()
+@main.command(epilog="""\b
+Exit codes: 0 every k PROVED; 1 some k REFUTED; 2 usage or spec error;
+3 some k UNKNOWN and none REFUTED; 4 internal error.""")
 @click.argument("spec", type=click.Path(dir_okay=False))
-@click.option("--k-min", type=click.IntRange(min=1, max=200), default=1, show_default=True)
-@click.option("--k-max", type=click.IntRange(min=1, max=200), default=12, show_default=True)
-@click.option("--json", "as_json", is_flag=True)
-@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
-@click.option("--samples", type=click.IntRange(min=16, max=10_000_000), default=4096, show_default=True)
-@click.option("--seconds", type=click.FloatRange(min=0.1), default=30.0, show_default=True)
+@click.option("--k-min", type=click.IntRange(min=1, max=200), default=1, show_default=True,
+              help="Smallest k of the sweep.")
+@click.option("--k-max", type=click.IntRange(min=1, max=200), default=12, show_default=True,
+              help="Largest k of the sweep (every integer from --k-min to --k-max is tried).")
+@click.option("--json", "as_json", is_flag=True,
+              help='Print one JSON object on stdout: {"spec", "obligation", "sweep": [{"k", "verdict", ...}]}.')
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Sampling seed.")
+@click.option("--samples", type=click.IntRange(min=16, max=10_000_000), default=4096, show_default=True,
+              help="Sample budget of the falsification pass, per k.")
+@click.option("--seconds", type=click.FloatRange(min=0.1), default=30.0, show_default=True,
+              help="Time budget per proof engine call, per k.")
+@terminal_options
 def tune(spec, k_min, k_max, as_json, seed, samples, seconds):
     """Sweep [navigation] k and say, per k, whether phi is a navigation function (kernel-checked)."""
     if k_min > k_max:
@@ -195,7 +240,7 @@ def tune(spec, k_min, k_max, as_json, seed, samples, seconds):
     from certify.ui import Progress
 
     opts = pipeline.RunOptions(samples=samples, seed=seed, seconds=seconds)
-    with Progress(enabled=not as_json) as bar:
+    with Progress(enabled=not as_json, total=k_max - k_min + 1, unit="values of k") as bar:
         points = _guard(lambda: sweep(spec, range(k_min, k_max + 1), opts,
                                       progress=lambda k: bar.obligation(spec, f"k = {k}")))
     rows = [{"k": p.k, "verdict": p.result.verdict.value, "detail": p.result.detail,

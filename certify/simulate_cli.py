@@ -15,7 +15,7 @@ from pathlib import Path
 
 import click
 
-from certify.cli import EXIT_REFUTED, UsageFailure, _guard, _load_all
+from certify.cli import EXIT_REFUTED, UsageFailure, _guard, _load_all, terminal_options
 
 
 class Refusal(click.ClickException):
@@ -25,37 +25,10 @@ class Refusal(click.ClickException):
         click.echo(f"certify: {self.message}", err=True)
 
 
-class _RunProgress:
-    """A progress bar over runs on stderr, shown only on a terminal."""
-
-    def __init__(self, total: int, label: str):
-        from rich.console import Console
-
-        self.console = Console(stderr=True)
-        self.total, self.label = total, label
-        self.bar = None
-        self.task = None
-
-    def __enter__(self):
-        if self.console.is_terminal:
-            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
-            self.bar = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                                TimeElapsedColumn(), console=self.console, transient=True)
-            self.bar.__enter__()
-            self.task = self.bar.add_task(self.label, total=self.total)
-        return self
-
-    def __exit__(self, *exc):
-        if self.bar is not None:
-            self.bar.__exit__(*exc)
-
-    def __call__(self, done: int, total: int) -> None:
-        if self.bar is not None:
-            self.bar.update(self.task, completed=done)
-
-
-@click.command("simulate")
+@click.command("simulate", epilog="""\b
+Exit codes: 0 at least 99% of the runs reached (n, d) before the horizon;
+1 fewer did, or the simulation was refused (a certificate missing, stale or
+not PROVED: re-run `certify run <spec>`); 2 usage or spec error; 4 internal error.""")
 @click.argument("spec", type=click.Path(dir_okay=False))
 @click.option("--runs", type=click.IntRange(min=1, max=10_000_000), default=None,
               help="Number of runs (default: [simulation] runs).")
@@ -69,16 +42,17 @@ class _RunProgress:
 @click.option("--out", type=click.Path(file_okay=False), default=None,
               help="Folder for the pictures (default: reports/<system>).")
 @click.option("--figures/--no-figures", default=True, show_default=True, help="Write the pictures.")
+@terminal_options
 def simulate(spec, runs, seed, horizon, as_json, force, proofs, out, figures):
-    """Simulate the DONE/STEER/DRIVE automaton of SPEC from uniform random starts on Q = S x B.
-
-    Exit 0 when at least 99% of the runs reach (n, d) before the horizon, 1 otherwise
-    (or when refused for want of certificates), 2 on usage or spec errors.
-    """
+    """Simulate the DONE/STEER/DRIVE automaton of SPEC from uniform random starts on Q = S x B."""
     (system,) = _load_all([spec])
     from certify.automaton import gate
+    from certify.obligations import IDS
+    from certify.ui import Progress
 
-    statuses = gate.certificate_statuses(system, Path(proofs))
+    with Progress(enabled=not as_json, total=len(IDS), unit="certificates") as bar:
+        statuses = gate.certificate_statuses(
+            system, Path(proofs), progress=lambda i, oid: bar.step(f"{system.name}: checking {oid}", i))
     message = gate.refusal(system, statuses)
     certified = message is None
     if not certified and not force:
@@ -89,9 +63,11 @@ def simulate(spec, runs, seed, horizon, as_json, force, proofs, out, figures):
     runs = runs if runs is not None else system.simulation.runs
     seed = seed if seed is not None else system.simulation.seed
     horizon = float(horizon if horizon is not None else system.simulation.horizon)
-    starts, plans = _prepare(system, runs, seed)
+    with Progress(enabled=not as_json, total=None, unit="") as bar:
+        bar.step(f"{system.name}: compiling the plans, drawing {runs} starts", 0)
+        starts, plans = _prepare(system, runs, seed)
     summary, paths = _guard(lambda: _simulate(system, starts, plans, seed, horizon, certified, statuses, out,
-                                              figures))
+                                              figures, not as_json))
     summary["figures"] = [p.as_posix() for p in paths]
     if as_json:
         click.echo(json.dumps(summary, indent=2))
@@ -114,14 +90,17 @@ def _prepare(system, runs, seed):
         raise UsageFailure(str(exc)) from None
 
 
-def _simulate(system, starts, plans, seed, horizon, certified, statuses, out, figures):
+def _simulate(system, starts, plans, seed, horizon, certified, statuses, out, figures, show_progress=True):
     from certify.automaton import Options
     from certify.automaton import simulate as run_automaton
     from certify.automaton.figures import write_figures
     from certify.automaton.gate import certified_critical_points
     from certify.automaton.statistics import summarize
 
-    with _RunProgress(len(starts), f"simulate {system.name}") as bar:
+    from certify.ui import Progress
+
+    with Progress(enabled=show_progress, total=len(starts), unit="runs") as bar:
+        bar.step(f"{system.name}: simulating", 0)
         result = run_automaton(system, starts, Options(horizon=horizon), progress=bar, plans=plans)
     uncertified = [{"obligation": s.obligation, "reason": s.reason} for s in statuses if not s.accepted]
     summary = summarize(system, result, seed, horizon, certified, uncertified)

@@ -24,8 +24,8 @@ class CertificateStatus:
     reason: str
 
 
-def certificate_statuses(system, proofs: Path) -> list[CertificateStatus]:
-    """One status per obligation id, in registry order."""
+def certificate_statuses(system, proofs: Path, progress=None) -> list[CertificateStatus]:
+    """One status per obligation id, in registry order; progress(i, oid) before each kernel check."""
     proofs = Path(proofs)
     root = proofs.resolve().parent
     try:
@@ -33,7 +33,9 @@ def certificate_statuses(system, proofs: Path) -> list[CertificateStatus]:
     except ImportError:
         check_file = None
     out = []
-    for oid in IDS:
+    for i, oid in enumerate(IDS):
+        if progress is not None:
+            progress(i, oid)
         path = certificate_path(proofs, system.name, oid)
         shown = path.as_posix()
         if check_file is None:

@@ -101,7 +101,7 @@ def check_certificate(cert: dict, spec_bytes: bytes | None, path: str = "") -> K
         actual = None if _adhoc(cert) else hashlib.sha256(spec_bytes or b"").hexdigest()
         if actual is not None and cert["spec_sha256"] != actual:
             return _verdict(cert, path, "STALE", f"stale: spec_sha256 {cert['spec_sha256'][:16]:.16}... is not the"
-                                                 f" spec's {actual[:16]}...")
+                                                 f" spec's {actual[:16]}...: re-run `certify run {cert['spec_path']}`")
         with ctx.workprec(PRECISION):
             return _verdict(cert, path, "ACCEPTED", f"{cert['obligation']}: {_check(cert, spec_bytes)}")
     except CertError as err:

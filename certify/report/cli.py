@@ -7,16 +7,19 @@ from pathlib import Path
 
 import click
 
-from certify.cli import engine_options
+from certify.cli import engine_options, terminal_options
 
 
-@click.command()
+@click.command(epilog="""\b
+Exit codes: 0 the reports were written (with --gate: 1 something REFUTED,
+3 something UNKNOWN, as certify run); 2 usage or spec error; 4 internal error.""")
 @click.argument("specs", nargs=-1, required=True, type=click.Path(dir_okay=False))
 @click.option("-o", "--output", type=click.Path(file_okay=False), default="reports", show_default=True,
               help="Folder for the reports: one <system>.html per spec.")
 @engine_options
 @click.option("--reproducible", is_flag=True, help="Show 0.00 seconds so the HTML bytes depend on spec and seed only.")
 @click.option("--gate", is_flag=True, help="Exit as certify run does (1 REFUTED, 3 UNKNOWN) after writing.")
+@terminal_options
 def report(specs, output, seed, samples, proofs, seconds, max_boxes, reproducible, gate):
     """Write an HTML assumption report for each SPEC: what was assumed, proved, by which method, what fails."""
     from certify import cli, pipeline
@@ -25,7 +28,9 @@ def report(specs, output, seed, samples, proofs, seconds, max_boxes, reproducibl
 
     systems = cli._load_all(specs)
     codes = []
-    with Progress() as bar:
+    from certify.obligations import IDS
+
+    with Progress(total=len(systems) * len(IDS)) as bar:
         for system in systems:
             options = pipeline.RunOptions(samples=samples, seed=seed, proofs=Path(proofs), seconds=seconds,
                                           max_boxes=max_boxes, progress=bar.obligation, box_progress=bar.boxes)

@@ -30,7 +30,7 @@ def test_structural_spec_is_refuted_with_its_witness(name, oid, coords, kind, cl
               "--reproducible")
     assert run.exception is None, run.exception
     assert "Traceback" not in run.stderr
-    obj = json.loads(run.stdout)
+    obj = json.loads(run.stdout)["systems"][0]
     assert [o["id"] for o in obj["obligations"]] == [oid]
     item = obj["obligations"][0]
     assert item["verdict"] == "REFUTED", item["detail"]
@@ -46,4 +46,4 @@ def test_structural_specs_are_otherwise_valid(name, cli, tmp_path):
     run = cli("run", FAILING / f"{name}.toml", "--json", "--only", "plan.done.decrease", "--proofs",
               tmp_path / "proofs", "--samples", "64")
     assert run.exit_code in (0, 1, 3), run.stderr
-    assert json.loads(run.stdout)["system"] == name.replace("_", "-")
+    assert json.loads(run.stdout)["systems"][0]["system"] == name.replace("_", "-")

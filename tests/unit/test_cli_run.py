@@ -50,6 +50,14 @@ def _check_object(obj, spec: Path, ids):
     assert obj["exit_code"] == _expected_exit(obj["obligations"])
 
 
+def _one(stdout: str) -> dict:
+    """The one system of a `certify run --json` object (the same shape for one spec or many)."""
+    obj = json.loads(stdout)
+    assert set(obj) == {"systems", "exit_code"} and len(obj["systems"]) == 1
+    assert obj["exit_code"] == obj["systems"][0]["exit_code"]
+    return obj["systems"][0]
+
+
 def _ids(args):
     return [args[i + 1] for i, a in enumerate(args) if a == "--only"]
 
@@ -58,7 +66,7 @@ def _ids(args):
 def test_json_follows_the_contract_and_the_exit_code_follows_the_verdicts(spec, cli, tmp_path):
     run = cli("run", spec, "--json", "--proofs", tmp_path / "proofs", *SUBSET)
     assert run.exception is None and "Traceback" not in run.stderr
-    obj = json.loads(run.stdout)
+    obj = _one(run.stdout)
     assert obj["system"] == spec.stem
     _check_object(obj, spec, _ids(SUBSET))
     assert run.exit_code == obj["exit_code"]
@@ -70,9 +78,9 @@ def test_reproducible_output_is_byte_identical_and_seed_dependent_only(cli, tmp_
     first, second = cli(*args), cli(*args)
     assert first.stdout and first.stdout == second.stdout
     assert first.exit_code == second.exit_code
-    assert all(o["seconds"] == 0.0 for o in json.loads(first.stdout)["obligations"])
+    assert all(o["seconds"] == 0.0 for o in _one(first.stdout)["obligations"])
     other = cli("run", UNICYCLE, "--json", "--reproducible", "--seed", "4", "--proofs", proofs, *SUBSET)
-    obj = json.loads(other.stdout)
+    obj = _one(other.stdout)
     _check_object(obj, UNICYCLE, _ids(SUBSET))
     assert other.exit_code == obj["exit_code"]
 
@@ -100,6 +108,10 @@ def test_two_specs_give_one_object_with_a_combined_exit_code(cli, tmp_path):
     run = cli("run", UNICYCLE, BEADS, "--json", "--proofs", tmp_path / "proofs", "--only", "navigation.destination",
               "--samples", "64")
     obj = json.loads(run.stdout)
+    one = json.loads(cli("run", UNICYCLE, "--json", "--proofs", tmp_path / "proofs", "--only",
+                         "navigation.destination", "--samples", "64").stdout)
+    assert set(obj) == set(one) == {"systems", "exit_code"}  # one shape, whatever the number of specs
+    assert one["systems"][0] == obj["systems"][0]
     assert [s["system"] for s in obj["systems"]] == ["unicycle", "beads"]
     codes = [s["exit_code"] for s in obj["systems"]]
     expected = 1 if 1 in codes else 3 if 3 in codes else 0
@@ -155,7 +167,7 @@ def test_an_engine_exception_inside_an_obligation_is_unknown_not_proved(cli, tmp
 
     monkeypatch.setitem(pipeline.EXACT, "inputs.full_driving_range", broken)
     run = cli("run", UNICYCLE, "--json", "--proofs", tmp_path / "proofs", "--only", "inputs.full_driving_range")
-    item = json.loads(run.stdout)["obligations"][0]
+    item = _one(run.stdout)["obligations"][0]
     assert item["verdict"] == "UNKNOWN" and "engine error (ZeroDivisionError" in item["detail"]
     assert run.exit_code == 3
     assert not (tmp_path / "proofs" / "unicycle" / "inputs.full_driving_range.json").exists()
@@ -217,4 +229,4 @@ def test_full_run_is_reproducible(spec, tmp_path):
     assert outputs[0] == outputs[1]
     from certify.obligations import IDS
 
-    _check_object(json.loads(outputs[0]), spec, IDS)
+    _check_object(_one(outputs[0]), spec, IDS)
