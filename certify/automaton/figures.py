@@ -24,7 +24,7 @@ def _figure(width=6.4, height=5.2):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(width, height), dpi=100)
+    fig = Figure(figsize=(width, height), dpi=100, layout="constrained")
     FigureCanvasAgg(fig)
     return fig
 
@@ -40,27 +40,62 @@ def _title(system, what: str, certified: bool) -> str:
     return f"{system.name}: {what}{tag}"
 
 
-def _save(fig, out: Path, stem: str) -> list[Path]:
+def accessible_svg(text: str, title: str) -> str:
+    """The SVG with role="img", an aria-label and a <title> (what a screen reader says), once."""
+    import html
+    import re
+
+    m = re.search(r"<svg\b[^>]*>", text)
+    if m is None or "aria-label=" in m.group(0):
+        return text
+    label = html.escape(title, quote=True)
+    tag = m.group(0)[:-1].rstrip("/") + f' role="img" aria-label="{label}">'
+    return text[:m.start()] + tag + f"<title>{label}</title>" + text[m.end():]
+
+
+TITLES = {"simulation-trajectories": "Trajectories of the body over phi's contours",
+          "simulation-modes": "Mode timeline: DRIVE, STEER and DONE over time",
+          "simulation-phi": "phi along the runs"}
+
+
+def _save(fig, out: Path, stem: str, title: str) -> list[Path]:
+    import io
+
     import matplotlib
 
     paths = []
     with matplotlib.rc_context(RC):
-        for ext, meta in (("png", {"Software": None}), ("svg", {"Date": None, "Creator": None})):
-            path = out / f"{stem}.{ext}"
-            fig.savefig(path, format=ext, metadata=meta)
-            paths.append(path)
+        path = out / f"{stem}.png"
+        fig.savefig(path, format="png", metadata={"Software": None})
+        paths.append(path)
+        buf = io.StringIO()
+        fig.savefig(buf, format="svg", metadata={"Date": None, "Creator": None})
+        path = out / f"{stem}.svg"
+        path.write_text(accessible_svg(buf.getvalue(), title), encoding="utf-8")
+        paths.append(path)
     return paths
 
 
-def _body_window(system):
+def body_window(system) -> list[tuple[float, float]]:
+    """The window every picture of B uses (simulation and report alike): the body box, and on
+    the torus one period [lo, lo + 2 pi) from the lower end of each coordinate's box."""
     if system.body_space == "torus":
-        return [(0.0, 2 * np.pi)] * len(system.body_syms)
+        los = [float(lo) for lo, _ in system.body_box] if system.body_box else [0.0] * len(system.body_syms)
+        return [(lo, lo + 2 * np.pi) for lo in los]
     return [(float(lo), float(hi)) for lo, hi in system.body_box]
+
+
+def wrap_into_window(system, values: np.ndarray, axis: int) -> np.ndarray:
+    """Coordinate `axis` of torus points moved into body_window (unchanged in the plane)."""
+    if system.body_space != "torus":
+        return values
+    lo = body_window(system)[axis][0]
+    return np.mod(np.asarray(values, dtype=float) - lo, 2 * np.pi) + lo
 
 
 def trajectories_figure(system, runs, certified: bool, critical_points=(), grid: int = 160):
     """Body trajectories of the recorded runs over the contours of phi (two body coordinates)."""
-    (x0, x1), (y0, y1) = _body_window(system)
+    (x0, x1), (y0, y1) = body_window(system)
     xs, ys = np.linspace(x0, x1, grid), np.linspace(y0, y1, grid)
     X, Y = np.meshgrid(xs, ys)
     B = np.vstack([X.ravel(), Y.ravel()])
@@ -82,7 +117,7 @@ def trajectories_figure(system, runs, certified: bool, critical_points=(), grid:
             continue
         bx, by = traj[:, 3], traj[:, 4]
         if periodic:
-            bx, by = np.mod(bx, 2 * np.pi), np.mod(by, 2 * np.pi)
+            bx, by = wrap_into_window(system, bx, 0), wrap_into_window(system, by, 1)
         # b moves only in DRIVE; break the line where it wraps around the torus
         if periodic:
             jump = np.zeros(len(bx), dtype=bool)
@@ -90,12 +125,13 @@ def trajectories_figure(system, runs, certified: bool, critical_points=(), grid:
             bx, by = np.where(jump, np.nan, bx), np.where(jump, np.nan, by)
         ax.plot(bx, by, color=MODE_COLORS[Mode.DRIVE], linewidth=0.9, alpha=0.85)
         ax.plot(bx[:1], by[:1], "o", color="#d62728", markersize=3.5)
-    d = [float(q) for q in system.destination]
+    d = [float(wrap_into_window(system, float(q), i)) for i, q in enumerate(system.destination)]
     ax.plot([d[0]], [d[1]], "*", color="gold", markeredgecolor="black", markersize=14, label="destination d")
     shown = set()
     for point, index in critical_points:
         if len(point) != 2:
             continue
+        point = [float(wrap_into_window(system, x, i)) for i, x in enumerate(point)]
         marker, name = INDEX_MARKERS.get(index, ("s", f"index {index}"))
         ax.plot([point[0]], [point[1]], marker, color="#9467bd", markeredgecolor="black", markersize=8,
                 label=None if name in shown else f"critical point: {name}")
@@ -105,7 +141,7 @@ def trajectories_figure(system, runs, certified: bool, critical_points=(), grid:
     ax.set_aspect("equal")
     ax.set_xlabel(system.body_coords[0])
     ax.set_ylabel(system.body_coords[1])
-    ax.legend(loc="upper left", fontsize=7, framealpha=0.8)
+    fig.legend(loc="outside lower center", ncols=3, fontsize=7, frameon=False)
     ax.set_title(_title(system, f"{len(runs.trajectories)} trajectories (starts in red)", certified), fontsize=10)
     _label(fig, certified)
     return fig
@@ -160,7 +196,8 @@ def write_figures(system, runs, out: Path, certified: bool, critical_points=()) 
     out.mkdir(parents=True, exist_ok=True)
     paths = []
     if len(system.body_syms) == 2 and (system.body_box is not None or system.body_space == "torus"):
-        paths += _save(trajectories_figure(system, runs, certified, critical_points), out, "simulation-trajectories")
-    paths += _save(modes_figure(system, runs, certified), out, "simulation-modes")
-    paths += _save(phi_figure(system, runs, certified), out, "simulation-phi")
+        paths += _save(trajectories_figure(system, runs, certified, critical_points), out, "simulation-trajectories",
+                       _title(system, TITLES["simulation-trajectories"], certified))
+    for stem, draw in (("simulation-modes", modes_figure), ("simulation-phi", phi_figure)):
+        paths += _save(draw(system, runs, certified), out, stem, _title(system, TITLES[stem], certified))
     return paths

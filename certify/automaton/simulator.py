@@ -32,9 +32,15 @@ class Outcome(IntEnum):
     SADDLE = 3
     LEFT_B = 4
     BUDGET = 5
+    MINIMUM = 6
+    CRITICAL = 7
 
 
-REASONS = {Outcome.HORIZON: "horizon reached", Outcome.SADDLE: "stalled near a saddle",
+# Runs that reach the horizon where phi has no gradient are named by the kind of critical
+# point they sit at (the signs of the Hessian's eigenvalues there), never guessed.
+REASONS = {Outcome.HORIZON: "horizon reached", Outcome.SADDLE: "stopped at a saddle of phi",
+           Outcome.MINIMUM: "stopped at a local minimum of phi other than d",
+           Outcome.CRITICAL: "stopped at a critical point of phi (a maximum, or degenerate)",
            Outcome.LEFT_B: "left B", Outcome.BUDGET: "round budget exhausted"}
 
 # A rise of log phi by more than this (times 1 + |log phi|) over one DRIVE step is not round-off.
@@ -323,15 +329,46 @@ def simulate(system, starts: np.ndarray, options: Options = Options(),
         still = np.flatnonzero(outcome == Outcome.RUNNING)
         finish(still, Outcome.BUDGET, t[still])
 
-    # a run that ran out of time where phi has no gradient sits at a saddle (or another critical point)
+    # a run that ran out of time where phi has no gradient sits at a critical point: which kind
     hz = np.flatnonzero(outcome == Outcome.HORIZON)
     if hz.size:
         gnorm = np.linalg.norm(plans.body(Y[1:, hz]).g, axis=0)
-        outcome[hz[gnorm < SADDLE_TOL]] = Outcome.SADDLE
+        stuck = hz[gnorm < SADDLE_TOL]
+        if stuck.size:
+            outcome[stuck] = critical_kind(plans, Y[1:, stuck])
     return Runs(coords=tuple(system.steer_coords) + tuple(system.body_coords), starts=starts.copy(),
                 finals=Y.T.copy(), outcome=outcome, time=end_time, switches=switches, phi_rises=rises,
                 zero_length=zero_length, drive_steps=counters["drive_steps"], rejected_steps=counters["rejected"],
                 guard_residual=counters["residual"], trajectories=rec.arrays())
+
+
+def critical_kind(plans: Plans, B: np.ndarray) -> np.ndarray:
+    """Outcome.MINIMUM, SADDLE or CRITICAL for body points B (n, N) near critical points of phi.
+
+    The Hessian of log(gamma^k / beta) by central differences of its gradient g; at a
+    critical point it is a positive multiple of phi's (phi is an increasing function of
+    gamma^k / beta), so the signs of its eigenvalues give the kind of the critical point.
+    """
+    B = np.asarray(B, dtype=float)
+    n, N = B.shape
+    H = np.empty((N, n, n))
+    for j in range(n):
+        h = 1e-5 * (1.0 + np.abs(B[j]))
+        up, down = B.copy(), B.copy()
+        up[j] += h
+        down[j] -= h
+        H[:, :, j] = ((plans.body(up).g - plans.body(down).g) / (2 * h)).T
+    H = 0.5 * (H + np.swapaxes(H, 1, 2))
+    out = np.full(N, int(Outcome.CRITICAL))
+    good = np.all(np.isfinite(H), axis=(1, 2))
+    if np.any(good):
+        eig = np.linalg.eigvalsh(H[good])
+        tol = 1e-6 * np.max(np.abs(eig), axis=1, keepdims=True)
+        neg, pos = np.sum(eig < -tol, axis=1), np.sum(eig > tol, axis=1)
+        kind = np.where(pos == n, int(Outcome.MINIMUM),
+                        np.where((neg > 0) & (pos > 0) & (neg + pos == n), int(Outcome.SADDLE), int(Outcome.CRITICAL)))
+        out[good] = kind
+    return out
 
 
 def _take(bv, mask):

@@ -18,6 +18,8 @@ from matplotlib.collections import PolyCollection
 from matplotlib.colors import TwoSlopeNorm
 from matplotlib.figure import Figure
 
+from certify.automaton.figures import TITLES as SIMULATION_TITLES
+from certify.automaton.figures import accessible_svg, body_window
 from certify.report.facts import CriticalPoint
 from certify.report.tree import DecodedTree, tag_family
 
@@ -48,13 +50,14 @@ class Mark:
     point: tuple[float, ...]
 
 
-def _svg(fig: Figure, key: str) -> str:
-    """SVG markup for inline use: no prolog, no metadata, ids prefixed so figures never collide."""
+def _svg(fig: Figure, key: str, title: str) -> str:
+    """SVG markup for inline use: no prolog, no metadata, ids prefixed so figures never collide,
+    and a <title> with an aria-label for screen readers."""
     buf = io.StringIO()
     # A fixed salt per figure makes matplotlib's generated ids (clip paths, markers) repeatable.
     with matplotlib.rc_context({"svg.hashsalt": f"certify-{key}", "svg.fonttype": "none"}):
         fig.savefig(buf, format="svg", metadata={"Date": None, "Creator": None, "Format": None, "Type": None})
-    return inline_svg(buf.getvalue(), key)
+    return inline_svg(accessible_svg(buf.getvalue(), title), key)
 
 
 _PROLOG = re.compile(r"<\?xml[^>]*\?>|<!DOCTYPE[^>]*>|<!--.*?-->|<metadata>.*?</metadata>", re.S)
@@ -71,6 +74,11 @@ def inline_svg(text: str, prefix: str) -> str:
     return text
 
 
+def simulation_title(path: Path) -> str:
+    """The heading of a simulation picture: what it shows, not its file name."""
+    return SIMULATION_TITLES.get(path.stem, path.stem.replace("simulation-", "").replace("-", " ").capitalize())
+
+
 def external_svg(path: Path, key: str) -> tuple[str | None, str]:
     """A simulation picture for inline embedding, or (None, why it is not shown)."""
     try:
@@ -81,18 +89,22 @@ def external_svg(path: Path, key: str) -> tuple[str | None, str]:
         return None, f"{path.name} is not an SVG file"
     if _UNSAFE.search(text):
         return None, f"{path.name} refers to external resources or scripts and is not embedded"
-    return inline_svg(text, key), ""
+    return inline_svg(accessible_svg(text, "Simulation: " + simulation_title(path)), key), ""
 
 
-def _layout(fig: Figure) -> None:
-    # Fixed margins (room for the legend below the axes): tight_layout costs more than a figure's drawing.
-    fig.subplots_adjust(left=0.1, right=0.95, bottom=0.16, top=0.93)
+def _figure(width: float, height: float) -> Figure:
+    # constrained layout keeps the colour bar's label, the axis labels and the legend below the
+    # axes inside the figure and apart from each other, whatever the spec's coordinate names
+    return Figure(figsize=(width, height), layout="constrained")
+
+
+def _legend(fig: Figure, ncol: int) -> None:
+    if fig.axes and fig.axes[0].get_legend_handles_labels()[0]:
+        fig.legend(loc="outside lower center", ncols=ncol, fontsize=7, frameon=False)
 
 
 def _body_grid(system, n: int):
-    (x0, x1), (y0, y1) = [(float(a), float(b)) for a, b in system.body_box]
-    if system.body_space == "torus":
-        x1, y1 = x0 + 2 * math.pi, y0 + 2 * math.pi
+    (x0, x1), (y0, y1) = body_window(system)
     xs, ys = np.linspace(x0, x1, n), np.linspace(y0, y1, n)
     X, Y = np.meshgrid(xs, ys)
     return xs, ys, X, Y, np.vstack([X.ravel(), Y.ravel()])
@@ -102,7 +114,7 @@ def _wrap(system, point):
     """A point of the torus moved into the plotted window [lo, lo + 2*pi) of each coordinate."""
     if system.body_space != "torus":
         return tuple(point)
-    return tuple(float(np.mod(x - float(lo), 2 * math.pi) + float(lo)) for x, (lo, _) in zip(point, system.body_box))
+    return tuple(float(np.mod(x - lo, 2 * math.pi) + lo) for x, (lo, _) in zip(point, body_window(system)))
 
 
 def _limits(ax, xs, ys):
@@ -129,7 +141,7 @@ def _boundary(ax, system, X, Y, pts):
 
 
 def _destination(ax, system):
-    d = [float(q) for q in system.destination]
+    d = _wrap(system, [float(q) for q in system.destination])
     ax.plot([d[0]], [d[1]], marker="*", markersize=14, color="gold", markeredgecolor="black", linestyle="none",
             label="destination d", clip_on=False, zorder=5)
 
@@ -149,20 +161,22 @@ def phi_contours(system, points: list[CriticalPoint], certified: bool, marks: li
     """Contours of phi (from the log form, finite for every k) with B's boundary and the critical points."""
     xs, ys, X, Y, pts = _body_grid(system, grid)
     lp = system.numeric.log_phi(pts)
-    phi = np.exp(lp).reshape(X.shape)
-    phi = np.ma.masked_invalid(np.where(np.all(system.numeric.parts(pts)["e"] >= 0, axis=0).reshape(X.shape),
-                                        phi, np.nan))
-    fig = Figure(figsize=(6.4, 5.6))
+    inside_b = np.all(system.numeric.parts(pts)["e"] >= 0, axis=0)
+    with np.errstate(all="ignore"):
+        # 1 - phi = -expm1(log phi), accurate where phi is within 1e-16 of 1 (large k)
+        depth = np.log10(-np.expm1(lp))
+    depth = np.ma.masked_invalid(np.where(inside_b & (lp < 0), depth, np.nan).reshape(X.shape))
+    fig = _figure(6.4, 5.8)
     ax = fig.add_subplot()
     _frame(ax, system, f"phi = gamma / (gamma^k + beta)^(1/k), k = {system.k}")
-    inside = phi.compressed()
-    if inside.size:
-        # Levels at quantiles: phi crowds near 1 for large k, and equal steps would hide d's basin.
-        levels = np.unique(np.round(np.quantile(inside, np.linspace(0, 1, 17)), 12))
-        if levels.size >= 2:
-            cs = ax.contourf(X, Y, phi, levels=levels, cmap="viridis")
-            bar = fig.colorbar(cs, ax=ax, shrink=0.85, format="%.5g")
-            bar.set_label("phi (levels at quantiles of phi over B)")
+    levels = phi_levels(depth.compressed())
+    if levels.size >= 2:
+        cs = ax.contourf(X, Y, depth, levels=levels, cmap="viridis_r", extend="min")
+        bar = fig.colorbar(cs, ax=ax, shrink=0.85)
+        ticks = levels[:: max(1, levels.size // 8)]
+        bar.set_ticks(ticks, labels=phi_tick_labels(ticks))
+        bar.set_label("phi (colour: log10(1 - phi))")
+        bar.ax.invert_yaxis()  # phi grows upwards, towards 1 on the boundary
     _boundary(ax, system, X, Y, pts)
     _destination(ax, system)
     for p in points:
@@ -181,8 +195,7 @@ def phi_contours(system, points: list[CriticalPoint], certified: bool, marks: li
     for index, (marker, colour) in sorted(INDEX_STYLE.items()):
         ax.plot([], [], marker=marker, color=colour, markeredgecolor="black", linestyle="none",
                 label=f"index {index} ({['minimum', 'saddle', 'maximum'][index]})")
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.11), ncol=3, fontsize=7, frameon=False)
-    _layout(fig)
+    _legend(fig, 3)
     n = len(points)
     if n:
         which = "certified by navigation.morse" if certified else "listed by navigation.morse, not certified"
@@ -191,7 +204,8 @@ def phi_contours(system, points: list[CriticalPoint], certified: bool, marks: li
         crit = "No critical points are marked: navigation.morse listed none in this run."
     caption = (f"phi over B on a {grid} x {grid} grid (floats, for orientation only). Black: the boundary of B "
                f"(e_j = 0); grey: outside B; star: the destination d. {crit}")
-    return Picture("phi", "Navigation function phi and its critical points", caption, _svg(fig, f"{system.name}-phi"))
+    title = "Navigation function phi and its critical points"
+    return Picture("phi", title, caption, _svg(fig, f"{system.name}-phi", f"{system.name}: {title}"))
 
 
 def _hint_values(system, pts):
@@ -235,7 +249,7 @@ def contact_branches(system, grid: int = 61) -> Picture | None:
             else:
                 tied = 0.0
     S = s_star.reshape(X.shape)
-    fig = Figure(figsize=(6.4, 5.6))
+    fig = _figure(6.4, 5.8)
     ax = fig.add_subplot()
     name = system.steer_coords[0]
     _frame(ax, system, f"contact branch: argmax over {name} of |pi({name}, b)|")
@@ -257,8 +271,7 @@ def contact_branches(system, grid: int = 61) -> Picture | None:
     _destination(ax, system)
     ax.set_xlim(xs[0] - dx, xs[-1] + dx)
     ax.set_ylim(ys[0] - dy, ys[-1] + dy)
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.11), ncol=3, fontsize=7, frameon=False)
-    _layout(fig)
+    _legend(fig, 3)
     hint = ""
     if system.branches is not None:
         try:
@@ -278,7 +291,8 @@ def contact_branches(system, grid: int = 61) -> Picture | None:
     caption = (f"For each b on a {grid} x {grid} grid, the {name} maximising |pi_log({name}, b)| "
                "(a positive multiple of |pi|, same contact set), by grid search and Newton refinement in floats."
                f"{tie}{hint}")
-    return Picture("contact", "Contact branches", caption, _svg(fig, f"{system.name}-contact"))
+    return Picture("contact", "Contact branches", caption,
+                   _svg(fig, f"{system.name}-contact", f"{system.name}: contact branches"))
 
 
 def driving_map(system, marks: list[Mark], witnesses: dict[str, tuple[float, float]], grid: int = 61) -> Picture:
@@ -291,7 +305,7 @@ def driving_map(system, marks: list[Mark], witnesses: dict[str, tuple[float, flo
     with np.errstate(all="ignore"):
         D = np.asarray(system.numeric.delta(U0.ravel(), U1.ravel()), dtype=float).reshape(U0.shape)
     D = np.ma.masked_invalid(D)
-    fig = Figure(figsize=(6.0, 4.6))
+    fig = _figure(6.0, 4.8)
     ax = fig.add_subplot()
     ax.set_xlabel("u0")
     ax.set_ylabel("u1")
@@ -312,11 +326,12 @@ def driving_map(system, marks: list[Mark], witnesses: dict[str, tuple[float, flo
                 clip_on=False, zorder=5)
         ax.annotate(label, (x, y), xytext=(6, 4), textcoords="offset points", fontsize=8)
     _marks(ax, marks)
-    _layout(fig)
+    _legend(fig, 3)
     extra = " Diamonds: the witnesses u+ and u- of the driving range certificate." if witnesses else ""
     caption = ("delta over the input box U on a grid (floats). Black: delta = 0. Decoupled Inputs asks delta = 0 on "
                "the line u0 = 0; Full Driving Range asks both signs to be reached." + extra)
-    return Picture("delta", "Driving map delta", caption, _svg(fig, f"{system.name}-delta"))
+    return Picture("delta", "Driving map delta", caption,
+                   _svg(fig, f"{system.name}-delta", f"{system.name}: driving map delta over U"))
 
 
 def boxes(system, decoded: DecodedTree, max_rects: int = 4000) -> Picture:
@@ -327,35 +342,83 @@ def boxes(system, decoded: DecodedTree, max_rects: int = 4000) -> Picture:
     if len(rects) > max_rects:
         rects = _coarsen(decoded, max_rects)
         coarse = f" The tree has {len(leaves)} leaves; they are drawn merged into {len(rects)} coarser boxes."
-    fig = Figure(figsize=(6.4, 5.6))
+    fig = _figure(6.4, 6.0)
     ax = fig.add_subplot()
     _frame(ax, system, f"{decoded.obligation}: {len(leaves)} leaves of the certificate's tree")
     ax.set_facecolor("white")
     by_tag: dict[str, list] = {}
+    count: dict[str, int] = {}
     for lo, hi, fam in rects:
-        by_tag.setdefault(fam if fam in TAG_COLOURS else "*", []).append(
-            [(lo[0], lo[1]), (hi[0], lo[1]), (hi[0], hi[1]), (lo[0], hi[1])])
+        fam = fam if fam in TAG_COLOURS else "*"
+        by_tag.setdefault(fam, []).extend(_in_window(system, lo, hi))
+        count[fam] = count.get(fam, 0) + 1
     thin = 0.15 if len(rects) > 800 else 0.4
     for fam, polys in sorted(by_tag.items()):
         ax.add_collection(PolyCollection(polys, facecolors=TAG_COLOURS[fam], edgecolors="#555555", linewidths=thin,
-                                         label=f"{fam}: {TAG_NAMES[fam]} ({len(polys)})"))
+                                         label=f"{fam}: {TAG_NAMES[fam]} ({count[fam]})"))
     for z in decoded.zeros:
-        lo, hi = [float(v) for v in z.lo], [float(v) for v in z.hi]
-        ax.add_collection(PolyCollection([[(lo[0], lo[1]), (hi[0], lo[1]), (hi[0], hi[1]), (lo[0], hi[1])]],
-                                         facecolors="none", edgecolors=RED, linewidths=1.2))
-        ax.annotate(f"index {z.index}", ((lo[0] + hi[0]) / 2, hi[1]), xytext=(0, 3), textcoords="offset points",
-                    ha="center", fontsize=7, color=RED)
-    lo, hi = [float(v) for v in decoded.domain_lo], [float(v) for v in decoded.domain_hi]
-    ax.set_xlim(lo[0], hi[0])
-    ax.set_ylim(lo[1], hi[1])
+        polys = _in_window(system, [float(v) for v in z.lo], [float(v) for v in z.hi])
+        ax.add_collection(PolyCollection(polys, facecolors="none", edgecolors=RED, linewidths=1.2))
+        for poly in polys:
+            ax.annotate(f"index {z.index}", ((poly[0][0] + poly[1][0]) / 2, poly[2][1]), xytext=(0, 3),
+                        textcoords="offset points", ha="center", fontsize=7, color=RED)
+    if system.body_space == "torus":
+        (x0, x1), (y0, y1) = body_window(system)
+    else:
+        (x0, y0), (x1, y1) = [float(v) for v in decoded.domain_lo[:2]], [float(v) for v in decoded.domain_hi[:2]]
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
     _destination(ax, system)
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.11), ncol=2, fontsize=7, frameon=False)
-    _layout(fig)
+    _legend(fig, 2)
     counts = ", ".join(f"{n} {fam}" for fam, n in decoded.counts().items())
     caption = (f"The leaves of the subdivision tree in the certificate of {decoded.obligation} ({counts}); red "
                f"outlines: Krawczyk boxes, each holding exactly one zero of N.{coarse}")
-    return Picture(f"boxes-{decoded.obligation}", f"Branch and bound: {decoded.obligation}", caption,
-                   _svg(fig, f"{system.name}-boxes-{decoded.obligation}"))
+    torus = (" On the torus the root box is longer than one period; its leaves are drawn shifted by multiples of "
+             "2 pi into the window of the other pictures.") if system.body_space == "torus" else ""
+    title = f"Branch and bound: {decoded.obligation}"
+    return Picture(f"boxes-{decoded.obligation}", title, caption + torus,
+                   _svg(fig, f"{system.name}-boxes-{decoded.obligation}", f"{system.name}: {title}"))
+
+
+def _in_window(system, lo, hi) -> list[list[tuple[float, float]]]:
+    """The rectangle [lo, hi] as polygons; on the torus, each copy shifted by multiples of 2 pi that
+    meets body_window (clipped to it), so every picture of B shows the same window."""
+    if system.body_space != "torus":
+        return [[(lo[0], lo[1]), (hi[0], lo[1]), (hi[0], hi[1]), (lo[0], hi[1])]]
+    (x0, x1), (y0, y1) = body_window(system)
+    out = []
+    for i in (-1, 0, 1):
+        for j in (-1, 0, 1):
+            a = max(lo[0] + 2 * math.pi * i, x0), max(lo[1] + 2 * math.pi * j, y0)
+            b = min(hi[0] + 2 * math.pi * i, x1), min(hi[1] + 2 * math.pi * j, y1)
+            if a[0] < b[0] and a[1] < b[1]:
+                out.append([(a[0], a[1]), (b[0], a[1]), (b[0], b[1]), (a[0], b[1])])
+    return out
+
+
+def phi_levels(depth: np.ndarray, count: int = 16) -> np.ndarray:
+    """Contour levels of log10(1 - phi) over B, evenly spaced from near its 2% quantile (phi
+    close to 1, where phi crowds for large k; the few grid points closer still share the
+    lowest band) to 0 (phi = 0 at d), so that every band is distinct and none is a sliver."""
+    depth = depth[np.isfinite(depth)]
+    if depth.size == 0:
+        return np.zeros(0)
+    lo = float(np.floor(np.quantile(depth, 0.02) * 4) / 4)
+    if lo >= 0:
+        return np.zeros(0)
+    return np.linspace(lo, 0.0, count + 1)
+
+
+def phi_tick_labels(ticks) -> list[str]:
+    """phi = 1 - 10^t in words that differ from each other: decimals while four of them do,
+    then "1 - 1e-06" (1 - phi in scientific notation)."""
+    phis = [1.0 - 10.0 ** float(t) for t in ticks]
+    for decimals in range(1, 5):
+        labels = [f"{p:.{decimals}f}" for p in phis]
+        rounded_up = any(p < 1 and float(label) >= 1 for p, label in zip(phis, labels))
+        if len(set(labels)) == len(labels) and not rounded_up:
+            return labels
+    return ["0" if float(t) == 0 else f"1 - {10.0 ** float(t):.2g}" for t in ticks]
 
 
 def _coarsen(decoded: DecodedTree, max_rects: int):

@@ -100,7 +100,7 @@ def _rows(system, results: dict[str, Result], options, reproducible: bool) -> li
                             "", "", "", replay_command(system, oid, options), line, ()))
             continue
         methods = "+".join(r.methods) if r.methods else r.method
-        seconds = "0.00" if reproducible else f"{r.seconds:.2f}"
+        seconds = "" if reproducible else f"{r.seconds:.2f}"  # not a measurement: left out, not shown as 0.00
         rows.append(Row(oid, ob.title, ob.claim, r.verdict.value, LABELS[r.verdict.value], methods, F.key_fact(r),
                         r.detail, seconds, r.certificate or "", _sha256(r.certificate),
                         replay_command(system, oid, options), line, tuple(F.other_facts(r))))
@@ -215,12 +215,14 @@ def _figures(system, results: list[Result], options, out_dir: Path, body_marks, 
         if svg is None:
             notes.append(f"Simulation picture not embedded: {why}.")
         else:
-            where = (Path(system.name) / path.name).as_posix()
-            pictures.append(figures.Picture(f"simulation-{i}", f"Simulation: {path.stem}",
+            where = (out_dir / system.name / path.name).as_posix()
+            pictures.append(figures.Picture(f"simulation-{i}", f"Simulation: {figures.simulation_title(path)}",
                                             f"Written by certify simulate ({where}).", svg))
     if not sims:
-        notes.append(f"No simulation pictures: certify simulate writes them to {(out_dir / system.name).as_posix()}/"
-                     " (it runs only on certified systems).")
+        folder = (out_dir / system.name).as_posix()
+        notes.append(f"No simulation pictures in {folder}/: `certify simulate {system.spec_path} --out {folder}` "
+                     "writes them there (it runs only on certified systems; without --out it writes to "
+                     f"reports/{system.name}/).")
     return pictures, notes
 
 
@@ -261,7 +263,7 @@ def render(system, results: list[Result], options, out_dir: Path | str = "report
         assumptions=F.system_assumptions(system, options) + F.result_assumptions(results),
         failures=failures, unknown=unknown, pictures=pictures, notes=notes, critical_points=points,
         critical_certified=certified, body_coords=system.body_coords, options=options,
-        replay_all=" ".join(shlex.quote(p) for p in ["certify", "run", system.spec_path]),
+        replay_all=" ".join(shlex.quote(p) for p in ["certify", "run", system.spec_path]), reproducible=reproducible,
     )
     return html
 

@@ -158,3 +158,20 @@ def test_without_hysteresis_the_automaton_chatters(unicycle):
     assert sum(runs.zero_length.values()) > 0
     hysteresis = simulate(unicycle, starts, Options(horizon=3.0))
     assert sum(hysteresis.zero_length.values()) == 0
+
+
+def test_a_start_at_a_spurious_minimum_is_named_a_minimum_not_a_saddle():
+    """A refuted spec (phi has a local minimum besides d): the run stops there, and says so."""
+    from pathlib import Path
+
+    from scipy.optimize import root
+
+    from certify.automaton.simulator import REASONS
+    from certify.system import load_system
+
+    system = load_system(Path(__file__).resolve().parents[2] / "systems" / "failing" / "sphere_world_small_k.toml")
+    sol = root(lambda x: system.numeric.g(np.array(x)[:, None])[:, 0], (-2.6474, -2.4789), tol=1e-14)
+    assert np.linalg.norm(system.numeric.g(sol.x[:, None])) < 1e-10
+    runs = simulate(system, np.array([[1.0, *sol.x]]), Options(horizon=20.0))
+    assert runs.outcome[0] == Outcome.MINIMUM
+    assert REASONS[Outcome.MINIMUM] == "stopped at a local minimum of phi other than d"

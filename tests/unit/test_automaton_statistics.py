@@ -22,16 +22,19 @@ def _runs(outcomes, times=None):
 
 
 def test_rates_times_and_counts(unicycle):
-    outcomes = [Outcome.REACHED] * 7 + [Outcome.HORIZON, Outcome.SADDLE, Outcome.LEFT_B]
+    outcomes = [Outcome.REACHED] * 6 + [Outcome.HORIZON, Outcome.SADDLE, Outcome.MINIMUM, Outcome.LEFT_B]
     s = summarize(unicycle, _runs(outcomes), seed=3, horizon=400.0, certified=True)
-    assert s["runs"] == 10 and s["successes"] == 7 and s["success_rate"] == 0.7
-    assert s["median_time"] == 4.0 and s["p95_time"] == pytest.approx(np.percentile(np.arange(1, 8), 95))
+    assert s["runs"] == 10 and s["successes"] == 6 and s["success_rate"] == 0.6
+    assert s["median_time"] == 3.5 and s["p95_time"] == pytest.approx(np.percentile(np.arange(1, 7), 95))
     assert s["left_free_space"] == 1
-    assert s["failure_counts"] == {"horizon reached": 1, "stalled near a saddle": 1, "left B": 1,
-                                   "round budget exhausted": 0}
+    assert s["failure_counts"] == {"horizon reached": 1, "stopped at a saddle of phi": 1,
+                                   "stopped at a local minimum of phi other than d": 1,
+                                   "stopped at a critical point of phi (a maximum, or degenerate)": 0,
+                                   "left B": 1, "round budget exhausted": 0}
     assert s["max_switches"] == 9 and s["zero_length_modes"] == 3
-    assert [f["reason"] for f in s["failures"]] == ["horizon reached", "stalled near a saddle", "left B"]
-    assert s["failures"][2]["start"] == [1.0, 2.0, 3.0] and s["failures"][2]["run"] == 9
+    assert [f["reason"] for f in s["failures"]] == ["horizon reached", "stopped at a saddle of phi",
+                                                    "stopped at a local minimum of phi other than d", "left B"]
+    assert s["failures"][3]["start"] == [1.0, 2.0, 3.0] and s["failures"][3]["run"] == 9
     assert s["certified"] is True and s["label"] == "CERTIFIED" and s["exit_code"] == 1
 
 

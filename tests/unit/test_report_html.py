@@ -89,14 +89,16 @@ def test_second_pipeline_run_gives_the_same_reproducible_report(paper, pages):
     assert html.render(system, again, options, tmp / "reports", reproducible=True) == pages["unicycle"][0]
 
 
-def test_seconds_are_zeroed_only_when_reproducible(paper):
+def test_seconds_are_left_out_only_when_reproducible(paper):
     system, results, options, tmp = paper["unicycle"]
     slow = [Result(r.id, r.verdict, r.method, r.detail, 12.345, r.witness, r.certificate, r.methods, r.facts)
             for r in results]
     shown = html.render(system, slow, options, tmp / "reports")
-    zeroed = html.render(system, slow, options, tmp / "reports", reproducible=True)
-    assert ">12.35<" in shown
-    assert ">12.35<" not in zeroed and ">0.00<" in zeroed
+    hidden = html.render(system, slow, options, tmp / "reports", reproducible=True)
+    assert ">12.35<" in shown and "<th>seconds</th>" in shown
+    # no column of made-up 0.00: the column is left out, and the report says why
+    assert ">12.35<" not in hidden and "<td class=\"num\">0.00</td>" not in hidden and "<th>seconds</th>" not in hidden
+    assert "Seconds are not shown: this report was made with --reproducible" in hidden
 
 
 def test_certificate_hash_is_the_hash_of_the_file(paper):
