@@ -234,7 +234,9 @@ def _system_rows(system) -> list[tuple[str, str]]:
         ("steering S", f"{', '.join(system.steer_coords)} ({system.steering_space}, dim {len(system.steer_syms)})"),
         ("body B", f"{', '.join(system.body_coords)} ({system.body_space}, dim {len(system.body_syms)})"),
         ("configuration Q = S x B", f"dim {len(system.steer_syms) + len(system.body_syms)}"),
-        ("obstacle entries e_j (B = every e_j >= 0)", "; ".join(system.obstacle_texts)),
+        ("obstacle entries e_j (B = every e_j >= 0)",
+         "; ".join(f"e_{j} ({name}): {text}" for j, (name, text) in enumerate(zip(entry_names(system),
+                                                                                  system.obstacle_texts)))),
         ("gamma", str(system.gamma)),
         ("k", str(system.k)),
         ("destination d", ", ".join(f"{float(q):g}" for q in system.destination)),
@@ -244,6 +246,14 @@ def _system_rows(system) -> list[tuple[str, str]]:
         ("delta(u0, u1)", str(system.delta)),
         ("body box", box(system.body_box) + (" (declared [body] bounds)" if system.body_box_declared else "")),
     ]
+
+
+def entry_names(system) -> list[str]:
+    """What the spec calls each obstacle entry e_j: the workspace and disks[i] of a sphere world
+    (e_0 is the workspace, e_{i+1} the disk disks[i]), else the [body] obstacles[j] expressions."""
+    if system.spec.sphere_world is not None:
+        return ["workspace"] + [f"disks[{i}]" for i in range(len(system.obstacle_texts) - 1)]
+    return [f"obstacles[{j}]" for j in range(len(system.obstacle_texts))]
 
 
 def render(system, results: list[Result], options, out_dir: Path | str = "reports", reproducible: bool = False) -> str:

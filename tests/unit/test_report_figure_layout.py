@@ -139,3 +139,12 @@ def test_the_torus_is_drawn_in_one_window_everywhere():
         ax = fig.axes[0]
         assert np.allclose([ax.get_xlim(), ax.get_ylim()], window), (ax.get_xlim(), ax.get_ylim(), window)
     assert window[0][1] - window[0][0] == pytest.approx(2 * np.pi)
+
+
+def test_the_report_names_obstacle_entries_as_the_spec_does():
+    from certify.report.html import entry_names
+
+    unicycle = load_system(ROOT / "systems" / "unicycle.toml")
+    assert entry_names(unicycle) == ["workspace", "disks[0]", "disks[1]", "disks[2]"]
+    beads = load_system(ROOT / "systems" / "beads.toml")
+    assert entry_names(beads) == ["obstacles[0]"]
