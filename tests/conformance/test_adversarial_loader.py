@@ -184,7 +184,7 @@ for i in range({len(specs)}):
                 read(p)
             except (SpecError, KernelSpecError):
                 pass
-        most = max(most, craft.counted(attempt)[1])
+        most = max(most, craft.counted(attempt, python_only=True)[1])
 print("done", most)
 """
     finished, code, out = craft.run_isolated(script, timeout=600.0)

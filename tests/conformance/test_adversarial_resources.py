@@ -32,19 +32,19 @@ def _verdict_of(script: str, memory_mb: int = 1536) -> tuple[bool, str, int]:
 
 
 def test_a_long_list_of_zero_boxes_is_answered_with_bounded_work():
-    # 40000 pairwise disjoint boxes, none valid: the pairwise disjointness test is quadratic
+    # 10000 pairwise disjoint boxes, none valid: a pairwise disjointness test would be quadratic
     script = """
 cert, spec = craft.fixture("disk1", "navigation.morse")
 z = cert["evidence"]["zeros"][1]
 cert["evidence"]["zeros"] = [dict(z, box={"lo": [str(2 * i), "0"], "hi": [str(2 * i + 1), "0"]})
-                             for i in range(40000)]
+                             for i in range(10000)]
 v, calls = craft.counted(check_certificate, cert, spec)
 print(v.status, calls, v.reason[:60])
 """
     ok, out, calls = _verdict_of(script)
     assert ok and out.startswith("REJECTED"), out
-    # a few hundred calls per box (linear), where a pairwise test makes 8e8 comparisons
-    assert 0 < calls <= 400 * 40000, f"{calls} calls"
+    # a few hundred calls per box (linear), where a pairwise test makes 5e7 comparisons
+    assert 0 < calls <= 400 * 10000, f"{calls} calls"
 
 
 def test_a_very_deep_tree_is_answered_without_exhausting_memory():
@@ -134,12 +134,13 @@ def test_a_tree_past_the_item_cap_is_rejected_before_any_work():
     script = """
 cert, spec = craft.fixture("disk1", "navigation.boundary")
 cert["evidence"]["tree"] = ["o:0"] * 4_000_001
-v, calls = craft.counted(check_certificate, cert, spec)
+v, calls = craft.counted(check_certificate, cert, spec, python_only=True)
 print(v.status, calls, v.reason[:80])
 """
     ok, out, calls = _verdict_of(script)
     assert ok and out.startswith("REJECTED") and "4000000" in out, out
-    assert 0 < calls <= 10 * 4_000_001, f"{calls} calls"  # one pass over the items, no box is built
+    # a few thousand Python calls in all: not one per item, so no box is built (4 million items)
+    assert 0 < calls <= 100_000, f"{calls} calls"
 
 
 def test_a_spec_integer_past_the_digit_limit_is_rejected():

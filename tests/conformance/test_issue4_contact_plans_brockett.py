@@ -88,10 +88,11 @@ def test_a_short_time_budget_leaves_the_cover_unknown(tmp_path):
 
 
 def test_same_input_same_certificate_bytes(tmp_path):
-    """Determinism: two runs write byte-identical certificates."""
-    system, _ = run(ROOT / "systems" / "unicycle.toml", ("contact.smooth_cover", "brockett.obstruction"), tmp_path / "a")
-    run(ROOT / "systems" / "unicycle.toml", ("contact.smooth_cover", "brockett.obstruction"), tmp_path / "b")
-    for oid in ("contact.smooth_cover", "brockett.obstruction"):
+    """Determinism: two runs write byte-identical certificates (contact.smooth_cover's bytes are
+    compared in tests/unit/test_contact_budget.py::test_certificate_bytes_do_not_depend_on_the_chunk)."""
+    system, _ = run(ROOT / "systems" / "unicycle.toml", ("brockett.obstruction",), tmp_path / "a")
+    run(ROOT / "systems" / "unicycle.toml", ("brockett.obstruction",), tmp_path / "b")
+    for oid in ("brockett.obstruction",):
         a = (tmp_path / "a" / "proofs" / system.name / f"{oid}.json").read_bytes()
         b = (tmp_path / "b" / "proofs" / system.name / f"{oid}.json").read_bytes()
         assert a == b

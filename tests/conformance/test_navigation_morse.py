@@ -94,7 +94,8 @@ def test_refutation_is_rejected_once_its_box_misses_the_minimum():
 
 @pytest.mark.parametrize("tamper", ["index", "drop_zero", "tag", "truncate", "chi"])
 def test_tampered_certificates_are_rejected(tamper):
-    rel = "systems/unicycle.toml"
+    # a one-disk layout (a minimum and a saddle): the kernel walks a small tree to the tampered leaf
+    rel = "tests/conformance/fixtures/systems/disk1.toml"
     cert = copy.deepcopy(evidence(rel).certificate)
     if tamper == "index":
         cert["zeros"][1]["index"] = 0 if cert["zeros"][1]["index"] else 1

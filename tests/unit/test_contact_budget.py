@@ -189,6 +189,6 @@ def test_cover_is_unknown_when_obstacles_depend_on_steering():
 def test_certificate_bytes_do_not_depend_on_the_chunk(unicycle, monkeypatch):
     ev = contact.check_smooth_cover(unicycle, budget=Budget(seconds=600.0))
     monkeypatch.setattr(subdivision, "CHUNK", 5)
-    again = contact.check_smooth_cover(unicycle)
+    again = contact.check_smooth_cover(unicycle, budget=Budget(seconds=600.0))
     assert ev.claim == again.claim == "PROVED"
     assert certificates.canonical_bytes(ev.certificate) == certificates.canonical_bytes(again.certificate)

@@ -20,7 +20,8 @@ def unicycle():
 
 
 def test_json_lists_all_fourteen_ids(unicycle, tmp_path):
-    opts = pipeline.RunOptions(samples=256, proofs=tmp_path / "proofs", seconds=5.0)
+    # the shape of the JSON, not the proofs: a small box budget (UNKNOWN is as good as PROVED here)
+    opts = pipeline.RunOptions(samples=256, proofs=tmp_path / "proofs", seconds=3600.0, max_boxes=2000)
     results = pipeline.run_system(unicycle, opts)
     obj = pipeline.to_json(unicycle, results, reproducible=True)
     assert [o["id"] for o in obj["obligations"]] == list(IDS)

@@ -135,11 +135,13 @@ def run_isolated(code: str, timeout: float, memory_mb: int = 2048):
     return True, done.returncode, done.stdout + done.stderr
 
 
-def counted(fn, *args):
+def counted(fn, *args, python_only: bool = False):
     """fn(*args) and the number of Python and C function calls made while it ran.
 
     A measure of work that does not depend on how busy the machine is: the resource
-    tests bound it (linear in the input, say) instead of the seconds taken.
+    tests bound it (linear in the input, say) instead of the seconds taken.  With
+    python_only, only calls of Python functions count (sys.settrace: no cost inside C
+    loops such as hashing a long list, where counting every C call would cost seconds).
     """
     import sys
 
@@ -150,9 +152,10 @@ def counted(fn, *args):
         if event in ("call", "c_call"):
             calls += 1
 
-    sys.setprofile(count)
+    hook = sys.settrace if python_only else sys.setprofile
+    hook(count)
     try:
         out = fn(*args)
     finally:
-        sys.setprofile(None)
+        hook(None)
     return out, calls
