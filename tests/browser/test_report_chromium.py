@@ -115,3 +115,57 @@ def test_dom_shows_the_table_and_the_figures(chromium, reports, tmp_path, name):
     assert len(figures) >= 3
     assert sum("<svg" in f for f in figures) >= 3
     assert 'id="fig-phi"' in dom and 'id="fig-contact"' in dom and 'id="fig-delta"' in dom
+
+
+# -- a generated spec: nine disks, long coordinate names, the report at 760 px -------------------------------
+
+LAYOUT_PROBE = """<script>
+const broken = [...document.querySelectorAll("td.ob-id code")].filter(c => c.getClientRects().length > 1);
+const svgs = [...document.querySelectorAll("figure svg")];
+const wide = svgs.filter(s => s.getBoundingClientRect().right > document.documentElement.clientWidth + 1);
+document.body.setAttribute("data-broken-ids", broken.map(c => c.textContent).join(" "));
+document.body.setAttribute("data-wide-figures", String(wide.length));
+document.body.setAttribute("data-figures", String(svgs.length));
+</script>"""
+
+
+@pytest.fixture(scope="module")
+def generated(tmp_path_factory) -> Path:
+    """The report of a generated spec, after certify run, certify simulate and certify report."""
+    from tests.generated_specs import sphere_world
+
+    tmp = tmp_path_factory.mktemp("generated")
+    sphere_world(tmp / "systems", "nine_disks", 9, 80.0, 12, ("heading", "east_position_m", "north_position_m"))
+    spec = "systems/nine_disks.toml"
+    run = subprocess.run(["certify", "run", spec, "--samples", "256", "--quiet"], cwd=tmp, capture_output=True,
+                         text=True, timeout=1800)
+    assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-2000:]
+    sim = subprocess.run(["certify", "simulate", spec, "--runs", "16", "--out", "reports/nine_disks", "--quiet"],
+                         cwd=tmp, capture_output=True, text=True, timeout=1800)
+    assert sim.returncode in (0, 1) and "refused" not in sim.stderr, sim.stderr[-2000:]
+    rep = subprocess.run(["certify", "report", spec, "-o", "reports", "--samples", "256", "--reproducible",
+                          "--quiet"], cwd=tmp, capture_output=True, text=True, timeout=1800)
+    assert rep.returncode == 0, rep.stderr[-2000:]
+    return tmp / "reports" / "nine_disks.html"
+
+
+def test_a_generated_spec_renders_at_760_px_with_ids_whole_and_figures_inside(chromium, generated, tmp_path):
+    probe = tmp_path / "probe.html"
+    probe.write_text(generated.read_text().replace("</body>", LAYOUT_PROBE + "</body>"))
+    done = _run(chromium, tmp_path / "profile", "--window-size=760,3000", "--dump-dom", probe.as_uri())
+    body = re.search(r"<body[^>]*>", done.stdout).group(0)
+    assert 'data-broken-ids=""' in body, body
+    assert 'data-wide-figures="0"' in body, body
+    assert int(re.search(r'data-figures="(\d+)"', body).group(1)) >= 6  # phi, contact, delta, 2 box pictures, runs
+
+
+def test_a_generated_spec_report_titles_and_labels_its_figures(chromium, generated, tmp_path):
+    dom = _run(chromium, tmp_path / "profile", "--dump-dom", generated.as_uri()).stdout
+    figures = re.findall(r'<figure id="fig-[^"]+">.*?</figure>', dom, re.S)
+    assert figures
+    for f in figures:
+        svg = re.search(r"<svg\b[^>]*>", f).group(0)
+        assert 'role="img"' in svg and 'aria-label="' in svg, svg
+    headings = re.findall(r"<h3>(Simulation: [^<]*)</h3>", dom)
+    assert headings and not any("simulation-" in h for h in headings), headings  # what it shows, not a file name
+    assert "<th>seconds</th>" not in dom and "Seconds are not shown" in dom  # --reproducible
