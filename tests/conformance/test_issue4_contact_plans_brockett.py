@@ -78,12 +78,13 @@ def test_flat_gripper_is_refuted(tmp_path):
 
 
 def test_a_short_time_budget_leaves_the_cover_unknown(tmp_path):
-    """--seconds bounds the engine: UNKNOWN naming the budget and the undecided boxes, no certificate."""
+    """--seconds bounds the engine: UNKNOWN naming the budget and the undecided boxes, no certificate.
+    A budget of 0 s has run out at the engine's first look at the clock, however fast the machine."""
     system = load_system(ROOT / "systems" / "beads.toml")
-    options = RunOptions(only=("contact.smooth_cover",), proofs=tmp_path / "proofs", samples=200, seconds=0.2)
+    options = RunOptions(only=("contact.smooth_cover",), proofs=tmp_path / "proofs", samples=200, seconds=0.0)
     r = run_system(system, options)[0]
     assert r.verdict is Verdict.UNKNOWN, r.detail
-    assert "time budget of 0.2 s" in r.detail and "undecided" in r.detail
+    assert "time budget of 0 s" in r.detail and "undecided" in r.detail
     assert not (tmp_path / "proofs" / system.name / "contact.smooth_cover.json").exists()
 
 
