@@ -38,7 +38,7 @@ def _context(options, cpu_start: float) -> SearchContext:
     """The context of the next search: the box budget, and what is left of the obligation's CPU-time cap."""
     from certify.engines.interval.bnb import Budget
 
-    left = max(options.seconds - (time.process_time() - cpu_start), 0.01)
+    left = max(options.seconds - (time.process_time() - cpu_start), 0.0)
     return SearchContext(budget=Budget(max_boxes=options.max_boxes, seconds=left), progress=options.box_progress,
                          seed=options.seed, samples=options.samples)
 

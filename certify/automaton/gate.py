@@ -24,14 +24,16 @@ class CertificateStatus:
     reason: str
 
 
-def certificate_statuses(system, proofs: Path) -> list[CertificateStatus]:
-    """One status per obligation id, in registry order."""
+def certificate_statuses(system, proofs: Path, progress=None) -> list[CertificateStatus]:
+    """One status per obligation id, in registry order; progress(i, oid) before each kernel check."""
     proofs = Path(proofs)
     root = proofs.resolve().parent
     from certify.kernel import check_file  # a missing kernel is an internal error, not a refusal reason
 
     out = []
-    for oid in IDS:
+    for i, oid in enumerate(IDS):
+        if progress is not None:
+            progress(i, oid)
         path = certificate_path(proofs, system.name, oid)
         shown = path.as_posix()
         out.append(CertificateStatus(oid, shown, *_status(system, oid, path, root, check_file)))

@@ -76,20 +76,22 @@ def test_flat_gripper_is_refuted(tmp_path):
 
 
 def test_a_short_time_budget_leaves_the_cover_unknown(tmp_path):
-    """--seconds bounds the engine: UNKNOWN naming the budget and the undecided boxes, no certificate."""
+    """--seconds bounds the engine: UNKNOWN naming the budget and the undecided boxes, no certificate.
+    A budget of 0 s has run out at the engine's first look at the clock, however fast the machine."""
     system = load_system(ROOT / "systems" / "beads.toml")
-    options = RunOptions(only=("contact.smooth_cover",), proofs=tmp_path / "proofs", samples=200, seconds=0.2)
+    options = RunOptions(only=("contact.smooth_cover",), proofs=tmp_path / "proofs", samples=200, seconds=0.0)
     r = run_system(system, options)[0]
     assert r.verdict is Verdict.UNKNOWN, r.detail
-    assert "CPU-time safety cap of 0.2 s" in r.detail and "undecided" in r.detail
+    assert "CPU-time safety cap of 0 s" in r.detail and "undecided" in r.detail
     assert not (tmp_path / "proofs" / system.name / "contact.smooth_cover.json").exists()
 
 
 def test_same_input_same_certificate_bytes(tmp_path):
-    """Determinism: two runs write byte-identical certificates."""
-    system, _ = run(ROOT / "systems" / "unicycle.toml", ("contact.smooth_cover", "brockett.obstruction"), tmp_path / "a")
-    run(ROOT / "systems" / "unicycle.toml", ("contact.smooth_cover", "brockett.obstruction"), tmp_path / "b")
-    for oid in ("contact.smooth_cover", "brockett.obstruction"):
+    """Determinism: two runs write byte-identical certificates (contact.smooth_cover's bytes are
+    compared in tests/unit/test_contact_budget.py::test_certificate_bytes_do_not_depend_on_the_chunk)."""
+    system, _ = run(ROOT / "systems" / "unicycle.toml", ("brockett.obstruction",), tmp_path / "a")
+    run(ROOT / "systems" / "unicycle.toml", ("brockett.obstruction",), tmp_path / "b")
+    for oid in ("brockett.obstruction",):
         a = (tmp_path / "a" / "proofs" / system.name / f"{oid}.json").read_bytes()
         b = (tmp_path / "b" / "proofs" / system.name / f"{oid}.json").read_bytes()
         assert a == b

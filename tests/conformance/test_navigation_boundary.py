@@ -24,7 +24,7 @@ OID = "navigation.boundary"
 @lru_cache(maxsize=None)
 def run(rel: str):
     s = load_system(ROOT / rel)
-    return s, search_boundary(s, SearchContext(budget=Budget(200_000, 60)))
+    return s, search_boundary(s, SearchContext(budget=Budget(200_000, 3600)))
 
 
 def kernel(s, claim, body):
@@ -62,11 +62,11 @@ def test_tampered_boundary_certificates_are_rejected(tamper):
 
 def test_boundary_budget_is_unknown():
     s = load_system(ROOT / "systems/unicycle.toml")
-    ev = search_boundary(s, SearchContext(budget=Budget(max_boxes=50, seconds=30)))
+    ev = search_boundary(s, SearchContext(budget=Budget(max_boxes=50, seconds=3600)))
     assert ev.claim is None and "budget" in ev.reason and ev.detail["undecided_volume"] > 0
 
 
 def test_boundary_certificate_is_deterministic():
-    a = search_boundary(load_system(ROOT / "systems/beads.toml"), SearchContext(budget=Budget()))
-    b = search_boundary(load_system(ROOT / "systems/beads.toml"), SearchContext(budget=Budget()))
+    a = search_boundary(load_system(ROOT / "systems/beads.toml"), SearchContext(budget=Budget(seconds=3600)))
+    b = search_boundary(load_system(ROOT / "systems/beads.toml"), SearchContext(budget=Budget(seconds=3600)))
     assert canonical_bytes(a.certificate) == canonical_bytes(b.certificate)

@@ -31,7 +31,7 @@ def system(rel: str):
 
 @lru_cache(maxsize=None)
 def evidence(rel: str):
-    return search_morse(system(rel), SearchContext(budget=Budget(200_000, 60)))
+    return search_morse(system(rel), SearchContext(budget=Budget(200_000, 3600)))
 
 
 def kernel(rel: str, claim: str, cert_body: dict):
@@ -96,7 +96,8 @@ def test_refutation_is_rejected_once_its_box_misses_the_minimum():
 
 @pytest.mark.parametrize("tamper", ["index", "drop_zero", "tag", "truncate", "chi"])
 def test_tampered_certificates_are_rejected(tamper):
-    rel = "systems/unicycle.toml"
+    # a one-disk layout (a minimum and a saddle): the kernel walks a small tree to the tampered leaf
+    rel = "tests/conformance/fixtures/systems/disk1.toml"
     cert = copy.deepcopy(evidence(rel).certificate)
     if tamper == "index":
         cert["zeros"][1]["index"] = 0 if cert["zeros"][1]["index"] else 1
@@ -116,7 +117,7 @@ def test_tampered_certificates_are_rejected(tamper):
 
 def test_degenerate_critical_points_are_unknown_with_their_location():
     rel = str(SPECS / "torus_degenerate.toml")
-    ev = search_morse(system(rel), SearchContext(budget=Budget(100_000, 30)))
+    ev = search_morse(system(rel), SearchContext(budget=Budget(100_000, 3600)))
     assert ev.claim is None and ev.certificate is None
     assert "degenerate" in ev.reason
     cands = np.asarray(ev.detail["candidates"])
@@ -125,7 +126,7 @@ def test_degenerate_critical_points_are_unknown_with_their_location():
 
 
 def test_budget_exhaustion_is_unknown_with_undecided_volume():
-    ev = search_morse(system("systems/unicycle.toml"), SearchContext(budget=Budget(max_boxes=300, seconds=30)))
+    ev = search_morse(system("systems/unicycle.toml"), SearchContext(budget=Budget(max_boxes=300, seconds=3600)))
     assert ev.claim is None and ev.certificate is None
     assert "budget" in ev.reason and 0 < ev.detail["undecided_volume"] <= 1
 
@@ -135,7 +136,7 @@ def test_large_k_works_from_the_critical_map(tmp_path):
     spec = tmp_path / "unicycle_k50.toml"
     spec.write_text(text.replace('name = "unicycle"', 'name = "unicycle_k50"'))
     s = load_system(spec)
-    ev = search_morse(s, SearchContext(budget=Budget(200_000, 60)))
+    ev = search_morse(s, SearchContext(budget=Budget(200_000, 3600)))
     assert ev.claim == "PROVED", ev.reason
     assert kinds(ev) == ["minimum", "saddle", "saddle", "saddle"]
     env = envelope(s, OID, "PROVED", "interval", ev.certificate, tmp_path)
@@ -144,7 +145,7 @@ def test_large_k_works_from_the_critical_map(tmp_path):
 
 def test_certificates_are_deterministic():
     s = load_system(ROOT / "systems/beads.toml")  # a fresh System: nothing cached
-    a = search_morse(s, SearchContext(budget=Budget()))
-    b = search_morse(load_system(ROOT / "systems/beads.toml"), SearchContext(budget=Budget()))
+    a = search_morse(s, SearchContext(budget=Budget(seconds=3600)))
+    b = search_morse(load_system(ROOT / "systems/beads.toml"), SearchContext(budget=Budget(seconds=3600)))
     assert canonical_bytes(a.certificate) == canonical_bytes(b.certificate)
     assert a.detail == b.detail

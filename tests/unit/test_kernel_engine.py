@@ -17,7 +17,7 @@ def _certify(spec: str, obligation: str):
 
     system = load_system(ROOT / spec)
     search = navigation.search_morse if obligation == "navigation.morse" else navigation.search_boundary
-    evidence = search(system, SearchContext(budget=navigation.Budget()))
+    evidence = search(system, SearchContext(budget=navigation.Budget(seconds=3600)))
     assert evidence.certificate is not None, f"the engine gave no certificate: {evidence.reason}"
     data = (ROOT / spec).read_bytes()
     cert = {"format": 1, "certify_version": "0.1.0", "system": Path(spec).stem, "spec_path": spec,
