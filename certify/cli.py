@@ -148,8 +148,11 @@ def run(specs, only, as_json, seed, samples, proofs, seconds, max_boxes, reprodu
             codes.append(pipeline.exit_code(results))
             outputs.append((system, results))
     if as_json:
-        # one shape for one spec or many: {"systems": [...], "exit_code": n}
-        obj = {"systems": [pipeline.to_json(s, r, reproducible) for s, r in outputs], "exit_code": _combine(codes)}
+        # one shape for one spec or many: "systems" (one object per spec) and the combined "exit_code"; with one
+        # spec the contract's keys (system, spec_sha256, obligations) stand at the top level too
+        systems_json = [pipeline.to_json(s, r, reproducible) for s, r in outputs]
+        obj = dict(systems_json[0]) if len(systems_json) == 1 else {}
+        obj.update({"systems": systems_json, "exit_code": _combine(codes)})
         click.echo(json.dumps(obj, indent=2, sort_keys=False))
     else:
         for system, results in outputs:

@@ -55,8 +55,10 @@ def _check_object(obj, spec: Path, ids):
 def _one(stdout: str) -> dict:
     """The one system of a `certify run --json` object (the same shape for one spec or many)."""
     obj = json.loads(stdout)
-    assert set(obj) == {"systems", "exit_code"} and len(obj["systems"]) == 1
+    assert {"systems", "exit_code", "system", "spec_sha256", "obligations"} == set(obj) and len(obj["systems"]) == 1
     assert obj["exit_code"] == obj["systems"][0]["exit_code"]
+    # the contract of SPEC_FORMAT.md: one spec's keys at the top level
+    assert {k: v for k, v in obj.items() if k != "systems"} == obj["systems"][0]
     return obj["systems"][0]
 
 
@@ -113,7 +115,7 @@ def test_two_specs_give_one_object_with_a_combined_exit_code(cli, tmp_path):
     obj = json.loads(run.stdout)
     one = json.loads(cli("run", UNICYCLE, "--json", "--proofs", tmp_path / "proofs", "--only",
                          "navigation.destination", "--samples", "64").stdout)
-    assert set(obj) == set(one) == {"systems", "exit_code"}  # one shape, whatever the number of specs
+    assert set(obj) == {"systems", "exit_code"} and {"systems", "exit_code"} <= set(one)  # "systems" always
     assert one["systems"][0] == obj["systems"][0]
     assert [s["system"] for s in obj["systems"]] == ["unicycle", "beads"]
     codes = [s["exit_code"] for s in obj["systems"]]
