@@ -21,6 +21,7 @@ from typing import Any
 from weakref import WeakKeyDictionary
 
 from certify import pipeline
+from certify.faults import root_problem
 from certify import verdict as _verdict
 from certify.kernel import KernelVerdict
 from certify.obligations import IDS
@@ -130,6 +131,9 @@ def check_system(system: System, only: str | Iterable[str] | None = None, proofs
                                   seconds=_number("seconds", seconds, 0.1, open_=False),
                                   max_boxes=_bounded("max_boxes", max_boxes, 1, None), only=ids)
     run = _on_disk(system, Path(proofs), write=True)
+    problem = root_problem([run], Path(proofs))
+    if problem:  # as `certify run` does: certify check would reject certificates of a spec outside the project
+        raise ValueError(problem)
     results = pipeline.run_system(run, options)
     context = (run, options)
     return Report(run, tuple(Result(**{f.name: getattr(r, f.name) for f in fields(r)}, _context=context)

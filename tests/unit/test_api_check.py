@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 
 import certify
+from tests.conftest import in_project
 
 ROOT = Path(__file__).resolve().parents[2]
 SHIPPED = sorted((ROOT / "systems").rglob("*.toml"))
@@ -24,13 +25,15 @@ SAMPLES = 256
 
 def _cli_json(cli, spec: Path, folder: Path, monkeypatch) -> dict:
     monkeypatch.chdir(folder)
-    args = ["run", spec, "--json", "--reproducible", "--samples", str(SAMPLES), "--seed", "1"]
+    args = ["run", in_project(folder, spec), "--json", "--reproducible", "--samples", str(SAMPLES), "--seed", "1"]
     for oid in CHEAP:
         args += ["--only", oid]
     run = cli(*args)
     assert run.exception is None and run.exit_code in (0, 1, 3), run.stderr
     obj = json.loads(run.stdout)
     assert obj["exit_code"] == run.exit_code
+    one = {k: v for k, v in obj.pop("systems")[0].items()}
+    assert one == obj  # one spec: the contract's keys at the top level, the same object under "systems"
     return obj
 
 
@@ -45,7 +48,8 @@ def test_the_api_and_the_cli_give_the_same_json_and_certificates(spec, cli, tmp_
     (tmp_path / "api").mkdir()
     expected = _cli_json(cli, spec, tmp_path / "cli", monkeypatch)
     monkeypatch.chdir(tmp_path / "api")
-    report = certify.check_system(certify.load_spec(spec), only=list(CHEAP), seed=1, samples=SAMPLES)
+    report = certify.check_system(certify.load_spec(in_project(tmp_path / "api", spec)), only=list(CHEAP), seed=1,
+                                  samples=SAMPLES)
     assert report.to_json(reproducible=True) == expected
     assert report.exit_code == expected["exit_code"]
     assert [r.id for r in report.results] == list(CHEAP)
@@ -94,6 +98,12 @@ def unicycle():
     return certify.load_spec(ROOT / "systems" / "unicycle.toml")
 
 
+def test_a_spec_outside_the_project_is_refused_like_the_cli(unicycle, tmp_path):
+    with pytest.raises(ValueError, match="outside"):
+        certify.check_system(unicycle, only="inputs.decoupled", proofs=tmp_path / "proofs")
+    assert not (tmp_path / "proofs").exists()
+
+
 def test_arguments_are_checked_with_one_clear_message(unicycle, tmp_path):
     with pytest.raises(ValueError, match=r"only='navigation\.mores': unknown obligation id \(did you mean "
                                          r"'navigation\.morse'\?\)"):
@@ -107,7 +117,8 @@ def test_arguments_are_checked_with_one_clear_message(unicycle, tmp_path):
     assert not (tmp_path / "proofs").exists()  # nothing ran, nothing was written
 
 
-def test_a_report_is_indexed_by_obligation_id(unicycle, tmp_path):
+def test_a_report_is_indexed_by_obligation_id(tmp_path):
+    unicycle = certify.load_spec(in_project(tmp_path, ROOT / "systems" / "unicycle.toml"))
     report = certify.check_system(unicycle, only="inputs.decoupled", proofs=tmp_path / "proofs")
     assert report["inputs.decoupled"] is report.results[0]
     assert list(report) == list(report.results) and len(report) == 1

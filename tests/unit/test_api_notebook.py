@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 import certify
+from tests.conftest import in_project
 
 ROOT = Path(__file__).resolve().parents[2]
 SMALL_K = ROOT / "systems" / "failing" / "sphere_world_small_k.toml"
@@ -16,9 +17,9 @@ SMALL_K = ROOT / "systems" / "failing" / "sphere_world_small_k.toml"
 
 @pytest.fixture(scope="module")
 def refuted(tmp_path_factory):
-    proofs = tmp_path_factory.mktemp("notebook") / "proofs"
-    return certify.check_system(certify.load_spec(SMALL_K), only=["inputs.decoupled", "navigation.morse"],
-                                proofs=proofs, samples=256)
+    folder = tmp_path_factory.mktemp("notebook")
+    return certify.check_system(certify.load_spec(in_project(folder, SMALL_K)),
+                                only=["inputs.decoupled", "navigation.morse"], proofs=folder / "proofs", samples=256)
 
 
 def test_a_report_shows_the_html_report_in_an_iframe(refuted):

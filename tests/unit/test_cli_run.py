@@ -113,10 +113,13 @@ def test_two_specs_give_one_object_with_a_combined_exit_code(cli, tmp_path):
               "navigation.destination",
               "--samples", "64")
     obj = json.loads(run.stdout)
-    one = json.loads(cli("run", UNICYCLE, "--json", "--proofs", tmp_path / "proofs", "--only",
+    one = json.loads(cli("run", in_project(tmp_path, UNICYCLE), "--json", "--proofs", tmp_path / "proofs", "--only",
                          "navigation.destination", "--samples", "64").stdout)
     assert set(obj) == {"systems", "exit_code"} and {"systems", "exit_code"} <= set(one)  # "systems" always
-    assert one["systems"][0] == obj["systems"][0]
+    def timeless(o):
+        return {**o, "obligations": [{k: v for k, v in ob.items() if k != "seconds"} for ob in o["obligations"]]}
+
+    assert timeless(one["systems"][0]) == timeless(obj["systems"][0])
     assert [s["system"] for s in obj["systems"]] == ["unicycle", "beads"]
     codes = [s["exit_code"] for s in obj["systems"]]
     expected = 1 if 1 in codes else 3 if 3 in codes else 0

@@ -3,9 +3,12 @@ internal error (exit 4) with its cause, never a missing command or an UNKNOWN wi
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from click.testing import CliRunner
 
 from certify import cli
+from tests.conftest import in_project
 
 
 def test_a_command_whose_module_is_broken_exits_4_with_the_cause():
@@ -29,7 +32,8 @@ def test_a_misspelt_search_in_a_declaration_is_exit_4(monkeypatch, tmp_path):
     declared = registry.OBLIGATIONS["inputs.decoupled"]
     monkeypatch.setitem(registry.OBLIGATIONS, "inputs.decoupled",
                         replace(declared, provers=(Prover("exact", "certify.obligations.inputs:search_decouple"),)))
-    result = CliRunner().invoke(cli.main, ["run", "systems/unicycle.toml", "--only", "inputs.decoupled",
+    spec = in_project(tmp_path, Path("systems/unicycle.toml").resolve())
+    result = CliRunner().invoke(cli.main, ["run", str(spec), "--only", "inputs.decoupled",
                                            "--proofs", str(tmp_path / "proofs")])
     assert result.exit_code == 4, result.output
     assert "search_decouple" in result.stderr

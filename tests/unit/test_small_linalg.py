@@ -46,7 +46,8 @@ def test_the_morse_search_never_calls_lapack(monkeypatch):
     """Newton steps and Krawczyk preconditioners are machine independent: np.linalg.solve,
     inv and det are not used on the way to the zeros of N (eigvalsh only counts signs)."""
     from certify.engines.interval.bnb import Budget
-    from certify.obligations.navigation import check_morse
+    from certify.obligations.declaration import SearchContext
+    from certify.obligations.navigation import search_morse
     from certify.system import load_system
 
     system = load_system(Path(__file__).resolve().parents[1] / "conformance" / "fixtures" / "systems" / "disk1.toml")
@@ -56,7 +57,7 @@ def test_the_morse_search_never_calls_lapack(monkeypatch):
 
     for name in ("solve", "inv", "det"):
         monkeypatch.setattr(np.linalg, name, refuse)
-    ev = check_morse(system, Budget(max_boxes=200_000, seconds=3600))
+    ev = search_morse(system, SearchContext(budget=Budget(max_boxes=200_000, seconds=3600)))
     assert ev.claim == "PROVED", ev.reason
     assert len(ev.certificate["zeros"]) >= 2  # d and the saddle behind the disk: Newton and Krawczyk both ran
 

@@ -14,6 +14,7 @@ from rich.console import Console
 
 from certify.cli import main
 from certify.ui import Progress
+from tests.conftest import in_project
 
 ROOT = Path(__file__).resolve().parents[2]
 UNICYCLE = ROOT / "systems" / "unicycle.toml"
@@ -82,7 +83,8 @@ def test_help_lists_the_exit_codes_quiet_and_debug(command, codes, cli):
 
 def test_quiet_and_debug_are_accepted(cli, tmp_path):
     for flag in ("--quiet", "-q", "--debug"):
-        run = cli("run", UNICYCLE, flag, "--only", "inputs.decoupled", "--proofs", tmp_path / "proofs")
+        run = cli("run", in_project(tmp_path, UNICYCLE), flag, "--only", "inputs.decoupled", "--proofs",
+                  tmp_path / "proofs")
         assert run.exit_code == 0, run.stderr
 
 
@@ -94,7 +96,7 @@ def test_debug_prints_the_traceback_of_an_internal_error(cli, tmp_path, monkeypa
 
     monkeypatch.setattr(pipeline, "run_system", boom)
     monkeypatch.setattr(sys, "argv", ["certify", "run", str(UNICYCLE), "--debug"])
-    run = cli("run", UNICYCLE, "--debug", "--proofs", tmp_path / "proofs")
+    run = cli("run", in_project(tmp_path, UNICYCLE), "--debug", "--proofs", tmp_path / "proofs")
     assert run.exit_code == 4
     assert "Traceback" in run.stderr and "RuntimeError: simulated failure" in run.stderr
 
