@@ -81,7 +81,7 @@ def main() -> None:
     print(f"{'certificate':46} {'status':9} {'leaves':>7} {'check s':>9} {'us/leaf':>8} {'x rebuild':>10} {'x N(centre)':>11}")
     for name, cert, spec_bytes in _certificates(args.engine):
         status = check_certificate(cert, spec_bytes).status
-        seconds = _best(lambda: check_certificate(cert, spec_bytes), args.repeat)
+        seconds = _best(lambda cert=cert, spec_bytes=spec_bytes: check_certificate(cert, spec_bytes), args.repeat)
         rebuild, points, count = _baselines(cert, spec_bytes, args.repeat)
         per_leaf = f"{seconds / count * 1e6:8.0f}" if count else f"{'-':>8}"
         r1 = f"{seconds / rebuild:10.0f}" if rebuild else f"{'-':>10}"

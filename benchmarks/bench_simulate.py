@@ -90,10 +90,10 @@ def baseline_run(plans: Plans, th: Thresholds, start: np.ndarray, horizon: float
             bv = plans.body(col(b))
             z = float(choose_branch(np.array([y[0]]), plans.branches(col(b), bv.g), plans.periodic_s)[0])
 
-            def f(_t, s):
+            def f(_t, s, z=z):
                 return [min(max(-plans.steer_gain * np.sin(s[0] - z) / 2, lo), hi)]
 
-            def aligned(_t, s):
+            def aligned(_t, s, b=b):
                 return ratio_at(s[0], b) - th.align_enter
             aligned.terminal, aligned.direction = True, 1
             sol = solve_ivp(f, (t, horizon), y[:1], rtol=tol.rtol, atol=tol.atol, events=[aligned])

@@ -9,13 +9,13 @@ UNKNOWN with the reasons of every method tried.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, replace
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Callable
 
 from certify import certificates
-from certify.kernel import check_certificate
 from certify.expr.program import LoweringError
+from certify.kernel import check_certificate
 from certify.obligations.declaration import SearchContext, resolve
 from certify.obligations.registry import IDS, OBLIGATIONS
 from certify.verdict import Evidence, Result, Verdict
@@ -72,7 +72,7 @@ def _run_one(system, oid: str, options: RunOptions, start: float) -> Result:
     for prover in declared.provers:
         search, ctx = resolve(prover.search), _context(options, cpu_start)
         # every method runs: the JSON and the report list each one that proved the claim
-        ev = _safe(lambda: search(system, ctx), prover.search.partition(":")[2])
+        ev = _safe(lambda search=search, ctx=ctx: search(system, ctx), prover.search.partition(":")[2])
         if ev.certificate is not None and ev.method != prover.method:
             raise RuntimeError(f"{prover.search} wrote a {ev.method!r} certificate; {oid} declares {prover.method!r}")
         tried.append(ev)

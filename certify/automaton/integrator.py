@@ -63,7 +63,7 @@ class Step:
     def K_end(self) -> np.ndarray:
         return self.K[6]
 
-    def take(self, mask) -> "Step":
+    def take(self, mask) -> Step:
         return Step(Y0=self.Y0[:, mask], Y=self.Y[:, mask], K=tuple(k[:, mask] for k in self.K), h=self.h[mask],
                     error=self.error[mask], extra=())
 

@@ -161,7 +161,7 @@ class Plans:
     grid: int
 
     @classmethod
-    def from_system(cls, system, grid: int = 64) -> "Plans":
+    def from_system(cls, system, grid: int = 64) -> Plans:
         """Compile the plans; `grid` steering samples seed the numeric search for branches."""
         if len(system.steer_syms) != 1:
             raise ValueError(f"the simulator handles one steering coordinate (the paper's dim S = 1); "

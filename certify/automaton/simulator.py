@@ -13,16 +13,23 @@ is evidence about behaviour, never a certificate.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import IntEnum
-from typing import Callable
 
 import numpy as np
 
 from certify.automaton.integrator import Tolerances, dp_step, next_step_size
 from certify.automaton.plans import TWO_PI, Plans, rotate, rotation_time, wrap_angle
-from certify.automaton.switching import (Mode, Thresholds, choose_branch, enters_drive, initial_mode, is_done,
-                                         leaves_drive)
+from certify.automaton.switching import (
+    Mode,
+    Thresholds,
+    choose_branch,
+    enters_drive,
+    initial_mode,
+    is_done,
+    leaves_drive,
+)
 
 
 class Outcome(IntEnum):

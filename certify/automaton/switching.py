@@ -40,7 +40,7 @@ class Thresholds:
     nest_tol: float
 
     @classmethod
-    def from_system(cls, system) -> "Thresholds":
+    def from_system(cls, system) -> Thresholds:
         a = system.automaton
         return cls(align_enter=float(a.align_enter), align_leave=float(a.align_leave),
                    log_done_phi=float(np.log(float(a.done_phi))), nest_tol=float(a.nest_tol))

@@ -8,8 +8,8 @@ the evaluation was undecided, never wrong.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from fractions import Fraction
-from typing import Sequence
 
 from flint import arb, ctx, fmpq
 

@@ -217,7 +217,7 @@ class CoverSearch:
                                                              np.array(rows_s_hi), y_lo[bi], y_hi[bi]))
             plo, phi, dlo, dhi, d2lo, d2hi = (v[:, 0] for v in (plo, phi, dlo, dhi, d2lo, d2hi))
             pos = 0
-            for (r, c), info in zip(jobs, meta):
+            for (r, _c), info in zip(jobs, meta):
                 mid = info[-1]
                 mrow = pos + len(H) * parts
                 chosen = None

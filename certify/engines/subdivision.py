@@ -45,7 +45,7 @@ class Deadline:
     start: float = field(default_factory=time.process_time)
 
     @classmethod
-    def of(cls, budget) -> "Deadline":
+    def of(cls, budget) -> Deadline:
         """The deadline of `budget` (any object with seconds and max_boxes; None: the defaults)."""
         if isinstance(budget, Deadline):
             return budget

@@ -12,7 +12,7 @@ from __future__ import annotations
 import time
 from contextvars import ContextVar
 from fractions import Fraction
-from functools import lru_cache
+from functools import cache
 
 from flint import arb, ctx, fmpq
 
@@ -219,7 +219,7 @@ def _trig(a, name: str):
     return make(low, high)
 
 
-@lru_cache(maxsize=None)
+@cache
 def bump_poly(n: int) -> tuple[int, ...]:
     """P_n with bump^(n)(x) = exp(1 - u) P_n(u), u = 1/(1 - x): P_0 = 1, P_{n+1} = u^2 (P_n' - P_n)."""
     poly = [1]

@@ -6,8 +6,8 @@ Simplification drops only identically vanishing terms (0 * a, a + 0, a^1, ...).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from fractions import Fraction
-from typing import Callable
 
 Node = tuple
 LEAVES = ("num", "pi", "var")

@@ -6,7 +6,7 @@ two (tests/conformance/test_declarations.py).  A certificate whose pair is not h
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 from certify.kernel import brockett, complete, contact, exact, navigation, plans, sos
 

@@ -14,8 +14,20 @@ from flint import fmpq
 
 from certify.kernel.balls import ENCLOSE, PI, SMOOTH, Tape, bounds, box_value, env, lower_abs, make, nonzero, to_fmpq
 from certify.kernel.boxes import CertError, box, evidence, integer, is_int, leaves, rational, vector
-from certify.kernel.calculus import (add, call, collapse, derivative, free_vars, integer_slope, mul, num,
-                                     periodic, simplify, sub, substitute)
+from certify.kernel.calculus import (
+    add,
+    call,
+    collapse,
+    derivative,
+    free_vars,
+    integer_slope,
+    mul,
+    num,
+    periodic,
+    simplify,
+    sub,
+    substitute,
+)
 from certify.kernel.navigation import TWO_PI, check_domain, log_gradient
 
 ALPHA, SIGMA, MAX_ORDER = "@alpha", "@s", 8

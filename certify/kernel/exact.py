@@ -7,7 +7,7 @@ import re
 from flint import fmpq
 
 from certify.kernel.balls import CONTINUOUS, ENCLOSE, DomainError, Tape, env, iv_add, nonzero, to_fmpq
-from certify.kernel.boxes import CertError, evidence, is_int, rational, vector
+from certify.kernel.boxes import CertError, evidence, rational, vector
 from certify.kernel.calculus import collapse, free_vars
 
 _ENTRY = re.compile(r"obstacles\[(0|[1-9][0-9]*)\]")

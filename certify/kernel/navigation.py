@@ -12,8 +12,33 @@ from math import ceil
 
 from flint import fmpq
 
-from certify.kernel.balls import ENCLOSE, PI, SMOOTH, DomainError, Tape, bounds, box_value, env, iv_add, iv_mul, nonzero, to_fmpq
-from certify.kernel.boxes import CertError, box, contains_point, evidence, inside, integer, keys, leaves, matrix, tag, vector
+from certify.kernel.balls import (
+    ENCLOSE,
+    PI,
+    SMOOTH,
+    DomainError,
+    Tape,
+    bounds,
+    box_value,
+    env,
+    iv_add,
+    iv_mul,
+    nonzero,
+    to_fmpq,
+)
+from certify.kernel.boxes import (
+    CertError,
+    box,
+    contains_point,
+    evidence,
+    inside,
+    integer,
+    keys,
+    leaves,
+    matrix,
+    tag,
+    vector,
+)
 from certify.kernel.calculus import add, derivative, div, mul, nonnegative, num, periodic, sub
 from certify.kernel.poly import inertia
 

@@ -20,8 +20,8 @@ from certify.kernel import poly as P
 from certify.kernel.balls import DomainError, Tape, bounds, env, iv_add, iv_mul, make, nonzero, to_fmpq
 from certify.kernel.boxes import CertError, evidence, integer, rational, vector
 from certify.kernel.calculus import add, call, div, mul, num, power, substitute
-from certify.kernel.navigation import log_gradient
 from certify.kernel.exact import decoupled
+from certify.kernel.navigation import log_gradient
 from certify.kernel.sos import PLANS, plan_claim
 
 MAX_PIECES = 4096

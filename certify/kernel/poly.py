@@ -7,8 +7,9 @@ cos(x), sin(x) (and DIST(x) = (1 - cos x)/2) of a declared variable x are lifted
 from __future__ import annotations
 
 import re
+from collections.abc import Sequence
 from fractions import Fraction
-from typing import Any, Sequence
+from typing import Any
 
 from flint import arb, ctx, fmpq, fmpq_mat
 

@@ -16,9 +16,9 @@ import numpy as np
 import sympy
 
 from certify.engines.interval.backend import IntervalFunction
+from certify.engines.subdivision import Deadline
 from certify.expr.numeric import run
 from certify.expr.program import Program
-from certify.engines.subdivision import Deadline
 from certify.obligations.contact import BudgetExceeded, subdivide
 from certify.obligations.declaration import Obligation, Prover, SearchContext
 from certify.verdict import Evidence
@@ -62,7 +62,7 @@ def search_obstruction(system, ctx: SearchContext = SearchContext()) -> Evidence
             lo = [float(Fraction(x) - radius) for x in list(system.nest) + list(system.destination)]
             hi = [float(Fraction(x) + radius) for x in list(system.nest) + list(system.destination)]
 
-            def classify(blo, bhi):
+            def classify(blo, bhi, fn=fn):
                 # the kernel's boxes have the spec's exact (n, d) and exact midpoints: these float
                 # boxes are within rounding of them, so test a slightly larger box
                 glo, _ = fn((blo - 1e-9)[None, :], (bhi + 1e-9)[None, :])

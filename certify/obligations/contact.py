@@ -27,8 +27,8 @@ from certify.engines.subdivision import BudgetExceeded, Deadline, subdivide, sub
 from certify.obligations.contact_domain import body_root
 from certify.obligations.contact_flat import flat_candidate, refute_flat
 from certify.obligations.contact_gramian import search_complete
-from certify.system import TWO_PI_UP
 from certify.obligations.declaration import Obligation, Prover, SearchContext
+from certify.system import TWO_PI_UP
 from certify.verdict import Evidence
 
 # certify.obligations.brockett builds its trees with these

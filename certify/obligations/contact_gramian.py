@@ -89,7 +89,7 @@ def search_complete(system, ctx: SearchContext = SearchContext()) -> Evidence:
             return Evidence("interval", None, "B is not known to be bounded: declare [body] bounds")
         levels = IntervalFunction(list(system.obstacles), body)
 
-        def classify(lo, hi):
+        def classify(lo, hi, fn=fn, levels=levels):
             elo, ehi = levels(lo[None, :], hi[None, :])
             out = np.flatnonzero(ehi[0] < 0)
             if out.size:

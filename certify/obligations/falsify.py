@@ -12,7 +12,6 @@ from __future__ import annotations
 from fractions import Fraction
 
 import numpy as np
-import sympy
 
 from certify.engines import sampling
 from certify.engines.arb_eval import arb_float, run_arb, sign_of
@@ -186,7 +185,6 @@ def _gain_decrease(system, which: str, samples: int) -> Evidence:
 
 
 def falsify_brockett(system, ctx: SearchContext) -> Evidence:
-    samples, seed = ctx.samples, ctx.seed
     return Evidence("sampling", None, "sampling does not decide the Brockett obstruction; it needs a witness "
                     "velocity and a certified distance bound")
 

@@ -23,7 +23,6 @@ from certify.expr.program import Program
 from certify.obligations.declaration import Obligation, Prover, SearchContext
 from certify.verdict import Evidence, Witness
 
-
 DRIVING_GRID = 33  # grid points per input coordinate where the driving-range witnesses are looked for
 
 

@@ -31,8 +31,14 @@ from fractions import Fraction
 import numpy as np
 
 from certify.engines.interval.bnb import Budget, Search, branch_and_bound
-from certify.engines.interval.critical import TWO_PI, CriticalMaps, MorseSearch, IsolatedZero, boundary_classifier, \
-    float_zeros
+from certify.engines.interval.critical import (
+    TWO_PI,
+    CriticalMaps,
+    IsolatedZero,
+    MorseSearch,
+    boundary_classifier,
+    float_zeros,
+)
 from certify.obligations.declaration import Obligation, Prover, SearchContext
 from certify.verdict import Evidence, Witness
 

@@ -11,7 +11,6 @@ from __future__ import annotations
 from fractions import Fraction
 
 import numpy as np
-import sympy
 
 from certify.engines.arb_eval import arb_float, run_arb, sign_of
 from certify.expr.program import Program

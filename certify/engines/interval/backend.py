@@ -13,7 +13,7 @@ as X^2 (>= 0, tighter and cheaper than the product of two independent intervals)
 
 from __future__ import annotations
 
-from typing import Callable, Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import sympy

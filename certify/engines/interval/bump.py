@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 from fractions import Fraction
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 import sympy
@@ -28,7 +28,7 @@ U_TAIL = 1000.0
 TAIL = 1e-300
 
 
-@lru_cache(maxsize=None)
+@cache
 def _tail_is_safe(n: int) -> bool:
     """exp(1 - u) * sum|c_i| * u^deg <= TAIL for every u >= U_TAIL (decreasing past u = deg)."""
     coeffs = bump_poly(n)
@@ -38,7 +38,7 @@ def _tail_is_safe(n: int) -> bool:
     return deg < U_TAIL and (1 - U_TAIL) + math.log(total) + deg * math.log(U_TAIL) < math.log(TAIL) - 1
 
 
-@lru_cache(maxsize=None)
+@cache
 def _critical_intervals(n: int) -> tuple[tuple[float, float], ...]:
     """Float intervals, each holding one positive root of P_n' - P_n (outward rounded)."""
     u = sympy.Symbol("u")
@@ -77,7 +77,7 @@ def _f(u, n):
     return mul(exp(sub(one, u)), _poly(u, n))
 
 
-@lru_cache(maxsize=None)
+@cache
 def _critical_values(n: int):
     vals = []
     for lo, hi in _critical_intervals(n):
