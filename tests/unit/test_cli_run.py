@@ -111,7 +111,10 @@ def test_two_specs_give_one_object_with_a_combined_exit_code(cli, tmp_path):
     one = json.loads(cli("run", UNICYCLE, "--json", "--proofs", tmp_path / "proofs", "--only",
                          "navigation.destination", "--samples", "64").stdout)
     assert set(obj) == set(one) == {"systems", "exit_code"}  # one shape, whatever the number of specs
-    assert one["systems"][0] == obj["systems"][0]
+    def untimed(run_obj):  # the first system's obligations, wall-clock seconds aside
+        return [{k: v for k, v in o.items() if k != "seconds"} for o in run_obj["systems"][0]["obligations"]]
+
+    assert untimed(one) == untimed(obj) and one["systems"][0]["system"] == obj["systems"][0]["system"]
     assert [s["system"] for s in obj["systems"]] == ["unicycle", "beads"]
     codes = [s["exit_code"] for s in obj["systems"]]
     expected = 1 if 1 in codes else 3 if 3 in codes else 0
