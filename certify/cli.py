@@ -72,7 +72,8 @@ def engine_options(command):
         click.option("--proofs", type=click.Path(file_okay=False), default="proofs", show_default=True,
                      help="Folder of certificates (its parent is the root for spec paths)."),
         click.option("--seconds", type=click.FloatRange(min=0.1), default=60.0, show_default=True,
-                     help="Time budget per proof engine call."),
+                     help="Time budget per proof engine call (running out gives UNKNOWN and no certificate; "
+                          "a certificate that is written does not depend on it)."),
         click.option("--max-boxes", type=click.IntRange(min=1), default=200_000, show_default=True,
                      help="Box budget per branch and bound."),
     ]):
