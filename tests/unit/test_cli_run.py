@@ -116,6 +116,7 @@ def test_two_specs_give_one_object_with_a_combined_exit_code(cli, tmp_path):
     one = json.loads(cli("run", in_project(tmp_path, UNICYCLE), "--json", "--proofs", tmp_path / "proofs", "--only",
                          "navigation.destination", "--samples", "64").stdout)
     assert set(obj) == {"systems", "exit_code"} and {"systems", "exit_code"} <= set(one)  # "systems" always
+
     def timeless(o):
         return {**o, "obligations": [{k: v for k, v in ob.items() if k != "seconds"} for ob in o["obligations"]]}
 
