@@ -23,8 +23,8 @@ import sympy
 from certify.expr.functions import DIST
 from certify.expr.parser import ExprError, Scope, make_function, parse_expression
 from certify.spec.faces import check_bounds_faces
-from certify.spec.periodic import check_c_periodic
 from certify.spec.loader import Spec, load_spec
+from certify.spec.periodic import check_c_periodic
 
 # A rational just above 2*pi: root boxes of periodic coordinates are [0, TWO_PI_UP].
 TWO_PI_UP = Fraction(6283186, 10**6)
@@ -132,7 +132,7 @@ class System:
         out = []
         for i in range(len(self.body_syms)):
             terms = []
-            for j, e in enumerate(self.obstacles):
+            for j in range(len(self.obstacles)):
                 others = sympy.Mul(*[f for l, f in enumerate(self.obstacles) if l != j])
                 terms.append(others * self.grad_obstacles[j][i])
             out.append(sympy.Add(*terms))
@@ -296,7 +296,7 @@ def _check_destination(system: System) -> None:
         try:
             ball = run_arb(Program.from_sympy([e], system.body_syms, cse=False), point, prec=128)[0]
         except (ArbDomainError, LoweringError, ArithmeticError, ValueError) as exc:
-            raise system.spec.error("task", "destination", f"obstacle entry {j} is not a real number there "
+            raise system.spec.error("task", "destination", f"the obstacle entry {entry_names(system)[j]} is not a real number there "
                                     f"({str(exc)[:80]}); it must be > 0", shown) from None
         if ball > 0:
             continue
@@ -306,4 +306,12 @@ def _check_destination(system: System) -> None:
             value = "not decidedly positive" if ball.is_finite() else "not finite"
             value = f"{value} ({ball.str(5, radius=True)[:60]})"
         raise system.spec.error("task", "destination", f"lies outside the interior of B "
-                                f"(obstacle entry {j} is {value} there; it must be > 0)", shown)
+                                f"(the obstacle entry {entry_names(system)[j]} is {value} there; it must be > 0)", shown)
+
+
+def entry_names(system) -> list[str]:
+    """What the spec calls each obstacle entry e_j: the workspace and disks[i] of a sphere world
+    (e_0 is the workspace, e_{i+1} the disk disks[i]), else the [body] obstacles[j] expressions."""
+    if system.spec.sphere_world is not None:
+        return ["workspace"] + [f"disks[{i}]" for i in range(len(system.obstacle_texts) - 1)]
+    return [f"obstacles[{j}]" for j in range(len(system.obstacle_texts))]

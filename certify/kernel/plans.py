@@ -158,7 +158,7 @@ def check_gain_decrease(cert: dict, spec) -> str:
     if P.sub(plan_claim(gain, gain), P.scale(circle, gain / 4)):
         raise CertError("decrease", "-d/dt gamma - gain gamma (1 - gamma) = (gain/4)(c^2 + w^2 - 1) fails")
     return (f"{plan.upper()}: d/dt gamma = -{gain} gamma (1 - gamma) with b fixed (also after saturation to U1, "
-            "which keeps the sign), so gamma decreases strictly away from s - target in {0, pi}")
+            f"which keeps the sign), so gamma decreases strictly away from {spec.steering[0]} - target in {{0, pi}}")
 
 
 def _gain_refuted(spec, plan: str, gain: Fraction, w: Fraction) -> str:

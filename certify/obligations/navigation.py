@@ -40,6 +40,7 @@ from certify.engines.interval.critical import (
     float_zeros,
 )
 from certify.obligations.declaration import Obligation, Prover, SearchContext
+from certify.system import entry_names
 from certify.verdict import Evidence, Witness
 
 __all__ = ["Budget", "search_morse", "search_boundary"]
@@ -93,7 +94,8 @@ def _precondition(system) -> str | None:
     steer = set(system.steer_syms)
     for j, e in enumerate(system.obstacles):
         if e.free_symbols & steer:
-            return f"obstacle entry {j} depends on a steering coordinate (see structure.decoupled_obstacles)"
+            return (f"the obstacle entry {entry_names(system)[j]} depends on a steering coordinate (see "
+                    "structure.decoupled_obstacles)")
     if system.gamma.free_symbols & steer:
         return "gamma depends on a steering coordinate (see structure.decoupled_obstacles)"
     return None
@@ -252,7 +254,7 @@ def _morse_verdict(system, state: MorseSearch, search: Search) -> Evidence:
         if chi is not None:
             cert["euler_characteristic"] = chi
         return Evidence("interval", "REFUTED",
-                        f"spurious local minimum at {_fmt_point(system, mid)}, phi = {phi:.3f} "
+                        f"spurious local minimum at {_fmt_point(system, mid)}, phi = {phi:.3g} "
                         f"(certified: exactly one nondegenerate zero of N of index 0 in a box of radius {z.radius:.2g})",
                         certificate=cert,
                         witness=Witness(mid, tuple(system.body_coords), "minimum",

@@ -91,8 +91,9 @@ def search_drive_decrease(system, ctx: SearchContext = SearchContext()) -> Evide
         return Evidence("exact", None, f"needs plan.drive.realizes, which is not established: {realizes.reason}")
     g, proj = float(system.plans.drive_gain), system.plans.projection
     rate = (f"-{g:g} * pi^2 / (1 + |pi|)" if proj == "phi"
-            else f"-{g:g} * h * pi_log^2 / (1 + |pi_log|), h = phi (1 - phi^k) / k > 0")
-    return Evidence("exact", "PROVED", f"d/dt phi = {rate} <= 0 under DRIVE, = 0 exactly where pi = 0",
+            else f"-{g:g} * h * pi_log^2 / (1 + |pi_log|)")
+    where = "" if proj == "phi" else " (h = phi (1 - phi^k) / k > 0)"
+    return Evidence("exact", "PROVED", f"d/dt phi = {rate} <= 0 under DRIVE{where}; = 0 exactly where pi = 0",
                     certificate={"projection": proj, "pieces": realizes.certificate["pieces"]},
                     detail={"rate": f"d/dt phi = {rate}", "projection": proj})
 
@@ -108,8 +109,9 @@ def _gain_decrease(system, which: str) -> Evidence:
     lo, hi = system.U1
     if not lo < 0 < hi:
         return _saturation_refutation(system, which, gain, target)
-    return Evidence("exact", "PROVED", f"{which.upper()}: d/dt DIST(s - {target}) = -{float(gain):g} DIST (1 - DIST) "
-                    f"< 0 away from s - {target} in {{0, pi}}, b fixed", certificate={"plan": which},
+    s = system.steer_coords[0]
+    return Evidence("exact", "PROVED", f"{which.upper()}: d/dt DIST({s} - {target}) = -{float(gain):g} DIST (1 - DIST) "
+                    f"< 0 away from {s} - {target} in {{0, pi}}, b fixed", certificate={"plan": which},
                     detail={"rate": f"-{float(gain):g} gamma (1 - gamma)", "gain": float(gain)})
 
 
@@ -142,10 +144,11 @@ def _saturation_refutation(system, which: str, gain, target: str) -> Evidence:
         w = candidates[0]
         rate = 0.5 * float(np.sin(float(w))) * min(max(-float(gain) * float(np.sin(float(w))) / 2, float(lo)), float(hi))
         return Evidence("exact", "REFUTED", f"{which.upper()}: U1 = [{float(lo):g}, {float(hi):g}] is not a "
-                        f"neighbourhood of 0: at s - {target} = {float(w):.4g} the plan asks "
+                        f"neighbourhood of 0: at {system.steer_coords[0]} - {target} = {float(w):.4g} the plan asks "
                         f"u1 = {-float(gain) * float(np.sin(float(w))) / 2:.4g}, saturated to U1 it gives "
                         f"d/dt DIST = {rate:.4g} >= 0", certificate={"plan": which, "w": str(w)},
-                        witness=Witness((float(w),), (f"s - {target}",), "no_decrease", {"rate": rate}))
+                        witness=Witness((float(w),), (f"{system.steer_coords[0]} - {target}",), "no_decrease",
+                                        {"rate": rate}))
     return Evidence("exact", None, f"U1 = [{float(lo):g}, {float(hi):g}] is not a neighbourhood of 0, but no "
                     "witness heading lies in S")
 

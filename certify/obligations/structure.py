@@ -15,6 +15,7 @@ import numpy as np
 from certify.engines.arb_eval import arb_float, run_arb, sign_of
 from certify.expr.program import Program
 from certify.obligations.declaration import Obligation, Prover, SearchContext
+from certify.system import entry_names
 from certify.verdict import Evidence, Witness
 
 
@@ -41,7 +42,7 @@ def search_decoupled_obstacles(system, ctx: SearchContext = SearchContext()) -> 
                         witness=Witness(tuple(float(q) for q in witness["point"]),
                                         system.steer_coords + system.body_coords, "steering_dependence",
                                         {"values": witness["values"], "other_steering": [float(q) for q in witness["other"]]}))
-    return Evidence("exact", "PROVED", "no obstacle entry and not gamma mentions a steering coordinate",
+    return Evidence("exact", "PROVED", "neither an obstacle entry nor gamma mentions a steering coordinate",
                     certificate={})
 
 
@@ -84,19 +85,19 @@ def search_destination(system, ctx: SearchContext = SearchContext()) -> Evidence
     for j, v in enumerate(values):
         s = sign_of(v)
         if s in (-1, 0):
-            return Evidence("exact", "REFUTED", f"obstacle entry {j} is {margins[j]:.6g} <= 0 at d",
+            return Evidence("exact", "REFUTED", f"the obstacle entry {entry_names(system)[j]} is {margins[j]:.6g} <= 0 at d",
                             certificate={"entry": j},
                             witness=Witness(tuple(float(q) for q in system.destination), system.body_coords,
                                             "destination_outside", {"entry": j, "value": margins[j]}))
         if s is None:
-            return Evidence("exact", None, f"obstacle entry {j} at d could not be separated from 0")
+            return Evidence("exact", None, f"the obstacle entry {entry_names(system)[j]} at d could not be separated from 0")
     return Evidence("exact", "PROVED", f"every obstacle entry is > 0 at d (smallest {min(margins):.6g})",
                     certificate={}, detail={"margins": margins})
 
 
 DECLARATIONS = (
     Obligation("structure.decoupled_obstacles", "Decoupled Obstacles",
-               "Q = S x B: no obstacle entry and not gamma depends on the steering variables", "spec",
+               "Q = S x B: neither an obstacle entry nor gamma depends on the steering variables", "spec",
                places=(("body", "obstacles"), ("body.sphere_world", None), ("navigation", "gamma"), ("body", None)),
                provers=(Prover("exact", "certify.obligations.structure:search_decoupled_obstacles"),)),
 )

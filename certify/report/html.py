@@ -249,11 +249,10 @@ def _system_rows(system) -> list[tuple[str, str]]:
 
 
 def entry_names(system) -> list[str]:
-    """What the spec calls each obstacle entry e_j: the workspace and disks[i] of a sphere world
-    (e_0 is the workspace, e_{i+1} the disk disks[i]), else the [body] obstacles[j] expressions."""
-    if system.spec.sphere_world is not None:
-        return ["workspace"] + [f"disks[{i}]" for i in range(len(system.obstacle_texts) - 1)]
-    return [f"obstacles[{j}]" for j in range(len(system.obstacle_texts))]
+    """What the spec calls each obstacle entry e_j (certify.system.entry_names)."""
+    from certify.system import entry_names as names
+
+    return names(system)
 
 
 def render(system, results: list[Result], options, out_dir: Path | str = "reports", reproducible: bool = False) -> str:

@@ -85,14 +85,14 @@ def test_complex_obstacle_at_the_destination_is_a_spec_error(tmp_path):
     path = mutate(tmp_path, "beads", 'obstacles = ["DIST(t1 - t2) - rho^2"]', 'obstacles = ["(log(t1 + 1/2))^(1/3)"]')
     with pytest.raises(SpecError) as info:
         load_system(path)
-    assert "[task] destination" in str(info.value) and "obstacle entry 0 is not a real number" in str(info.value)
+    assert "[task] destination" in str(info.value) and "obstacle entry obstacles[0] is not a real number" in str(info.value)
 
 
 def test_destination_on_an_obstacle_names_the_value(tmp_path):
     path = mutate(tmp_path, "beads", 'obstacles = ["DIST(t1 - t2) - rho^2"]', 'obstacles = ["t1 - 1"]')
     with pytest.raises(SpecError) as info:
         load_system(path)
-    assert "obstacle entry 0 is -1 there" in str(info.value)
+    assert "obstacle entry obstacles[0] is -1 there" in str(info.value)
 
 
 @pytest.mark.parametrize("height, accepted", [(constants.MAX_CONSTANT_DEPTH, True),

@@ -60,8 +60,8 @@ CASES: dict[str, tuple[str, str, str | None]] = {
     "seed_negative": ("[simulation] seed", "must be an integer >= 0", "=-1"),
     "runs_zero": ("[simulation] runs", "must be an integer >= 1", "=0"),
     # geometry and ranges
-    "destination_in_disk": ("[task] destination", "outside the interior of B (obstacle entry 1", "=[2.0, 0.0]"),
-    "destination_on_boundary": ("[task] destination", "outside the interior of B (obstacle entry 0 is 0",
+    "destination_in_disk": ("[task] destination", "outside the interior of B (the obstacle entry disks[0]", "=[2.0, 0.0]"),
+    "destination_on_boundary": ("[task] destination", "outside the interior of B (the obstacle entry workspace is 0",
                                 "=[5.0, 0.0]"),
     "destination_outside_obstacles": ("[task] destination", "outside the interior of B", "=[1.0, 1.2]"),
     "disks_overlap": ("[body.sphere_world] disks[1]", "overlaps disks[0]", "'center': [1.0, 1.0]"),
