@@ -3,7 +3,8 @@
 smooth_cover (dim B = 2, S a circle), P(s; a, b) = (cos a, sin a) . c(s, b): in every cell each branch holds
 one zero of D_s P with P D_s^2 P < 0 and the pieces keep |P| below the branches' value on the rest of the
 circle, so every maximiser of |pi(., b)| is a branch zero: D_s pi = 0, pi D_s^2 pi < 0.  REFUTED "flat": at
-b in int B with dphi != 0 the only maximiser s0 of |pi(., b)| has D_s^j pi(s0) = 0 for j < m (m even >= 4).
+b in int B with dphi != 0 the only maximiser s0 of |pi(., b)| has D_s^j pi(s0) = 0 for j < m (m even >= 4);
+"endpoint" (an interval S): the only maximiser is an end of S, where D_s pi != 0.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from fractions import Fraction
 from flint import fmpq
 
 from certify.kernel.balls import ENCLOSE, PI, SMOOTH, Tape, bounds, box_value, env, lower_abs, make, nonzero, to_fmpq
-from certify.kernel.boxes import CertError, box, evidence, integer, is_int, leaves, rational, vector
+from certify.kernel.boxes import CertError, box, evidence, integer, is_int, keys, leaves, rational, vector
 from certify.kernel.calculus import (
     add,
     call,
@@ -156,7 +157,8 @@ def _check_cell(cover: _Cover, raw, q: int, leaf) -> None:
 def check_smooth_cover(cert: dict, spec) -> str:
     """PROVED: every cell on its leaf of the (alpha, y) tree; REFUTED "flat" at one point b."""
     if cert["verdict"] == "REFUTED":
-        return _check_flat(cert, spec)
+        reason = cert["evidence"].get("reason") if isinstance(cert["evidence"], dict) else None
+        return _check_endpoint(cert, spec) if reason == "endpoint" else _check_flat(cert, spec)
     ev = evidence(cert, {"anchors", "transform", "domain", "tree", "cells"})
     n = len(spec.body)
     if n != 2 or spec.steering_space != "circle":
@@ -198,16 +200,8 @@ def check_smooth_cover(cert: dict, spec) -> str:
     return f"every maximiser of |pi(., b)| is a nondegenerate branch ({len(rebuilt)} leaves, {len(cells)} cells)"
 
 
-def _check_flat(cert: dict, spec) -> str:
-    """At b: e_j > 0, gamma > 0, g = grad log(gamma^k / beta) != 0; D_s^j c(s0, b) = 0 for 0 < j < m; Taylor."""
-    ev = evidence(cert, set(), {"reason", "point", "anchor", "s0", "order", "radius", "pieces"})
-    s, n = spec.steering_coordinate(), len(spec.body)
-    if ev["reason"] != "flat" or spec.steering_space != "circle":
-        raise CertError("format", "evidence.reason must be \"flat\", for a circle of headings")
-    order, point, radius = integer(ev["order"], 4, MAX_ORDER, "order"), vector(ev["point"], n, "point"), rational(
-        ev["radius"], "radius")
-    if order % 2 or not 0 < radius < 1:
-        raise CertError("format", "order must be even and radius in (0, 1)")
+def _regular_point(spec, point) -> tuple:
+    """(env at b, g(b)): b in int B with gamma > 0 and g = grad log(gamma^k / beta) != 0, so dphi = h g != 0."""
     at_b = env(spec.body, point)
     grads = log_gradient(spec)  # dphi = h g with h > 0 inside B where gamma > 0
     values, m = Tape(list(spec.entries) + [spec.gamma] + grads, spec.body).run(at_b), len(spec.entries)
@@ -216,6 +210,85 @@ def _check_flat(cert: dict, spec) -> str:
     g = values[m + 1:]
     if not any(nonzero(v) for v in g):
         raise CertError("flat", "grad phi is not certified nonzero at the point")
+    return at_b, g
+
+
+def _pi_log(spec, order: int, at_b: dict, g):
+    """value, j -> (g . D_s^j c(value, b), the row D_s^j c) (terms with an exactly zero factor dropped)."""
+    s, n = spec.steering_coordinate(), len(spec.body)
+    derivs = [list(spec.c)]
+    for _ in range(order):
+        derivs.append([simplify(derivative(cj, s)) for cj in derivs[-1]])
+    tape = Tape([t for row in derivs for t in row], (s,) + spec.body)
+
+    def pi_log(value, j: int, mode=ENCLOSE):
+        row, total = tape.run(at_b | {s: value}, mode)[j * n:(j + 1) * n], fmpq(0)
+        for gi, ci in zip(g, row):
+            total = total if isinstance(ci, fmpq) and ci == 0 else total + gi * ci
+        return total, row
+
+    return pi_log
+
+
+def _below(pi_log, raw, level, where: str) -> list:
+    """The pieces [lo, hi] on which |pi| is certified below `level` (exact rational spans)."""
+    if not isinstance(raw, list) or len(raw) > 4096 or not all(isinstance(x, list) and len(x) == 2 for x in raw):
+        raise CertError("format", "pieces: expected a list of at most 4096 intervals [lo, hi]")
+    spans = []
+    for i, (lo, hi) in enumerate(raw):
+        lo, hi = rational(lo, f"pieces[{i}]"), rational(hi, f"pieces[{i}]")
+        if not lo < hi or not -level < pi_log(box_value(lo, hi), 0)[0] < level:
+            raise CertError(where, f"piece {i}: not an interval where |pi| is certified below |pi(s0, b)|")
+        spans.append((lo, hi))
+    return spans
+
+
+def _check_endpoint(cert: dict, spec) -> str:
+    """REFUTED "endpoint" (an interval S): at b, |pi(., b)| is largest only at an end s0 of S, where D_s pi != 0.
+
+    Near s0 (radius r inside S) sign(pi(s0)) D_s pi keeps the sign that makes |pi| grow towards s0, and the
+    pieces, with |pi| below |pi(s0)|, cover the rest of S: so C_phi(b) = {s0} and no maximiser has D_s pi = 0."""
+    ev = keys(cert["evidence"], {"reason", "point", "end", "radius", "pieces"}, "evidence")
+    if spec.steering_bounds is None or len(spec.steering) != 1 or ev["end"] not in ("lo", "hi"):
+        raise CertError("format", "an endpoint refutation needs one interval steering coordinate and end lo or hi")
+    (s_lo, s_hi), radius = spec.steering_bounds[0], rational(ev["radius"], "radius")
+    if not 0 < radius <= s_hi - s_lo:
+        raise CertError("format", "radius must lie in (0, the length of S]")
+    at_b, g = _regular_point(spec, vector(ev["point"], len(spec.body), "point"))
+    pi_log = _pi_log(spec, 1, at_b, g)
+    s0 = s_hi if ev["end"] == "hi" else s_lo
+    p0 = pi_log(to_fmpq(s0), 0)[0]
+    if not nonzero(p0):
+        raise CertError("endpoint", "pi(s0, b) is not certified nonzero")
+    sign, level = (1 if p0 > 0 else -1), lower_abs(p0)
+    near = (s0 - radius, s0) if ev["end"] == "hi" else (s0, s0 + radius)
+    slope = sign * pi_log(box_value(*near), 1, SMOOTH)[0]
+    if not (slope > 0 if ev["end"] == "hi" else slope < 0):
+        raise CertError("endpoint", "near s0, |pi| is not certified to grow strictly towards the end of S")
+    spans = sorted(_below(pi_log, ev["pieces"], level, "endpoint") + [near])
+    reach = s_lo
+    for lo, hi in spans:
+        if lo > reach:
+            break
+        reach = max(reach, hi)
+    if reach < s_hi:
+        raise CertError("endpoint", "the pieces and the interval near s0 do not cover S")
+    return (f"at b = ({', '.join(str(v) for v in ev['point'])}) the only maximiser of |pi(., b)| is the end "
+            f"{ev['end']} = {s0} of S, where D_s pi != 0: Smooth Contact Cover fails")
+
+
+def _check_flat(cert: dict, spec) -> str:
+    """At b: e_j > 0, gamma > 0, g = grad log(gamma^k / beta) != 0; D_s^j c(s0, b) = 0 for 0 < j < m; Taylor."""
+    ev = evidence(cert, set(), {"reason", "point", "anchor", "s0", "order", "radius", "pieces"})
+    spec.steering_coordinate()
+    n = len(spec.body)
+    if ev["reason"] != "flat" or spec.steering_space != "circle":
+        raise CertError("format", "evidence.reason must be \"flat\", for a circle of headings")
+    order, point, radius = integer(ev["order"], 4, MAX_ORDER, "order"), vector(ev["point"], n, "point"), rational(
+        ev["radius"], "radius")
+    if order % 2 or not 0 < radius < 1:
+        raise CertError("format", "order must be even and radius in (0, 1)")
+    at_b, g = _regular_point(spec, point)
     if ev["anchor"] is not None:
         zs = spec.branches()
         if ev["s0"] is not None:
@@ -225,17 +298,7 @@ def _check_flat(cert: dict, spec) -> str:
             raise CertError("flat", "the branch heading at the point is not an exact rational")
     else:
         s0 = to_fmpq(rational(ev["s0"], "s0"))
-    derivs = [list(spec.c)]
-    for _ in range(order):
-        derivs.append([simplify(derivative(cj, s)) for cj in derivs[-1]])
-    tape = Tape([t for row in derivs for t in row], (s,) + spec.body)
-
-    def pi_log(value, j: int, mode=ENCLOSE):
-        """g . D_s^j c(value, b) (terms with an exactly zero factor dropped)."""
-        row, total = tape.run(at_b | {s: value}, mode)[j * n:(j + 1) * n], fmpq(0)
-        for gi, ci in zip(g, row):
-            total = total if isinstance(ci, fmpq) and ci == 0 else total + gi * ci
-        return total, row
+    pi_log = _pi_log(spec, order, at_b, g)
 
     for j in range(1, order):
         if not all(isinstance(c, fmpq) and c == 0 for c in pi_log(s0, j)[1]):
@@ -247,15 +310,8 @@ def _check_flat(cert: dict, spec) -> str:
     near = box_value(s0f - radius, s0f + radius)
     if not (sign * pi_log(near, order, SMOOTH)[0] < 0 and -level < sign * pi_log(near, 0, SMOOTH)[0]):
         raise CertError("flat", "near s0 the Taylor remainder does not keep |pi| below |pi(s0)|")
-    raw = ev["pieces"]
-    if not isinstance(raw, list) or len(raw) > 4096 or not all(isinstance(x, list) and len(x) == 2 for x in raw):
-        raise CertError("format", "pieces: expected a list of at most 4096 intervals [lo, hi]")
     spans = [(to_fmpq(s0f - radius), to_fmpq(s0f + radius))]
-    for i, (lo, hi) in enumerate(raw):
-        lo, hi = rational(lo, f"pieces[{i}]"), rational(hi, f"pieces[{i}]")
-        if not lo < hi or not -level < pi_log(box_value(lo, hi), 0)[0] < level:
-            raise CertError("flat", f"piece {i}: not an interval where |pi| is certified below |pi(s0, b)|")
-        spans.append((to_fmpq(lo), to_fmpq(hi)))
+    spans += [(to_fmpq(lo), to_fmpq(hi)) for lo, hi in _below(pi_log, ev["pieces"], level, "flat")]
     if not covers_period(spans):
         raise CertError("flat", "the pieces and the Taylor interval do not cover the circle")
     return (f"at b = ({', '.join(str(v) for v in point)}) the only maximiser s0 = {s0} of |pi(., b)| has "

@@ -25,6 +25,7 @@ from certify.engines.certificate_numbers import dyadic, rational_strings
 from certify.engines.contact_cover import CoverModel, CoverSearch
 from certify.engines.subdivision import BudgetExceeded, Deadline, subdivide, subdivide_batched
 from certify.obligations.contact_domain import body_root
+from certify.obligations.contact_endpoint import refute_endpoint
 from certify.obligations.contact_flat import flat_candidate, refute_flat
 from certify.obligations.contact_gramian import search_complete
 from certify.obligations.declaration import Obligation, Prover, SearchContext
@@ -39,6 +40,12 @@ __all__ = ["BudgetExceeded", "Deadline", "search_complete", "search_smooth_cover
 def search_smooth_cover(system, ctx: SearchContext = SearchContext()) -> Evidence:
     """contact.smooth_cover: certified for every direction of dphi, or refuted at a flat maximiser."""
     budget, progress = ctx.budget, ctx.progress
+    if len(system.steer_syms) == 1 and system.steering_space == "interval":
+        refuted = refute_endpoint(system)
+        if refuted is not None:
+            return refuted
+        return Evidence("interval", None, "on an interval S only the refutation at an end of S is implemented "
+                        "(no maximiser of |pi| at an end of S with D_s pi != 0 was found)")
     if len(system.steer_syms) != 1 or system.steering_space != "circle":
         return Evidence("interval", None, "smooth contact cover is implemented for one circular steering coordinate")
     if len(system.body_syms) != 2:

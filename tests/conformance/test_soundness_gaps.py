@@ -371,3 +371,45 @@ def test_expressions_too_large_for_the_engine_are_unknown_by_a_work_budget(tmp_p
     path = _write(tmp_path, "neg", _spec("gamma_negative").replace('gamma = "x^2 + y^2 - 1/4"\n', ""))
     result = _run(path, "navigation.morse")["navigation.morse"]
     assert result.verdict is Verdict.UNKNOWN and "too large for the interval engine" in result.detail
+
+
+def test_a_maximiser_at_an_end_of_an_interval_S_refutes_smooth_contact_cover(tmp_path):
+    # S = [-1/2, 1/2], c = (cos s, sin s): where dphi points at an angle outside S, |pi| is largest at an end of
+    # S, where D_s pi != 0 (found by the review as an UNKNOWN on a false claim)
+    text = _spec("steering_interval", **{'c = ["1", "bump(2 - s)"]': 'c = ["cos(s)", "sin(s)"]'})
+    path = _write(tmp_path, "sbounds", text)
+    result = _run(path, "contact.smooth_cover")["contact.smooth_cover"]
+    assert result.verdict is Verdict.REFUTED, result.detail
+    assert _replayed(result) == "REFUTED"
+    s0, x, y = result.witness.point
+    system = load_system(path)
+    g = system.numeric.g(np.array([[x], [y]]))[:, 0]
+    ss = np.linspace(-0.5, 0.5, 2001)
+    pi = g[0] * np.cos(ss) + g[1] * np.sin(ss)  # independent: the maximiser on S and its slope there
+    j = int(np.argmax(np.abs(pi)))
+    assert abs(ss[j] - s0) < 1e-12 and abs(-g[0] * np.sin(s0) + g[1] * np.cos(s0)) > 1e-3 * np.linalg.norm(g)
+
+
+def test_a_wide_interval_S_with_interior_maximisers_is_not_refuted(tmp_path):
+    text = _spec("steering_interval", **{'c = ["1", "bump(2 - s)"]': 'c = ["cos(s)", "sin(s)"]',
+                                         "bounds = [[-0.5, 0.5]]": "bounds = [[-3.0, 3.0]]"})
+    path = _write(tmp_path, "sbounds", text)
+    result = _run(path, "contact.smooth_cover")["contact.smooth_cover"]
+    assert result.verdict is not Verdict.REFUTED, result.detail
+
+
+def test_an_endpoint_certificate_pushed_past_what_it_shows_is_rejected(tmp_path):
+    text = _spec("steering_interval", **{'c = ["1", "bump(2 - s)"]': 'c = ["cos(s)", "sin(s)"]'})
+    path = _write(tmp_path, "sbounds", text)
+    result = _run(path, "contact.smooth_cover")["contact.smooth_cover"]
+    good = json.loads(Path(result.certificate).read_bytes())
+    spec = path.read_bytes()
+    assert check_certificate(good, spec).status == "ACCEPTED"
+    for change in ({"end": "lo" if good["evidence"]["end"] == "hi" else "hi"},  # the other end
+                   {"pieces": good["evidence"]["pieces"][:-3]},                  # S not covered
+                   {"pieces": good["evidence"]["pieces"] + [["1/2", "1/2"]]},     # an empty piece
+                   {"pieces": good["evidence"]["pieces"] + [["-1/2", "1/2"]]},    # |pi| reaches |pi(s0)| there
+                   {"point": ["3", "0"]}):                                       # not a point of int B
+        bad = json.loads(json.dumps(good))
+        bad["evidence"].update(change)
+        assert check_certificate(bad, spec).status == "REJECTED", change
