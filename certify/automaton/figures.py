@@ -100,15 +100,21 @@ def trajectories_figure(system, runs, certified: bool, critical_points=(), grid:
     X, Y = np.meshgrid(xs, ys)
     B = np.vstack([X.ravel(), Y.ravel()])
     numeric = system.numeric
-    phi = np.exp(numeric.log_phi(B)).reshape(X.shape)
+    lp = numeric.log_phi(B)
     e = numeric.parts(B)["e"]
-    phi = np.ma.masked_invalid(np.where(np.all(e >= 0, axis=0).reshape(X.shape), phi, np.nan))
+    with np.errstate(all="ignore"):
+        depth = np.log10(-np.expm1(lp))  # log10(1 - phi): phi crowds towards 1 away from d
+    depth = np.ma.masked_invalid(np.where(np.all(e >= 0, axis=0) & (lp < 0), depth, np.nan).reshape(X.shape))
     fig = _figure()
     ax = fig.add_subplot(1, 1, 1)
-    # phi crowds towards 1 away from d: add levels that resolve 1 - phi on a log scale
-    levels = np.unique(np.concatenate([np.linspace(0.0, 0.9, 10), 1.0 - np.logspace(-1, -4, 7), [1.0]]))
-    cs = ax.contourf(X, Y, phi, levels=levels, cmap="Greys", alpha=0.55)
-    fig.colorbar(cs, ax=ax, label="phi (log form)")
+    levels = phi_levels(depth.compressed())  # the report's levels: distinct bands, distinct labels
+    if levels.size >= 2:
+        cs = ax.contourf(X, Y, depth, levels=levels, cmap="Greys_r", alpha=0.55, extend="min")
+        bar = fig.colorbar(cs, ax=ax)
+        ticks = levels[:: max(1, levels.size // 8)]
+        bar.set_ticks(ticks, labels=phi_tick_labels(ticks))
+        bar.set_label("phi (colour: log10(1 - phi))")
+        bar.ax.invert_yaxis()
     for j in range(e.shape[0]):
         ax.contour(X, Y, e[j].reshape(X.shape), levels=[0.0], colors="black", linewidths=1.4)
     periodic = system.body_space == "torus"
@@ -126,7 +132,7 @@ def trajectories_figure(system, runs, certified: bool, critical_points=(), grid:
         ax.plot(bx, by, color=MODE_COLORS[Mode.DRIVE], linewidth=0.9, alpha=0.85)
         ax.plot(bx[:1], by[:1], "o", color="#d62728", markersize=3.5)
     d = [float(wrap_into_window(system, float(q), i)) for i, q in enumerate(system.destination)]
-    ax.plot([d[0]], [d[1]], "*", color="gold", markeredgecolor="black", markersize=14, label="destination d")
+    ax.plot([d[0]], [d[1]], "*", color="gold", markeredgecolor="black", markersize=14, label="destination d", zorder=6)
     shown = set()
     for point, index in critical_points:
         if len(point) != 2:
@@ -201,3 +207,28 @@ def write_figures(system, runs, out: Path, certified: bool, critical_points=()) 
     for stem, draw in (("simulation-modes", modes_figure), ("simulation-phi", phi_figure)):
         paths += _save(draw(system, runs, certified), out, stem, _title(system, TITLES[stem], certified))
     return paths
+
+
+def phi_levels(depth: np.ndarray, count: int = 16) -> np.ndarray:
+    """Contour levels of log10(1 - phi) over B, evenly spaced from near its 2% quantile (phi
+    close to 1, where phi crowds for large k; the few grid points closer still share the
+    lowest band) to 0 (phi = 0 at d), so that every band is distinct and none is a sliver."""
+    depth = depth[np.isfinite(depth)]
+    if depth.size == 0:
+        return np.zeros(0)
+    lo = float(np.floor(np.quantile(depth, 0.02) * 4) / 4)
+    if lo >= 0:
+        return np.zeros(0)
+    return np.linspace(lo, 0.0, count + 1)
+
+
+def phi_tick_labels(ticks) -> list[str]:
+    """phi = 1 - 10^t in words that differ from each other: decimals while four of them do,
+    then "1 - 1e-06" (1 - phi in scientific notation)."""
+    phis = [1.0 - 10.0 ** float(t) for t in ticks]
+    for decimals in range(1, 5):
+        labels = [f"{p:.{decimals}f}" for p in phis]
+        rounded_up = any(p < 1 and float(label) >= 1 for p, label in zip(phis, labels))
+        if len(set(labels)) == len(labels) and not rounded_up:
+            return labels
+    return ["0" if float(t) == 0 else f"1 - {10.0 ** float(t):.2g}" for t in ticks]

@@ -19,7 +19,7 @@ from matplotlib.colors import TwoSlopeNorm
 from matplotlib.figure import Figure
 
 from certify.automaton.figures import TITLES as SIMULATION_TITLES
-from certify.automaton.figures import accessible_svg, body_window
+from certify.automaton.figures import accessible_svg, body_window, phi_levels, phi_tick_labels
 from certify.report.facts import CriticalPoint
 from certify.report.tree import DecodedTree, tag_family
 
@@ -394,31 +394,6 @@ def _in_window(system, lo, hi) -> list[list[tuple[float, float]]]:
             if a[0] < b[0] and a[1] < b[1]:
                 out.append([(a[0], a[1]), (b[0], a[1]), (b[0], b[1]), (a[0], b[1])])
     return out
-
-
-def phi_levels(depth: np.ndarray, count: int = 16) -> np.ndarray:
-    """Contour levels of log10(1 - phi) over B, evenly spaced from near its 2% quantile (phi
-    close to 1, where phi crowds for large k; the few grid points closer still share the
-    lowest band) to 0 (phi = 0 at d), so that every band is distinct and none is a sliver."""
-    depth = depth[np.isfinite(depth)]
-    if depth.size == 0:
-        return np.zeros(0)
-    lo = float(np.floor(np.quantile(depth, 0.02) * 4) / 4)
-    if lo >= 0:
-        return np.zeros(0)
-    return np.linspace(lo, 0.0, count + 1)
-
-
-def phi_tick_labels(ticks) -> list[str]:
-    """phi = 1 - 10^t in words that differ from each other: decimals while four of them do,
-    then "1 - 1e-06" (1 - phi in scientific notation)."""
-    phis = [1.0 - 10.0 ** float(t) for t in ticks]
-    for decimals in range(1, 5):
-        labels = [f"{p:.{decimals}f}" for p in phis]
-        rounded_up = any(p < 1 and float(label) >= 1 for p, label in zip(phis, labels))
-        if len(set(labels)) == len(labels) and not rounded_up:
-            return labels
-    return ["0" if float(t) == 0 else f"1 - {10.0 ** float(t):.2g}" for t in ticks]
 
 
 def _coarsen(decoded: DecodedTree, max_rects: int):
