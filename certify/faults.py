@@ -78,9 +78,9 @@ def root_problem(systems, proofs: Path) -> str | None:
     for system in systems:
         spec = Path(system.spec_path).resolve()
         if not spec.is_relative_to(root):
-            return (f"--proofs {proofs}: the spec {system.spec_path} is outside {root}, the folder that holds the "
-                    f"certificates (certify check would reject them); run from the spec's project or pass "
-                    f"--proofs PROJECT/proofs with the spec inside PROJECT")
+            return (f"--proofs {proofs}: the spec {system.spec_path} is outside {root}, the parent of --proofs that "
+                    f"certificates name their spec relative to (certify check would reject them); run from the "
+                    f"spec's project, or pass --proofs PROJECT/proofs with the spec inside PROJECT")
     return None
 
 
