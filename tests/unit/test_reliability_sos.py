@@ -51,7 +51,7 @@ def test_the_written_certificate_is_atomic_and_checks(tmp_path):
 
 
 @pytest.mark.parametrize("command, expr, variables, extra", [
-    ("lower-bound", "(x+y+1)^60", ["x", "y", "z"], []),      # Newton basis of side 496 > MAX_GRAM_SIDE
+    ("lower-bound", "(x+y+1)^60", ["x", "y", "z"], []),      # 1891 coefficient equations > MAX_EQUATIONS
     ("nonnegative", "cos(x)^20*sin(y)^20", ["x", "y"], []),  # 4 lifted coordinates at degree 40
     ("nonnegative", "x^2*y^2*z^2*w^2 + 1", ["x", "y", "z", "w"], ["--degree", "40"]),
     ("nonnegative", "y^40", ["x", "y"], ["--where", "x >= 0"]),  # blocks of 229 and 209: 5.7 GB of cone scaling
@@ -71,8 +71,8 @@ def test_programs_beyond_the_caps_are_refused_before_the_sdp_is_built(tmp_path, 
 def test_size_check_counts_monomials_only():
     small = read_claim("x^2 + y^2 + z^2 + 1", ["x", "y", "z"])
     program.check_size(3, (small.p,))
-    with pytest.raises(program.TooLarge, match="monomials per Gram block"):
-        program.check_size(3, (small.p,), degree=40)  # C(23, 3) = 1771 candidates
+    with pytest.raises(program.TooLarge, match="coefficient equations"):
+        program.check_size(3, (small.p,), degree=40)  # C(43, 3) = 12341 equations
     lifted = read_claim("t^2 + cos(t)", ["t"])  # coordinates t, cos(t), sin(t) on the circle
     program.check_size(3, (lifted.p,), equalities=lifted.equalities, degree=10)
     with pytest.raises(program.TooLarge):
@@ -110,3 +110,20 @@ def test_a_coefficient_beyond_the_float_range_is_a_usage_error(tmp_path):
     res = invoke("nonnegative", "1e300*1e300 + x^2", "--vars", "x", "--where", "x >= 0", "--out", str(out))
     assert res.exit_code == 2 and res.exception is None and "coefficient beyond 1e300" in res.output
     assert not out.exists()
+
+
+def test_an_exact_projection_beyond_the_equation_cap_is_refused(monkeypatch):
+    # found by the campaign (seed 7151216): 3060 coefficient equations, solved densely over Q, ran for minutes
+    claim = read_claim("((-(cos(y)))^7)^2", ["x", "y"], ("x == y",))
+    with pytest.raises(program.TooLarge, match="coefficient equations"):
+        claims.certify_lower_bound(claim)
+
+
+def test_a_block_at_the_side_cap_is_accepted_and_one_beyond_refused():
+    side = program.MAX_GRAM_SIDE
+    half = next(h for h in range(1, 100) if (h + 1) * (h + 2) // 2 > side) - 1  # the largest full 2-variable basis
+    fits = read_claim(f"x^{2 * half} + y^{2 * half} + 1", ["x", "y"])
+    program.build_constraint(fits.coords, (fits.p,))
+    beyond = read_claim(f"x^{2 * half + 2} + y^{2 * half + 2} + 1", ["x", "y"])
+    with pytest.raises(program.TooLarge, match="Gram blocks of sides"):
+        program.build_constraint(beyond.coords, (beyond.p,))

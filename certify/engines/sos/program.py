@@ -61,11 +61,11 @@ def default_degree(target: Sequence[dict], inequalities: Sequence[dict], equalit
 # Caps on the SDP, checked before anything is handed to the solver: Clarabel aborts the process (a
 # Rust allocation failure) when it runs out of memory, and its scaling of a PSD cone of side n is a
 # dense matrix of (n (n + 1) / 2)^2 numbers (5.7 GB for n = 231).
-MAX_GRAM_SIDE = 120
-MAX_CONE_ENTRIES = 60_000_000  # sum over blocks of (side (side + 1) / 2)^2: about 480 MB of scalings
-MAX_CANDIDATES = 1000  # monomials listed before the Newton polytope prunes them (pruning is quadratic)
+MAX_GRAM_SIDE = 80  # Clarabel: 3 s at a side of 66, 60 s at 120 (time grows like side^5 or faster)
+MAX_CONE_ENTRIES = 20_000_000  # sum over blocks of (side (side + 1) / 2)^2: about 160 MB of scalings
 MAX_MULTIPLIER_TERMS = 20_000  # monomials of the equality multipliers
 MAX_FACE_ENTRIES = 20_000_000  # nonzeros of V kron V, the facial reduction of one block
+MAX_EQUATIONS = 600  # coefficient equations, solved densely over the rationals; also bounds every basis listed
 
 
 class TooLarge(ValueError):
@@ -81,10 +81,10 @@ def check_size(n: int, target: Sequence[dict], inequalities: Sequence[dict] = ()
     """Raise TooLarge when the Putinar program at `degree` could exceed the caps (counts only, nothing built)."""
     degree = default_degree(target, inequalities, equalities) if degree is None else degree
     active = len(B.active_coordinates(list(target) + list(inequalities) + list(equalities), n))
-    half = degree // 2
-    if _count_upto(active, half) > MAX_CANDIDATES:
-        raise TooLarge(f"degree {degree} in {active} coordinates needs up to {_count_upto(active, half)} monomials "
-                       f"per Gram block (the cap is {MAX_CANDIDATES}); lower --degree or use fewer variables")
+    if _count_upto(active, degree) > MAX_EQUATIONS:
+        raise TooLarge(f"degree {degree} in {active} coordinates gives up to {_count_upto(active, degree)} coefficient "
+                       f"equations, solved exactly over the rationals (the cap is {MAX_EQUATIONS}); lower --degree "
+                       f"or use fewer variables")
     for h in equalities:
         terms = _count_upto(active, degree - P.degree(h))
         if terms > MAX_MULTIPLIER_TERMS:
