@@ -63,9 +63,8 @@ def default_degree(target: Sequence[dict], inequalities: Sequence[dict], equalit
 # dense matrix of (n (n + 1) / 2)^2 numbers (5.7 GB for n = 231).
 MAX_GRAM_SIDE = 80  # Clarabel: 3 s at a side of 66, 60 s at 120 (time grows like side^5 or faster)
 MAX_CONE_ENTRIES = 20_000_000  # sum over blocks of (side (side + 1) / 2)^2: about 160 MB of scalings
-MAX_MULTIPLIER_TERMS = 20_000  # monomials of the equality multipliers
 MAX_FACE_ENTRIES = 20_000_000  # nonzeros of V kron V, the facial reduction of one block
-MAX_EQUATIONS = 600  # coefficient equations, solved densely over the rationals; also bounds every basis listed
+MAX_EQUATIONS = 600  # coefficient equations, solved densely over the rationals; bounds every basis and multiplier
 
 
 class TooLarge(ValueError):
@@ -85,11 +84,6 @@ def check_size(n: int, target: Sequence[dict], inequalities: Sequence[dict] = ()
         raise TooLarge(f"degree {degree} in {active} coordinates gives up to {_count_upto(active, degree)} coefficient "
                        f"equations, solved exactly over the rationals (the cap is {MAX_EQUATIONS}); lower --degree "
                        f"or use fewer variables")
-    for h in equalities:
-        terms = _count_upto(active, degree - P.degree(h))
-        if terms > MAX_MULTIPLIER_TERMS:
-            raise TooLarge(f"degree {degree} in {active} coordinates needs {terms} multiplier monomials per "
-                           f"equality (the cap is {MAX_MULTIPLIER_TERMS}); lower --degree")
 
 
 def _check_blocks(blocks, degree: int) -> None:
