@@ -66,9 +66,9 @@ def file_problem(path: Path, option: str) -> str | None:
             return f"{option} {path}: not writable"
         return None
     parent = path.parent if str(path.parent) else Path(".")
-    if not parent.is_dir():
-        return f"{option} {path}: the folder {parent} does not exist"
-    return folder_problem(parent, option)
+    if parent.exists() and not parent.is_dir():
+        return f"{option} {path}: {parent} is not a folder"
+    return folder_problem(parent, option)  # a missing folder is created when the file is written
 
 
 def root_problem(systems, proofs: Path) -> str | None:

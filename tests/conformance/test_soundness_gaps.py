@@ -301,13 +301,13 @@ def test_a_witness_without_a_certificate_is_unknown(tmp_path, stub_search):
 
 def test_every_refutation_of_the_failing_systems_is_replayed(tmp_path):
     root = Path(__file__).resolve().parents[2] / "systems" / "failing"
-    spec = root / "steering_excludes_zero.toml"
+    spec = _write(tmp_path, "steering_excludes_zero", (root / "steering_excludes_zero.toml").read_text())
     system = load_system(spec)
     opts = pipeline.RunOptions(samples=512, proofs=tmp_path / "proofs", only=("inputs.full_steering_range",
                                                                             "plan.steer.decrease"))
     for result in pipeline.run_system(system, opts):
         assert result.verdict is Verdict.REFUTED, result.detail
-        assert check_file(result.certificate, root=root.parents[1]).verdict == "REFUTED"
+        assert check_file(result.certificate).verdict == "REFUTED"
 
 
 # -- 7. smaller defects ---------------------------------------------------------------------------------
