@@ -120,11 +120,18 @@ def test_run_and_check_agree_inside_a_project(tmp_path, cli):
     assert check.exit_code == 0 and "1 accepted, 0 rejected" in check.stdout and Path(path).is_file()
 
 
-@pytest.mark.parametrize("where", ["missing_folder", "is_a_folder", "under_a_file", "device_full"])
+def test_junit_into_a_missing_folder_creates_it(tmp_path, cli):
+    spec = project(tmp_path)
+    run = cli("run", spec, *ONLY, "--proofs", tmp_path / "proofs", "--junit", tmp_path / "reports" / "j.xml")
+    assert run.exit_code == 0, run.stderr
+    assert (tmp_path / "reports" / "j.xml").read_text().startswith("<?xml")
+
+
+@pytest.mark.parametrize("where", ["is_a_folder", "under_a_file", "device_full"])
 def test_unwritable_junit_is_refused_before_the_run(tmp_path, cli, where):
     spec = project(tmp_path)
     (tmp_path / "afile").write_text("x")
-    junit = {"missing_folder": tmp_path / "nowhere" / "j.xml", "is_a_folder": tmp_path,
+    junit = {"is_a_folder": tmp_path,
              "under_a_file": tmp_path / "afile" / "j.xml", "device_full": Path("/dev/full")}[where]
     if where == "device_full" and not junit.exists():
         pytest.skip("no /dev/full")
