@@ -21,8 +21,8 @@ from typing import Any
 from weakref import WeakKeyDictionary
 
 from certify import pipeline
-from certify.faults import root_problem
 from certify import verdict as _verdict
+from certify.faults import root_problem
 from certify.kernel import KernelVerdict
 from certify.obligations import IDS
 from certify.spec.dicts import canonical_spec, with_text

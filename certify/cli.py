@@ -144,7 +144,7 @@ def run(specs, only, as_json, seed, samples, proofs, seconds, max_boxes, reprodu
             options = pipeline.RunOptions(samples=samples, seed=seed, proofs=Path(proofs), seconds=seconds,
                                           max_boxes=max_boxes, only=tuple(only), progress=_logged(bar.obligation),
                                           box_progress=bar.boxes)
-            results = _guard(lambda: pipeline.run_system(system, options))
+            results = _guard(lambda system=system, options=options: pipeline.run_system(system, options))
             RUN_LOG.system_done(system.name, len(results))
             codes.append(pipeline.exit_code(results))
             outputs.append((system, results))

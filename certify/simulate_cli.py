@@ -96,7 +96,6 @@ def _simulate(system, starts, plans, seed, horizon, certified, statuses, out, fi
     from certify.automaton.figures import write_figures
     from certify.automaton.gate import certified_critical_points
     from certify.automaton.statistics import summarize
-
     from certify.ui import Progress
 
     with Progress(enabled=show_progress, total=len(starts), unit="runs") as bar:

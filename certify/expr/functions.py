@@ -8,7 +8,7 @@ P_{n+1}(u) = u^2 (P_n'(u) - P_n(u)); `bump_poly(n)` returns P_n's integer coeffi
 
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 
 import sympy
 
@@ -61,7 +61,7 @@ class bump(sympy.Function):
         return self.args[0].is_real
 
 
-@lru_cache(maxsize=None)
+@cache
 def bump_poly(n: int) -> tuple[int, ...]:
     """Coefficients (lowest degree first) of P_n with bump^(n)(x) = exp(1 - u) P_n(u)."""
     poly = [1]

@@ -6,7 +6,7 @@ Floats prove nothing; this backend serves sampling, local search and simulation.
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 

@@ -24,9 +24,9 @@ from __future__ import annotations
 
 import difflib
 import re
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from functools import lru_cache
-from typing import Callable, Mapping
 
 import sympy
 
@@ -86,7 +86,7 @@ class UserFunction:
     size: int
     uses: int = 1  # occurrences of the parameter in the body's text: each copies the argument
     text: str = ""
-    scope: "Scope | None" = None  # the names the body may use (the functions defined before it)
+    scope: Scope | None = None  # the names the body may use (the functions defined before it)
 
 
 @dataclass(frozen=True)

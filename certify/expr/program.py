@@ -23,9 +23,9 @@ own meaning, so the same lowering serves sampling, branch and bound and witnesse
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
-from typing import Sequence
 
 import sympy
 
@@ -78,7 +78,7 @@ class Program:
     outputs: tuple[int, ...]
 
     @staticmethod
-    def from_sympy(exprs: Sequence[sympy.Expr], inputs: Sequence[sympy.Symbol], cse: bool = True) -> "Program":
+    def from_sympy(exprs: Sequence[sympy.Expr], inputs: Sequence[sympy.Symbol], cse: bool = True) -> Program:
         """Lower `exprs` (functions of `inputs`) to one program, sharing common subexpressions."""
         exprs = [as_sympy(e) for e in exprs]
         builder = _Builder(tuple(inputs))

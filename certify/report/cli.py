@@ -34,8 +34,9 @@ def report(specs, output, seed, samples, proofs, seconds, max_boxes, reproducibl
         for system in systems:
             options = pipeline.RunOptions(samples=samples, seed=seed, proofs=Path(proofs), seconds=seconds,
                                           max_boxes=max_boxes, progress=bar.obligation, box_progress=bar.boxes)
-            results = cli._guard(lambda: pipeline.run_system(system, options))
-            path = cli._guard(lambda: html.write(system, results, options, Path(output), reproducible))
+            results = cli._guard(lambda system=system, options=options: pipeline.run_system(system, options))
+            path = cli._guard(lambda system=system, results=results, options=options:
+                              html.write(system, results, options, Path(output), reproducible))
             codes.append(pipeline.exit_code(results))
             click.echo(f"{path.as_posix()}  {_summary(results)}")
     sys.exit(cli._combine(codes) if gate else cli.EXIT_OK)

@@ -17,8 +17,7 @@ from typing import Any
 
 from certify.expr.parser import BUILTINS, RESERVED
 from certify.spec.errors import SpecError, locate
-from certify.spec.schema import (FREE_TABLES, NAME, REQUIRED_TABLES, SPHERE_WORLD_KEYS, SYSTEM_NAME, TABLES,
-                                 FieldError, exact, number)
+from certify.spec.schema import FREE_TABLES, NAME, REQUIRED_TABLES, SPHERE_WORLD_KEYS, SYSTEM_NAME, TABLES, FieldError, exact, number
 
 MAX_SPEC_BYTES = 1_000_000
 

@@ -8,9 +8,10 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Callable
 from dataclasses import dataclass
 from fractions import Fraction
-from typing import Any, Callable
+from typing import Any
 
 NAME = re.compile(r"^[A-Za-z_][A-Za-z_0-9]*$")
 SYSTEM_NAME = re.compile(r"^[a-z0-9_-]+$")

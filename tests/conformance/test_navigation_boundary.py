@@ -4,16 +4,15 @@ tampering, budgets."""
 from __future__ import annotations
 
 import copy
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 import pytest
 
-from certify.obligations.declaration import SearchContext
-
 from certify.certificates import canonical_bytes, envelope
 from certify.engines.interval.bnb import Budget
 from certify.kernel import check_certificate
+from certify.obligations.declaration import SearchContext
 from certify.obligations.navigation import search_boundary
 from certify.system import load_system
 
@@ -21,7 +20,7 @@ ROOT = Path(__file__).resolve().parents[2]
 OID = "navigation.boundary"
 
 
-@lru_cache(maxsize=None)
+@cache
 def run(rel: str):
     s = load_system(ROOT / rel)
     return s, search_boundary(s, SearchContext(budget=Budget(200_000, 3600)))

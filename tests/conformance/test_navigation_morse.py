@@ -4,18 +4,17 @@ tampered certificates, degenerate critical points, budgets, determinism."""
 from __future__ import annotations
 
 import copy
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 import numpy as np
 import pytest
-
-from certify.obligations.declaration import SearchContext
 from scipy.optimize import minimize
 
 from certify.certificates import canonical_bytes, envelope
 from certify.engines.interval.bnb import Budget
 from certify.kernel import check_certificate
+from certify.obligations.declaration import SearchContext
 from certify.obligations.navigation import search_morse
 from certify.system import load_system
 
@@ -24,12 +23,12 @@ SPECS = Path(__file__).resolve().parent / "specs"
 OID = "navigation.morse"
 
 
-@lru_cache(maxsize=None)
+@cache
 def system(rel: str):
     return load_system(ROOT / rel if not rel.startswith("/") else rel)
 
 
-@lru_cache(maxsize=None)
+@cache
 def evidence(rel: str):
     return search_morse(system(rel), SearchContext(budget=Budget(200_000, 3600)))
 

@@ -76,7 +76,7 @@ def test_bounds_in_probability():
     assert res.ok, res.reason
     assert F(1, 37) <= res.objective <= F(1, 37) + F(1, 10**4)
     # Each constraint's exact certificate is checked by the kernel from text.
-    for con, cert, target, g in zip((c1, c2), res.certificates, res.targets, ("x*(5 - x) >= 0", "(x - 4)*(5 - x) >= 0")):
+    for _con, cert, target, g in zip((c1, c2), res.certificates, res.targets, ("x*(5 - x) >= 0", "(x - 4)*(5 - x) >= 0")):
         env = _adhoc(to_text(target, ("x",)), ("x",), (g,), cert)
         ok, msg = check(env, None)
         assert ok, msg

@@ -87,7 +87,8 @@ def test_a_probe_heading_outside_S_is_rejected_by_the_kernel(tmp_path):
 
 
 def test_a_nest_outside_S_is_unreadable_for_the_kernel(tmp_path):
-    from certify.kernel.spec import SpecError as KernelSpecError, read_spec
+    from certify.kernel.spec import SpecError as KernelSpecError
+    from certify.kernel.spec import read_spec
 
     text = _spec("steering_interval", **{"nest = [0.0]": "nest = [2.0]"})
     with pytest.raises(KernelSpecError, match="nest"):
@@ -146,7 +147,8 @@ def test_a_declared_chi_that_differs_from_the_sphere_worlds_is_a_spec_error(tmp_
     path = _write(tmp_path, "unicycle", text.replace("[navigation]\n", "[navigation]\neuler_characteristic = 0\n"))
     with pytest.raises(SpecError, match="euler_characteristic"):
         load_system(path)
-    from certify.kernel.spec import SpecError as KernelSpecError, read_spec
+    from certify.kernel.spec import SpecError as KernelSpecError
+    from certify.kernel.spec import read_spec
 
     with pytest.raises(KernelSpecError, match="euler_characteristic"):
         read_spec(path.read_bytes())

@@ -349,7 +349,7 @@ class Harness:
         if how == "Y":
             y = zeros[q]["Y"]
             pick = rng.choice(["zero", "negate", "scale", "entry"])
-            for a, row in enumerate(y):
+            for _a, row in enumerate(y):
                 for b, v in enumerate(row):
                     f = Fraction(v)
                     if pick == "zero":

@@ -5,8 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from certify.automaton.plans import Branches
-from certify.automaton.switching import (Mode, Thresholds, choose_branch, enters_drive, initial_mode, is_done,
-                                         leaves_drive)
+from certify.automaton.switching import Mode, Thresholds, choose_branch, enters_drive, initial_mode, is_done, leaves_drive
 
 TH = Thresholds(align_enter=0.99, align_leave=0.9, log_done_phi=float(np.log(1e-3)), nest_tol=1e-4)
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-
 from certify import certificates
 from certify.kernel import check_certificate
 from certify.obligations import brockett

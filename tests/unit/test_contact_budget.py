@@ -10,13 +10,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from certify.obligations.declaration import SearchContext
-
 from certify import certificates
 from certify.engines import subdivision
 from certify.engines.interval.bnb import Budget
 from certify.engines.subdivision import BudgetExceeded, Deadline, subdivide, subdivide_batched
 from certify.obligations import contact, contact_flat
+from certify.obligations.declaration import SearchContext
 from certify.system import load_system
 
 ROOT = Path(__file__).resolve().parents[2]

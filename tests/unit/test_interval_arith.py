@@ -393,7 +393,7 @@ def test_many_more_pairs():
         run_binary(seed, ALL, ALL, A.add, lambda x, y: x + y)
         run_binary(seed, ALL, ALL, A.mul, lambda x, y: x * y)
         run_binary(seed, ALL, ALL, A.div, _safe(lambda x, y: None if y.is_zero() else x / y))
-        run_unary(seed, ALL, lambda a: A.ipow(a, 3 + seed % 5), lambda x: x ** (3 + seed % 5))
+        run_unary(seed, ALL, lambda a, seed=seed: A.ipow(a, 3 + seed % 5), lambda x, seed=seed: x ** (3 + seed % 5))
         run_unary(seed, ALL + ["positive"], A.sqrt, lambda x: None if x < 0 else x.sqrt())
         run_unary(seed, ALL, T.exp, lambda x: x.exp())
         run_unary(seed, ALL + ["positive"], T.log, lambda x: x.log() if x > 0 else None)
@@ -401,4 +401,5 @@ def test_many_more_pairs():
         run_unary(seed, unit, T.cos, lambda x: x.cos())
         run_unary(seed, unit, T.tan, lambda x: x.tan())
         run_binary(seed, unit, unit, T.atan2, lambda y, x: None if (y.is_zero() and x.is_zero()) else arb.atan2(y, x))
-        run_unary(seed, ["near_one", "unit", "straddle", "wide"], lambda a: bump_n(a, seed % 4), _arb_bump(seed % 4))
+        run_unary(seed, ["near_one", "unit", "straddle", "wide"], lambda a, seed=seed: bump_n(a, seed % 4),
+                  _arb_bump(seed % 4))

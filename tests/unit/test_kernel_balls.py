@@ -5,13 +5,12 @@ from fractions import Fraction
 
 import pytest
 import sympy
-from flint import arb, ctx, fmpq
+from flint import ctx, fmpq
+from test_kernel_expr import EXPRESSIONS, _sympy
 
 from certify.kernel.balls import CONTINUOUS, ENCLOSE, SMOOTH, DomainError, Tape, bounds, box_value, bump_ball
 from certify.kernel.calculus import derivative
 from certify.kernel.expr import parse
-
-from test_kernel_expr import EXPRESSIONS, _sympy
 
 
 def tape(text, variables=("x", "y")):

@@ -105,9 +105,13 @@ def test_user_functions_match_the_spec_loader():
 
 
 def test_periodicity_and_sign_tests():
-    p = lambda text, var: periodic(parse(text, V, {}, {}), var)
+    def p(text, var):
+        return periodic(parse(text, V, {}, {}), var)
+
     assert p("DIST(t - x) - 1/4", "t") and p("sin(2*t) + cos(t - 1)", "t") and p("x^2", "t")
     assert not p("t", "t") and not p("sin(t / 2)", "t") and not p("DIST(t) + t", "t") and not p("sin(pi * t)", "t")
-    n = lambda text: nonnegative(parse(text, V, {}, {}))
+    def n(text):
+        return nonnegative(parse(text, V, {}, {}))
+
     assert n("(x - 1)^2 + DIST(y) + abs(t)") and n("x^4 * 2")
     assert not n("x^3") and not n("(x - 1)^2 - 1") and not n("sin(x)^1")

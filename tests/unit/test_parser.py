@@ -10,8 +10,7 @@ import sympy
 
 from certify.expr.functions import DIST, bump
 from certify.expr.numeric import run
-from certify.expr.parser import (MAX_DEPTH, MAX_EXPONENT, MAX_TEXT, ExprError, Scope, make_function,
-                                 parse_expression)
+from certify.expr.parser import MAX_DEPTH, MAX_EXPONENT, MAX_TEXT, ExprError, Scope, make_function, parse_expression
 from certify.expr.program import Program
 
 X, Y = sympy.symbols("x y", real=True)

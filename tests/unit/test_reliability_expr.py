@@ -14,7 +14,8 @@ from contextlib import contextmanager
 
 import pytest
 import sympy
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from certify.expr import constants
 from certify.expr.parser import MAX_FUNCTION_NESTING, ExprError, Scope, make_function, parse_expression
@@ -129,9 +130,10 @@ def test_function_chains_are_capped():
 
 
 def test_sympy_cot_from_a_shifted_tan_lowers():
+    import numpy as np
+
     from certify.expr.numeric import Compiled
     from certify.expr.program import Program
-    import numpy as np
 
     e = parse_expression("tan(s + pi/2)", SCOPE)
     got = Compiled(Program.from_sympy([e], [S]))(np.array([0.3]))[0, 0]

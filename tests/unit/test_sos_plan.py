@@ -7,7 +7,7 @@ import pytest
 
 from certify.kernel.sos import check, plan_claim
 from certify.kernel.spec import read_spec
-from certify.obligations.plan_sos import search_done_decrease_sos, search_steer_decrease_sos, decrease_polynomials
+from certify.obligations.plan_sos import decrease_polynomials, search_done_decrease_sos, search_steer_decrease_sos
 from certify.system import load_system
 
 ROOT = Path(__file__).resolve().parents[2]

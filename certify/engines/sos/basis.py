@@ -9,8 +9,8 @@ h_j.  Both reductions keep the SDP exactly as feasible as with the full basis.
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
 from itertools import combinations_with_replacement
-from typing import Iterable, Sequence
 
 import numpy as np
 from scipy.optimize import linprog

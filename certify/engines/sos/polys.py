@@ -9,8 +9,8 @@ Polynomials are dicts {exponent tuple: Fraction}, the kernel's representation.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 from fractions import Fraction
 from math import comb
 

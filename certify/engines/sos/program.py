@@ -12,10 +12,10 @@ zeros).  A program is a list of constraints sharing t, with an optional linear o
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
 from math import comb
-from typing import Sequence
 
 from certify.engines.sos import basis as B
 from certify.kernel import poly as P
@@ -153,8 +153,9 @@ def _face(monos, rows):
     """Rows of a rational basis V of {v : r . v = 0 for every row r}; None if no row; () if trivial."""
     if not rows:
         return None
-    import flint
     from math import lcm
+
+    import flint
 
     ints = []
     for r in rows:

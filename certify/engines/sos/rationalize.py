@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from fractions import Fraction
+
 import flint
 
 from certify.engines.sos.program import Constraint

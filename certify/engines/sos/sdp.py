@@ -167,7 +167,7 @@ def build_and_solve(program: Program, mode: str = "optimize", fixed=None, object
     grams = []
     pieces = []
     for cols in block_cols:
-        for (c0, r, _) in cols:
+        for (_c0, r, _) in cols:
             var = cp.Variable((r, r), PSD=True)
             grams.append(var)
             pieces.append(cp.vec(var, order="F"))
