@@ -14,7 +14,8 @@ from flint import fmpq
 from certify.kernel.balls import ENCLOSE, SMOOTH, Tape, bounds, env, nonzero
 from certify.kernel.boxes import CertError, box, evidence, integer, leaves, rational
 from certify.kernel.calculus import add, collapse, free_vars, mul, num, periodic, substitute
-from certify.kernel.navigation import TWO_PI, check_domain, log_gradient
+from certify.kernel.domain import TWO_PI, check_domain
+from certify.kernel.navigation import log_gradient
 
 
 def _definite(upper: list, n: int) -> bool:

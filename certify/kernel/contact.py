@@ -29,7 +29,8 @@ from certify.kernel.calculus import (
     sub,
     substitute,
 )
-from certify.kernel.navigation import TWO_PI, check_domain, log_gradient
+from certify.kernel.domain import TWO_PI, check_domain
+from certify.kernel.navigation import log_gradient
 
 ALPHA, SIGMA, MAX_ORDER = "@alpha", "@s", 8
 
