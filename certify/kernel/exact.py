@@ -27,6 +27,13 @@ def decoupled(spec) -> bool:
     return isinstance(value, fmpq) and value == 0
 
 
+def saturation_keeps_sign(spec) -> None:
+    """U1 = [lo, hi] with lo < 0 < hi: saturating s' to U1 keeps its sign and its zeros (STEER and DONE as applied)."""
+    if not spec.u1[0] < 0 < spec.u1[1]:
+        raise CertError("decrease", f"U1 = [{spec.u1[0]}, {spec.u1[1]}] is not a neighbourhood of 0: saturation to U1 "
+                        "may stop or reverse the plan's input")
+
+
 def check_decoupled_obstacles(cert: dict, spec) -> str:
     """structure.decoupled_obstacles: no obstacle entry nor gamma mentions s (read after dropping 0 * s).
 

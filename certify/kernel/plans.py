@@ -20,7 +20,7 @@ from certify.kernel import poly as P
 from certify.kernel.balls import DomainError, Tape, bounds, env, iv_add, iv_mul, make, nonzero, to_fmpq
 from certify.kernel.boxes import CertError, evidence, integer, rational, vector
 from certify.kernel.calculus import add, call, div, mul, num, power, substitute
-from certify.kernel.exact import decoupled
+from certify.kernel.exact import decoupled, saturation_keeps_sign
 from certify.kernel.navigation import log_gradient
 from certify.kernel.sos import PLANS, plan_claim
 
@@ -149,9 +149,7 @@ def check_gain_decrease(cert: dict, spec) -> str:
     gain = spec.gain(key)
     if cert["verdict"] == "REFUTED":
         return _gain_refuted(spec, plan, gain, rational(ev["w"], "w"))
-    if not spec.u1[0] < 0 < spec.u1[1]:
-        raise CertError("decrease", f"U1 = [{spec.u1[0]}, {spec.u1[1]}] is not a neighbourhood of 0: saturation to U1 "
-                        "may stop or reverse the plan's input")
+    saturation_keeps_sign(spec)
     if not decoupled(spec):
         raise CertError("decoupled", "delta(0, u1) does not enclose exactly to 0 over U1: b is not fixed")
     circle = {(2, 0): Fraction(1), (0, 2): Fraction(1), (0, 0): Fraction(-1)}

@@ -12,7 +12,7 @@ from math import lcm
 
 from certify.kernel import poly as P
 from certify.kernel.boxes import CertError, canonical_bytes, integer, keys, rational
-from certify.kernel.exact import decoupled
+from certify.kernel.exact import decoupled, saturation_keeps_sign
 from certify.kernel.expr import parse
 
 MAX_BASIS, MAX_BLOCKS, MAX_TERMS = 400, 64, 200000
@@ -209,9 +209,7 @@ def check_plan(cert: dict, spec) -> str:
     spec.steering_coordinate()
     if not decoupled(spec):
         raise CertError("decoupled", "delta(0, u1) does not enclose exactly to 0 over U1: b is not fixed")
-    if not spec.u1[0] < 0 < spec.u1[1]:  # the automaton saturates s' to U1: only then is the sign kept
-        raise CertError("decrease", f"U1 = [{spec.u1[0]}, {spec.u1[1]}] is not a neighbourhood of 0: saturation to "
-                        "U1 may stop or reverse the plan's input")
+    saturation_keeps_sign(spec)  # the automaton saturates s' to U1: only then is the sign kept
     circle = {(2, 0): Fraction(1), (0, 2): Fraction(1), (0, 0): Fraction(-1)}
     if P.sub(plan_claim(gain, margin), certified_sum(ev, 2, [], [circle])):
         raise CertError("sos", "the identity -d/dt gamma - m gamma (1 - gamma) = sigma + lambda (c^2 + w^2 - 1) fails")

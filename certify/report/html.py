@@ -21,6 +21,7 @@ from certify.report import facts as F
 from certify.report import figures
 from certify.report.locations import spec_line
 from certify.report.tree import load as load_tree
+from certify.system import entry_names
 from certify.verdict import Result, Verdict
 
 TEMPLATES = Path(__file__).parent / "templates"
@@ -246,13 +247,6 @@ def _system_rows(system) -> list[tuple[str, str]]:
         ("delta(u0, u1)", str(system.delta)),
         ("body box", box(system.body_box) + (" (declared [body] bounds)" if system.body_box_declared else "")),
     ]
-
-
-def entry_names(system) -> list[str]:
-    """What the spec calls each obstacle entry e_j (certify.system.entry_names)."""
-    from certify.system import entry_names as names
-
-    return names(system)
 
 
 def render(system, results: list[Result], options, out_dir: Path | str = "reports", reproducible: bool = False) -> str:
