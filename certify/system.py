@@ -23,7 +23,7 @@ import sympy
 from certify.expr.functions import DIST
 from certify.expr.parser import ExprError, Scope, make_function, parse_expression
 from certify.spec.faces import check_bounds_faces
-from certify.spec.loader import Spec, load_spec
+from certify.spec.loader import Spec, load_spec, steering_input_names
 from certify.spec.periodic import check_c_periodic
 
 # A rational just above 2*pi: root boxes of periodic coordinates are [0, TWO_PI_UP].
@@ -39,7 +39,8 @@ class Plans:
     steer_gain: Fraction
     nest_gain: Fraction
     drive_u0: sympy.Expr
-    drive_u1: sympy.Expr
+    drive_u1: sympy.Expr  # dim S = 1: u1(v); dim S >= 2: the first coordinate's, drive_u1s[0]
+    drive_u1s: tuple[sympy.Expr, ...] = ()  # u1_i(v), one per steering coordinate (all dims)
 
 
 @dataclass(frozen=True)
@@ -65,9 +66,9 @@ class System:
     steer_syms: tuple[sympy.Symbol, ...]
     body_syms: tuple[sympy.Symbol, ...]
     u0: sympy.Symbol
-    u1: sympy.Symbol
+    u1: sympy.Symbol  # dim S = 1: the symbol u1; dim S >= 2: u1_syms[0]
     v: sympy.Symbol
-    steering_space: str
+    steering_space: str  # "circle" (every steering coordinate an angle; spelled "circle" or "torus") or "interval"
     body_space: str
     steer_box: tuple[tuple[Fraction, Fraction], ...]
     body_box: tuple[tuple[Fraction, Fraction], ...] | None
@@ -79,14 +80,18 @@ class System:
     destination: tuple[Fraction, ...]
     nest: tuple[Fraction, ...]
     U0: tuple[Fraction, Fraction]
-    U1: tuple[Fraction, Fraction]
+    U1: tuple[Fraction, Fraction]  # dim S = 1: U1; dim S >= 2: the first coordinate's, U1_box[0]
     c: tuple[sympy.Expr, ...]
     delta: sympy.Expr
-    branches: tuple[sympy.Expr, ...] | None
+    branches: tuple[sympy.Expr, ...] | None  # dim S = 1 hints z_i(b); None when dim S >= 2 (see branch_vectors)
     euler_characteristic: int | None
     plans: Plans
     automaton: Automaton
     simulation: Simulation
+    # one entry per steering coordinate, for every dim S (dim S = 1: one-tuples of the fields above)
+    u1_syms: tuple[sympy.Symbol, ...] = ()  # the steering inputs in delta: (u1,) or (u1_1, ..., u1_m); s_i' = u1_i
+    U1_box: tuple[tuple[Fraction, Fraction], ...] = ()  # U1 = product of these intervals
+    branch_vectors: tuple[tuple[sympy.Expr, ...], ...] | None = None  # hints z_i(b) in S, one tuple per branch
 
     # paths and identity -------------------------------------------------------
     @property
@@ -171,7 +176,9 @@ def build_system(spec: Spec) -> System:
     st, bd = spec["steering"], spec["body"]
     steer_syms = tuple(sympy.Symbol(c, real=True) for c in st["coords"])
     body_syms = tuple(sympy.Symbol(c, real=True) for c in bd["coords"])
-    u0, u1, v = (sympy.Symbol(n, real=True) for n in ("u0", "u1", "v"))
+    u0, v = (sympy.Symbol(n, real=True) for n in ("u0", "v"))
+    u1_syms = tuple(sympy.Symbol(n, real=True) for n in steering_input_names(len(steer_syms)))
+    u1 = u1_syms[0]
     constants = {k: sympy.Rational(q.numerator, q.denominator) for k, q in spec.constants.items()}
 
     functions = {}
@@ -207,24 +214,34 @@ def build_system(spec: Spec) -> System:
 
     dyn = spec["dynamics"]
     c = tuple(parse(t, "dynamics", f"c[{i}]", q_scope) for i, t in enumerate(dyn["c"]))
-    delta = parse(dyn["delta"], "dynamics", "delta", scope(u0, u1))
-    branches = None
+    delta = parse(dyn["delta"], "dynamics", "delta", scope(u0, *u1_syms))
+    branches = branch_vectors = None
     if spec["contact"]["branches"] is not None:
-        branches = tuple(parse(t, "contact", f"branches[{i}]", scope(*body_syms))
-                         for i, t in enumerate(spec["contact"]["branches"]))
-        if not branches:
+        branch_vectors = tuple(
+            tuple(parse(t, "contact", f"branches[{i}]" if isinstance(z, str) else f"branches[{i}][{j}]", scope(*body_syms))
+                  for j, t in enumerate((z,) if isinstance(z, str) else z))
+            for i, z in enumerate(spec["contact"]["branches"]))
+        if not branch_vectors:
             raise spec.error("contact", "branches", "an empty list gives no hints; omit the key instead")
+        if len(steer_syms) == 1:
+            branches = tuple(z[0] for z in branch_vectors)
     drive = spec["plans.drive"]
+    texts_u1 = (drive["u1"],) if isinstance(drive["u1"], str) else drive["u1"]
+    drive_u1s = tuple(parse(t, "plans.drive", "u1" if isinstance(drive["u1"], str) else f"u1[{i}]", scope(v))
+                      for i, t in enumerate(texts_u1))
     plans = Plans(
         drive_gain=spec["plans"]["drive_gain"], projection=spec["plans"]["projection"],
         steer_gain=spec["plans"]["steer_gain"], nest_gain=spec["plans"]["nest_gain"],
         drive_u0=parse(drive["u0"], "plans.drive", "u0", scope(v)),
-        drive_u1=parse(drive["u1"], "plans.drive", "u1", scope(v)),
+        drive_u1=drive_u1s[0], drive_u1s=drive_u1s,
     )
+    box_u1 = spec["inputs"]["u1"]
+    U1_box = tuple(box_u1) if isinstance(box_u1[0], tuple) else (box_u1,)
     auto = spec["automaton"]
     sim = spec["simulation"]
 
-    if st["space"] == "circle":
+    steering_space = "interval" if st["space"] == "interval" else "circle"
+    if steering_space == "circle":
         steer_box = tuple((Fraction(0), TWO_PI_UP) for _ in steer_syms)
     else:
         steer_box = tuple(st["bounds"])
@@ -247,13 +264,14 @@ def build_system(spec: Spec) -> System:
     system = System(
         name=spec["system"]["name"], description=spec["system"]["description"], spec=spec,
         steer_syms=steer_syms, body_syms=body_syms, u0=u0, u1=u1, v=v,
-        steering_space=st["space"], body_space=bd["space"], steer_box=steer_box, body_box=body_box,
+        steering_space=steering_space, body_space=bd["space"], steer_box=steer_box, body_box=body_box,
         body_box_declared=declared, obstacles=tuple(obstacles), obstacle_texts=tuple(texts), gamma=gamma,
         k=nav["k"], destination=tuple(d), nest=tuple(spec["task"]["nest"]),
-        U0=spec["inputs"]["u0"], U1=spec["inputs"]["u1"], c=c, delta=delta, branches=branches,
+        U0=spec["inputs"]["u0"], U1=U1_box[0], c=c, delta=delta, branches=branches,
         euler_characteristic=nav["euler_characteristic"], plans=plans,
         automaton=Automaton(auto["align_enter"], auto["align_leave"], auto["done_phi"], auto["nest_tol"]),
         simulation=Simulation(sim["runs"], sim["horizon"], sim["seed"]),
+        u1_syms=u1_syms, U1_box=U1_box, branch_vectors=branch_vectors,
     )
     _check_destination(system)
     check_bounds_faces(system)

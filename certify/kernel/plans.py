@@ -29,10 +29,8 @@ MAX_PIECES = 4096
 
 def _drive(spec):
     """(u0(v), u1(v), delta(u0(v), u1(v))) of [plans.drive]."""
-    drive = spec.plans().get("drive")
-    if not isinstance(drive, dict) or not all(isinstance(drive.get(k), str) for k in ("u0", "u1")):
-        raise CertError("plans", "[plans.drive] u0 and u1 must be expressions in v")
-    u0, u1 = (spec.parse(drive[k], {"v"}, "[plans.drive]") for k in ("u0", "u1"))
+    spec.steering_coordinate()
+    u0, (u1,) = spec.drive_inputs()
     return u0, u1, substitute(substitute(spec.delta, "u0", u0), "u1", u1)
 
 

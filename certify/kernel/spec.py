@@ -38,7 +38,7 @@ class KernelSpec:
     constants: dict
     functions: dict
     steering: tuple[str, ...]
-    steering_space: str
+    steering_space: str  # "circle" (every coordinate an angle: spelled "circle" or "torus") or "interval"
     steering_bounds: tuple[tuple[Fraction, Fraction], ...] | None  # S for an "interval" space, None on a circle
     body: tuple[str, ...]
     body_space: str
@@ -50,7 +50,7 @@ class KernelSpec:
     destination: tuple[Fraction, ...]
     nest: tuple[Fraction, ...]
     u0: tuple[Fraction, Fraction]
-    u1: tuple[Fraction, Fraction]
+    u1_box: tuple[tuple[Fraction, Fraction], ...]  # U1 = the product of one interval per steering coordinate
     c: tuple[Node, ...]
     delta: Node
     chi: int | None
@@ -59,6 +59,17 @@ class KernelSpec:
     @property
     def periodic(self) -> bool:
         return self.body_space == "torus"
+
+    @property
+    def u1(self) -> tuple[Fraction, Fraction]:
+        """U1 = [lo, hi] of a claim stated for one steering coordinate (CertError when dim S >= 2)."""
+        self.steering_coordinate()
+        return self.u1_box[0]
+
+    @property
+    def inputs(self) -> tuple[str, ...]:
+        """The names of delta's inputs: u0, then u1 (dim S = 1) or u1_1, ..., u1_m (s_i' = u1_i)."""
+        return ("u0",) + steering_inputs(len(self.steering))
 
     def parse(self, text: str, variables, where: str = "expression") -> Node:
         """Another of the spec's expressions, with its constants and functions (CertError if unreadable)."""
@@ -93,12 +104,54 @@ class KernelSpec:
         return Fraction(value)
 
     def branches(self) -> tuple[Node, ...]:
-        """The [contact] branches z_i(b) (empty when absent)."""
+        """The [contact] branches z_i(b) of one steering coordinate (empty when absent)."""
+        self.steering_coordinate()
+        return tuple(z[0] for z in self.branch_vectors())
+
+    def branch_vectors(self) -> tuple[tuple[Node, ...], ...]:
+        """The [contact] branches z_i(b) in S, one expression per steering coordinate each (empty when absent):
+        a list of expressions when dim S = 1, a list of lists of dim S expressions (or, when dim S = 1, of one)."""
         table = self.toml.get("contact", {})
         texts = table.get("branches", []) if isinstance(table, dict) else None
-        if not isinstance(texts, list) or not all(isinstance(t, str) for t in texts):
-            raise CertError("contact", "[contact] branches is not a list of expressions")
-        return tuple(self.parse(t, self.body, "[contact] branches") for t in texts)
+        ns = len(self.steering)
+        if not isinstance(texts, list):
+            raise CertError("contact", "[contact] branches is not a list")
+        out = []
+        for z in texts:
+            parts = [z] if isinstance(z, str) and ns == 1 else z
+            if not isinstance(parts, list) or len(parts) != ns or not all(isinstance(t, str) for t in parts):
+                raise CertError("contact", f"[contact] branches: an entry is not {ns} expression(s), one per steering "
+                                "coordinate")
+            out.append(tuple(self.parse(t, self.body, "[contact] branches") for t in parts))
+        return tuple(out)
+
+    def drive_inputs(self) -> tuple[Node, tuple[Node, ...]]:
+        """[plans.drive]: u0(v) and the steering inputs u1_i(v), one per steering coordinate (a string when
+        dim S = 1, a list of dim S strings otherwise; a one-element list also when dim S = 1)."""
+        drive = self.plans().get("drive")
+        u1 = drive.get("u1") if isinstance(drive, dict) else None
+        parts = [u1] if isinstance(u1, str) and len(self.steering) == 1 else u1
+        if (not isinstance(drive, dict) or not isinstance(drive.get("u0"), str) or not isinstance(parts, list)
+                or len(parts) != len(self.steering) or not all(isinstance(t, str) for t in parts)):
+            raise CertError("plans", "[plans.drive] u0 must be an expression in v and u1 one per steering coordinate")
+        return (self.parse(drive["u0"], {"v"}, "[plans.drive] u0"),
+                tuple(self.parse(t, {"v"}, "[plans.drive] u1") for t in parts))
+
+
+def steering_inputs(ns: int) -> tuple[str, ...]:
+    """u1 when dim S = 1, else u1_1, ..., u1_m: the input u1_i drives s_i (s_i' = u1_i)."""
+    return ("u1",) if ns == 1 else tuple(f"u1_{i + 1}" for i in range(ns))
+
+
+def _input_box(value, ns: int) -> tuple[tuple[Fraction, Fraction], ...]:
+    """[inputs] u1: [lo, hi] when dim S = 1, or one [lo, hi] per steering coordinate."""
+    if isinstance(value, list) and value and all(isinstance(v, list) for v in value):
+        if len(value) != ns:
+            raise SpecError(f"[inputs] u1: expected one [lo, hi] per steering coordinate ({ns})")
+        return tuple(_interval(v, f"[inputs] u1[{i}]") for i, v in enumerate(value))
+    if ns != 1:
+        raise SpecError(f"[inputs] u1: expected [[lo, hi], ...], one per steering coordinate ({ns})")
+    return (_interval(value, "[inputs] u1"),)
 
 
 def _table(doc: dict, name: str, required: bool = True) -> dict:
@@ -232,8 +285,9 @@ def read_spec(data: bytes) -> KernelSpec:
     if set(steering) & set(body):
         raise SpecError("a coordinate is both steering and body")
     steering_space, steering_bounds = steering_t.get("space"), steering_t.get("bounds")
-    if steering_space not in ("circle", "interval") or (steering_space == "interval") != (steering_bounds is not None):
-        raise SpecError("[steering] space: expected \"circle\", or \"interval\" with bounds")
+    if steering_space not in ("circle", "torus", "interval") or (steering_space == "interval") != (steering_bounds is not None):
+        raise SpecError("[steering] space: expected \"circle\" or \"torus\", or \"interval\" with bounds")
+    steering_space = "interval" if steering_space == "interval" else "circle"
     if steering_bounds is not None:
         if not isinstance(steering_bounds, list) or len(steering_bounds) != len(steering):
             raise SpecError("[steering] bounds: expected one [lo, hi] per steering coordinate")
@@ -284,7 +338,8 @@ def read_spec(data: bytes) -> KernelSpec:
         steering=steering, steering_space=steering_space, steering_bounds=steering_bounds, body=body, body_space=space,
         entries=entries, sphere_world=world, bounds=bounds, gamma=gamma, k=k, destination=destination,
         nest=nest,
-        u0=_interval(inputs.get("u0"), "[inputs] u0"), u1=_interval(inputs.get("u1"), "[inputs] u1"),
+        u0=_interval(inputs.get("u0"), "[inputs] u0"), u1_box=_input_box(inputs.get("u1"), len(steering)),
         c=tuple(_expr(t, f"[dynamics] c[{i}]", q, constants, functions) for i, t in enumerate(c_texts)),
-        delta=_expr(dyn.get("delta"), "[dynamics] delta", {"u0", "u1"}, constants, functions),
+        delta=_expr(dyn.get("delta"), "[dynamics] delta", {"u0"} | set(steering_inputs(len(steering))), constants,
+                    functions),
         chi=chi, toml=doc)

@@ -142,12 +142,13 @@ def _validate(path: str, text: str, sha: str, raw: dict) -> Spec:
         raise err("system", "name", "must match [a-z0-9_-]+ (at most 64 characters)", sysname)
 
     steer, body = values["steering"], values["body"]
-    taken = set(steer["coords"]) | set(body["coords"]) | {"u0", "u1"}
+    inputs = {"u0", "u1"} | set(steering_input_names(len(steer["coords"])))
+    taken = set(steer["coords"]) | set(body["coords"]) | inputs
     if set(steer["coords"]) & set(body["coords"]):
         raise err("body", "coords", "steering and body coordinates must have distinct names", list(body["coords"]))
     for coords, table in ((steer["coords"], "steering"), (body["coords"], "body")):
         for c in coords:
-            if c in (RESERVED - {"x"}) or c in ("u0", "u1"):
+            if c in (RESERVED - {"x"}) or c in inputs:
                 raise err(table, "coords", f"{c!r} is a reserved name", list(coords))
     if steer["space"] == "interval":
         if steer["bounds"] is None:
@@ -178,6 +179,7 @@ def _validate(path: str, text: str, sha: str, raw: dict) -> Spec:
     if len(values["task"]["nest"]) != ns:
         raise err("task", "nest", f"needs {ns} number{'s' if ns > 1 else ''} (one per steering coordinate)",
                   [float(q) for q in values["task"]["nest"]])
+    _check_per_steering(values, ns, err)
     auto = values["automaton"]
     if auto["align_leave"] >= auto["align_enter"]:
         raise err("automaton", "align_leave", f"must be < align_enter = {float(auto['align_enter'])} "
@@ -204,6 +206,38 @@ def _validate(path: str, text: str, sha: str, raw: dict) -> Spec:
 
     return Spec(path=path, text=text, sha256=sha, values=values, constants=constants, functions=functions,
                 sphere_world=sphere, present=frozenset(flat))
+
+
+def steering_input_names(ns: int) -> tuple[str, ...]:
+    """The names of the steering inputs in `[dynamics] delta`: `u1` when dim S = 1, else u1_1, ..., u1_m
+    (the i-th one drives the i-th steering coordinate, s_i' = u1_i)."""
+    return ("u1",) if ns == 1 else tuple(f"u1_{i + 1}" for i in range(ns))
+
+
+def _check_per_steering(values: dict, ns: int, err) -> None:
+    """The keys with one entry per steering coordinate: [inputs] u1, [plans.drive] u1, [contact] branches."""
+    plural = f"one per steering coordinate ({ns})"
+
+    def shown(value):
+        return [shown(v) for v in value] if isinstance(value, tuple) else float(value) if isinstance(value, Fraction) else value
+
+    u1 = values["inputs"]["u1"]
+    if isinstance(u1[0], tuple) and len(u1) != ns:
+        raise err("inputs", "u1", f"needs one [lo, hi] per steering coordinate ({ns}), got {len(u1)}", shown(u1))
+    if not isinstance(u1[0], tuple) and ns > 1:
+        raise err("inputs", "u1", f"needs [[lo, hi], ...], one interval per steering coordinate ({ns})", shown(u1))
+    drive = values["plans.drive"]["u1"]
+    if isinstance(drive, tuple) and len(drive) != ns:
+        raise err("plans.drive", "u1", f"needs {ns} expressions, {plural}, got {len(drive)}", list(drive))
+    if isinstance(drive, str) and ns > 1:
+        raise err("plans.drive", "u1", f"needs a list of expressions, {plural}", drive)
+    branches = values["contact"]["branches"]
+    if branches:
+        for i, z in enumerate(branches):
+            if isinstance(z, tuple) and len(z) != ns:
+                raise err("contact", "branches", f"branches[{i}] needs {ns} expressions, {plural}, got {len(z)}", list(z))
+            if isinstance(z, str) and ns > 1:
+                raise err("contact", "branches", f"branches[{i}] needs a list of expressions, {plural}", z)
 
 
 def _free_table(table: dict, name: str, taken: set, err) -> dict:

@@ -115,6 +115,39 @@ def intervals(value) -> tuple[tuple[Fraction, Fraction], ...]:
     return out
 
 
+def input_box(value) -> tuple:
+    """`[lo, hi]` (one steering coordinate) or `[[lo, hi], ...]` (one interval per steering coordinate).
+
+    A flat pair stays a pair (lo, hi); a list of pairs becomes a tuple of pairs (the loader checks its length).
+    """
+    if isinstance(value, list) and value and all(isinstance(v, list) for v in value):
+        if len(value) > 8:
+            raise FieldError("at most 8 steering coordinates are supported")
+        return tuple(interval(v) for v in value)
+    return interval(value)
+
+
+def expressions(value) -> str | tuple[str, ...]:
+    """One expression string, or a non-empty list of them (one per steering coordinate)."""
+    if isinstance(value, str):
+        return value
+    if isinstance(value, list) and value and all(isinstance(v, str) for v in value) and len(value) <= 8:
+        return tuple(value)
+    raise FieldError("expected an expression string or a list of them (one per steering coordinate)")
+
+
+def branch_list(value) -> tuple:
+    """`[contact] branches`: expressions z_i(b) (dim S = 1) or lists of expressions, one per steering coordinate."""
+    if isinstance(value, list) and value and all(isinstance(v, list) for v in value):
+        if len(value) > 64:
+            raise FieldError("at most 64 entries are supported")
+        for v in value:
+            if not v or not all(isinstance(t, str) for t in v):
+                raise FieldError("expected a list of lists of expression strings (one per steering coordinate)")
+        return tuple(tuple(v) for v in value)
+    return strings(value)
+
+
 @dataclass(frozen=True)
 class Field:
     check: Callable[[Any], Any]
@@ -126,7 +159,7 @@ TABLES: dict[str, dict[str, Field]] = {
     "system": {"name": Field(string, True), "description": Field(string, False, "")},
     "steering": {
         "coords": Field(names, True),
-        "space": Field(choice("circle", "interval"), True),
+        "space": Field(choice("circle", "torus", "interval"), True),
         "bounds": Field(intervals),
     },
     "body": {
@@ -135,7 +168,7 @@ TABLES: dict[str, dict[str, Field]] = {
         "obstacles": Field(strings),
         "bounds": Field(intervals),
     },
-    "inputs": {"u0": Field(interval, True), "u1": Field(interval, True)},
+    "inputs": {"u0": Field(interval, True), "u1": Field(input_box, True)},
     "dynamics": {"c": Field(strings, True), "delta": Field(string, True)},
     "task": {"destination": Field(numbers, True), "nest": Field(numbers, True)},
     "navigation": {
@@ -143,14 +176,14 @@ TABLES: dict[str, dict[str, Field]] = {
         "gamma": Field(string),
         "euler_characteristic": Field(integer()),
     },
-    "contact": {"branches": Field(strings)},
+    "contact": {"branches": Field(branch_list)},
     "plans": {
         "drive_gain": Field(number(0, lo_open=True), False, Fraction(1)),
         "projection": Field(choice("log", "phi"), False, "log"),
         "steer_gain": Field(number(0, lo_open=True), False, Fraction(1)),
         "nest_gain": Field(number(0, lo_open=True), False, Fraction(1)),
     },
-    "plans.drive": {"u0": Field(string, True), "u1": Field(string, True)},
+    "plans.drive": {"u0": Field(string, True), "u1": Field(expressions, True)},
     "automaton": {
         "align_enter": Field(number(0, 1, lo_open=True), False, Fraction(99, 100)),
         "align_leave": Field(number(0, 1, lo_open=True, hi_open=True), False, Fraction(9, 10)),
