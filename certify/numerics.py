@@ -32,7 +32,7 @@ class NumericSystem:
         dc = [sympy.diff(ci, s[0]) for ci in c] if len(s) == 1 else []
         d2c = [sympy.diff(ci, s[0], 2) for ci in c] if len(s) == 1 else []
         self._c = Compiled(Program.from_sympy(c + dc + d2c, system.steer_syms + system.body_syms))
-        self._delta = Compiled(Program.from_sympy([system.delta], (system.u0, system.u1)))
+        self._delta = Compiled(Program.from_sympy([system.delta], (system.u0, *system.u1_syms)))
         self.k = system.k
 
     # body parts ------------------------------------------------------------------
@@ -154,5 +154,6 @@ class NumericSystem:
         s[worse] = ss[best][worse]
         return s, np.maximum(value, vals[np.arange(N), best]), vals
 
-    def delta(self, U0, U1) -> np.ndarray:
-        return self._delta(np.asarray(U0, float), np.asarray(U1, float))[0]
+    def delta(self, U0, *U1) -> np.ndarray:
+        """delta(u0, u1_1, ..., u1_m): one array per steering input (one, U1, when dim S = 1)."""
+        return self._delta(np.asarray(U0, float), *(np.asarray(u, float) for u in U1))[0]

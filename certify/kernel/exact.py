@@ -3,35 +3,57 @@
 from __future__ import annotations
 
 import re
+from fractions import Fraction
 
 from flint import fmpq
 
 from certify.kernel.balls import CONTINUOUS, ENCLOSE, DomainError, Tape, env, iv_add, nonzero, to_fmpq
-from certify.kernel.boxes import CertError, evidence, rational, vector
+from certify.kernel.boxes import CertError, evidence, integer, rational, vector
 from certify.kernel.calculus import collapse, free_vars
 
 _ENTRY = re.compile(r"obstacles\[(0|[1-9][0-9]*)\]")
 
 
-def delta(spec, u0, u1, mode: int = ENCLOSE):  # u0, u1: rational points or (lo, hi) ranges
-    """delta over u0, u1 (each a rational point or a (lo, hi) range)."""
+def delta(spec, u0, u1, mode: int = ENCLOSE):
+    """delta at u0 and u1 = one value per steering coordinate (each a rational point or a (lo, hi) range)."""
     try:
-        return Tape([spec.delta], ("u0", "u1")).run(env(("u0", "u1"), (u0, u1)), mode)[0]
+        return Tape([spec.delta], spec.inputs).run(env(spec.inputs, (u0, *u1)), mode)[0]
     except DomainError as err:
         raise CertError("delta", f"domain error: {err}") from None
 
 
 def decoupled(spec) -> bool:
-    """delta(0, u1) encloses exactly to 0 over U1: u0 = 0 holds b fixed."""
-    value = delta(spec, 0, spec.u1)
+    """delta(0, u1) encloses exactly to 0 over the box U1: u0 = 0 holds b fixed."""
+    value = delta(spec, 0, spec.u1_box)
     return isinstance(value, fmpq) and value == 0
 
 
+def _in_u1(spec, u1) -> bool:
+    return all(lo <= x <= hi for (lo, hi), x in zip(spec.u1_box, u1))
+
+
 def saturation_keeps_sign(spec) -> None:
-    """U1 = [lo, hi] with lo < 0 < hi: saturating s' to U1 keeps its sign and its zeros (STEER and DONE as applied)."""
-    if not spec.u1[0] < 0 < spec.u1[1]:
-        raise CertError("decrease", f"U1 = [{spec.u1[0]}, {spec.u1[1]}] is not a neighbourhood of 0: saturation to U1 "
-                        "may stop or reverse the plan's input")
+    """U1 = prod [lo_i, hi_i] with every lo_i < 0 < hi_i: saturating each s_i' to [lo_i, hi_i] keeps its sign and
+    its zeros (STEER and DONE as applied, coordinate by coordinate)."""
+    for i, (lo, hi) in enumerate(spec.u1_box):
+        if not lo < 0 < hi:
+            which = "U1" if len(spec.u1_box) == 1 else f"U1[{i}]"
+            raise CertError("decrease", f"{which} = [{lo}, {hi}] is not a neighbourhood of 0: saturation to U1 "
+                            "may stop or reverse the plan's input")
+
+
+# A rational just below pi: an interval steering coordinate no wider than it keeps the plans inside S.
+PI_BELOW = Fraction(314159265358979, 10**14)
+
+
+def steering_invariant(spec) -> None:
+    """On an interval coordinate [lo_i, hi_i] with hi_i - lo_i <= PI_BELOW < pi, the law s_i' = sat_i(-gain sin(s_i -
+    t_i) / 2) with t_i in [lo_i, hi_i] points inward at both ends (s_i - t_i in [-pi, 0] at lo_i, in [0, pi] at hi_i),
+    so S stays invariant under STEER and DONE; on a wider interval it may leave S (circle coordinates: nothing)."""
+    for i, (lo, hi) in enumerate(spec.steering_bounds or ()):
+        if hi - lo > PI_BELOW:
+            raise CertError("decrease", f"[steering] bounds[{i}] = [{lo}, {hi}] is wider than pi: STEER and DONE may "
+                            "drive s out of S")
 
 
 def check_decoupled_obstacles(cert: dict, spec) -> str:
@@ -68,41 +90,55 @@ def check_decoupled_obstacles(cert: dict, spec) -> str:
 
 
 def check_inputs_decoupled(cert: dict, spec) -> str:
-    """inputs.decoupled: delta(0, u1) = 0 for every u1 in U1 (the enclosure is exactly 0)."""
+    """inputs.decoupled: delta(0, u1) = 0 for every u1 in the box U1 (the enclosure is exactly 0).
+
+    REFUTED {"u1": r} (dim S = 1) or {"u1": [r_1, ..., r_m]}: a point of U1 with delta(0, u1) certainly nonzero.
+    """
     ev = evidence(cert, set(), {"u1"})
     if cert["verdict"] == "PROVED":
         if not decoupled(spec):
             raise CertError("decoupled", "delta(0, u1) does not enclose exactly to 0 over U1")
         return "delta(0, U1) = {0}"
-    u1 = rational(ev["u1"], "evidence.u1")
-    if not spec.u1[0] <= u1 <= spec.u1[1] or not nonzero(delta(spec, 0, u1)):
-        raise CertError("decoupled", f"u1 = {u1} is not in U1 with delta(0, u1) certainly nonzero")
-    return f"delta(0, {u1}) != 0"
+    ns = len(spec.steering)
+    u1 = (rational(ev["u1"], "evidence.u1"),) if ns == 1 else vector(ev["u1"], ns, "evidence.u1")
+    shown = ", ".join(str(x) for x in u1)
+    if not _in_u1(spec, u1) or not nonzero(delta(spec, 0, u1)):
+        raise CertError("decoupled", f"u1 = ({shown}) is not in U1 with delta(0, u1) certainly nonzero")
+    return f"delta(0, {shown}) != 0"
 
 
 def check_steering_range(cert: dict, spec) -> str:
-    """inputs.full_steering_range: U1 = [lo, hi] with lo < 0 < hi; REFUTED repeats the spec's failing bounds."""
-    lo, hi = spec.u1
-    ev = evidence(cert, set(), {"u1"})
+    """inputs.full_steering_range: the box U1 contains a neighbourhood of 0 in R^m, i.e. lo_i < 0 < hi_i for every i.
+
+    REFUTED repeats the spec's failing bounds: {"u1": [lo, hi]}, with "coordinate": i when dim S >= 2.
+    """
+    ns = len(spec.steering)
+    ev = evidence(cert, set(), {"u1"} if ns == 1 else {"u1", "coordinate"})
     if cert["verdict"] == "PROVED":
-        if not lo < 0 < hi:
-            raise CertError("steering", f"U1 = [{lo}, {hi}] is not a neighbourhood of 0")
-        return f"U1 = [{lo}, {hi}] contains a neighbourhood of 0"
+        bad = [i for i, (lo, hi) in enumerate(spec.u1_box) if not lo < 0 < hi]
+        if bad:
+            lo, hi = spec.u1_box[bad[0]]
+            raise CertError("steering", f"U1[{bad[0]}] = [{lo}, {hi}] is not a neighbourhood of 0")
+        return "U1 = " + " x ".join(f"[{lo}, {hi}]" for lo, hi in spec.u1_box) + " contains a neighbourhood of 0"
+    i = 0 if ns == 1 else integer(ev["coordinate"], 0, ns - 1, "evidence.coordinate")
+    lo, hi = spec.u1_box[i]
     if vector(ev["u1"], 2, "evidence.u1") != (lo, hi) or lo < 0 < hi:
         raise CertError("steering", "evidence.u1 is not the spec's U1 failing lo < 0 < hi")
-    return f"U1 = [{lo}, {hi}] misses a neighbourhood of 0"
+    return f"U1{'' if ns == 1 else f'[{i}]'} = [{lo}, {hi}] misses a neighbourhood of 0"
 
 
 def check_driving_range(cert: dict, spec) -> str:
-    """inputs.full_driving_range: delta(u+) >= floor > 0 >= -floor >= delta(u-), u+-  in U, delta continuous on U.
+    """inputs.full_driving_range: delta(u+) >= floor > 0 >= -floor >= delta(u-), u+- = (u0, u1_1, ..., u1_m) in the
+    box U = U0 x U1, delta continuous on U.
 
-    The intermediate value theorem then gives [-floor, floor] in delta(U).  REFUTED {"side": "+", "bound": r}:
+    U is convex, so the segment from u- to u+ lies in U and the intermediate value theorem along it gives
+    [-floor, floor] in delta(U).  REFUTED {"side": "+", "bound": r}:
     r <= 0 and delta <= r on U; side "-": r >= 0 and delta >= r on U.
     """
     ev = evidence(cert, {"u_plus", "u_minus", "floor"}, {"side", "bound"})
     if cert["verdict"] == "REFUTED":
         bound = rational(ev["bound"], "evidence.bound")
-        value = delta(spec, spec.u0, spec.u1)
+        value = delta(spec, spec.u0, spec.u1_box)
         if ev["side"] == "+" and bound <= 0 and value <= to_fmpq(bound):
             return f"delta <= {bound} on U"
         if ev["side"] == "-" and bound >= 0 and value >= to_fmpq(bound):
@@ -111,12 +147,12 @@ def check_driving_range(cert: dict, spec) -> str:
     floor = rational(ev["floor"], "evidence.floor")
     if floor <= 0:
         raise CertError("driving", "floor is not > 0")
-    delta(spec, spec.u0, spec.u1, CONTINUOUS)
+    delta(spec, spec.u0, spec.u1_box, CONTINUOUS)
     for side, name in ((1, "u_plus"), (-1, "u_minus")):
-        u = vector(ev[name], 2, f"evidence.{name}")
-        if not (spec.u0[0] <= u[0] <= spec.u0[1] and spec.u1[0] <= u[1] <= spec.u1[1]):
+        u = vector(ev[name], 1 + len(spec.steering), f"evidence.{name}")
+        if not (spec.u0[0] <= u[0] <= spec.u0[1] and _in_u1(spec, u[1:])):
             raise CertError("driving", f"{name} is not in U")
-        value = delta(spec, u[0], u[1])
+        value = delta(spec, u[0], u[1:])
         if not (value >= to_fmpq(floor) if side > 0 else value <= to_fmpq(-floor)):
             raise CertError("driving", f"delta({name}) does not reach {'' if side > 0 else '-'}floor")
     return f"[-{floor}, {floor}] lies in delta(U)"

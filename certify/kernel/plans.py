@@ -1,14 +1,19 @@
 """The plan obligations: DRIVE realises delta and decreases phi; STEER and DONE decrease DIST(s - target).
 
-plan.drive.realizes: delta(u0(v), u1(v)) = v exactly (polynomials in v) and u(v) in U for |v| <= drive_gain.
+plan.drive.realizes: delta(u0(v), u1(v)) = v exactly (polynomials in v) and u(v) in U for |v| <= drive_gain
+(u1(v) one polynomial per steering coordinate, each in its interval of U1).
 plan.drive.decrease: v = -drive_gain p / (1 + |p|) gives d/dt phi = pi v = -drive_gain pi p / (1 + |p|) <= 0,
 with p = pi ("phi") or p = pi_log = pi / h, h = phi (1 - phi^k) / k > 0 where gamma > 0 ("log").
 plan.steer/done.decrease: with u0 = 0 (delta(0, u1) = 0, b fixed), s' = -gain w / 2 gives exactly
 -d/dt gamma - gain gamma (1 - gamma) = (gain / 4)(c^2 + w^2 - 1), so gamma decreases off s - target in {0, pi}.
-The automaton applies the input saturated to U1 = [lo, hi]; saturation keeps the sign of u and u = 0 only
-where it was 0 exactly when lo < 0 < hi, so that is required for PROVED.  REFUTED {"plan", "w"}: at
-w = s - target with sin w != 0 the saturated input gives d/dt gamma >= 0 (on an interval S, for DONE only,
-with s = n + w in S).  plan.drive.decrease REFUTED {"point": (s, b)}: b in int B, s in S, and the inputs
+When dim S = m >= 2 the plans act coordinate by coordinate, s_i' = -gain sin(s_i - target_i) / 2, the same
+identity holds for each i, and sum_i DIST(s_i - target_i) decreases off {every s_i - target_i in {0, pi}}.
+The automaton applies each input saturated to its interval [lo_i, hi_i] of the box U1; saturation keeps the
+sign of u and u = 0 only where it was 0 exactly when lo_i < 0 < hi_i, so that is required for PROVED, and an
+interval coordinate of S must be no wider than pi (then the law points into S at both ends).  REFUTED
+{"plan", "w"}: at w = s - target (one rational per coordinate when m >= 2) with some sin w_i != 0 the saturated
+inputs give d/dt sum_i DIST(w_i) >= 0 (on an interval S, for DONE only, with s = n + w in S).
+plan.drive.decrease REFUTED {"point": (s, b)}: b in int B, s in S, and the inputs
 u(v) of DRIVE (saturated to U) give pi_log * delta(u) > 0, so d/dt phi = h pi_log delta > 0 there.
 """
 
@@ -20,7 +25,7 @@ from certify.kernel import poly as P
 from certify.kernel.balls import DomainError, Tape, bounds, env, iv_add, iv_mul, make, nonzero, to_fmpq
 from certify.kernel.boxes import CertError, evidence, integer, rational, vector
 from certify.kernel.calculus import add, call, div, mul, num, power, substitute
-from certify.kernel.exact import decoupled, saturation_keeps_sign
+from certify.kernel.exact import decoupled, saturation_keeps_sign, steering_invariant
 from certify.kernel.navigation import log_gradient
 from certify.kernel.sos import PLANS, plan_claim
 
@@ -28,10 +33,17 @@ MAX_PIECES = 4096
 
 
 def _drive(spec):
-    """(u0(v), u1(v), delta(u0(v), u1(v))) of [plans.drive]."""
-    spec.steering_coordinate()
-    u0, (u1,) = spec.drive_inputs()
-    return u0, u1, substitute(substitute(spec.delta, "u0", u0), "u1", u1)
+    """(inputs, delta(inputs)): inputs = (u0(v), u1_1(v), ..., u1_m(v)) of [plans.drive], in the order of spec.inputs."""
+    u0, u1 = spec.drive_inputs()
+    inputs = (u0, *u1)
+    composed = spec.delta
+    for name, node in zip(spec.inputs, inputs):
+        composed = substitute(composed, name, node)  # u_j(v) mentions v only: no capture
+    return inputs, composed
+
+
+def _input_box(spec) -> tuple:
+    return (spec.u0, *spec.u1_box)
 
 
 def poly_range(p: dict, lo: Fraction, hi: Fraction) -> tuple[Fraction, Fraction]:
@@ -47,14 +59,14 @@ def poly_range(p: dict, lo: Fraction, hi: Fraction) -> tuple[Fraction, Fraction]
 def _realizes(spec, pieces) -> Fraction:
     """Re-derive plan.drive.realizes over `pieces` equal parts of [-drive_gain, drive_gain]; the gain."""
     pieces, gain = integer(pieces, 1, MAX_PIECES, "pieces"), spec.gain("drive_gain")
-    u0, u1, composed = _drive(spec)
+    inputs, composed = _drive(spec)
     try:
-        polys = [P.from_node(node, ("v",)) for node in (composed, u0, u1)]
+        polys = [P.from_node(node, ("v",)) for node in (composed, *inputs)]
     except P.PolyError as err:
         raise CertError("realizes", f"u(v) or delta(u(v)) is not a polynomial in v ({err})") from None
     if P.sub(polys[0], P.variable(0, 1)):
         raise CertError("realizes", "delta(u0(v), u1(v)) - v is not the zero polynomial")
-    for name, p, (lo, hi) in (("u0", polys[1], spec.u0), ("u1", polys[2], spec.u1)):
+    for name, p, (lo, hi) in zip(spec.inputs, polys[1:], _input_box(spec)):
         for j in range(pieces):
             a, b = -gain + 2 * gain * Fraction(j, pieces), -gain + 2 * gain * Fraction(j + 1, pieces)
             r_lo, r_hi = poly_range(p, a, b)
@@ -64,15 +76,18 @@ def _realizes(spec, pieces) -> Fraction:
 
 
 def check_drive_realizes(cert: dict, spec) -> str:
-    """PROVED {"pieces": N}; REFUTED {"v": r, "kind": "identity" | "u0" | "u1"}: at v that fails for certain."""
+    """PROVED {"pieces": N}; REFUTED {"v": r, "kind": "identity" | an input name}: at v that fails for certain.
+
+    The input names are u0 and u1 (dim S = 1) or u1_1, ..., u1_m; each u_j(v) must lie in its interval of U."""
     ev = evidence(cert, {"pieces"}, {"v", "kind"})
     if cert["verdict"] == "PROVED":
         return f"delta(u0(v), u1(v)) = v exactly and u(v) in U for |v| <= {_realizes(spec, ev['pieces'])}"
     gain, v, kind = spec.gain("drive_gain"), rational(ev["v"], "v"), ev["kind"]
-    if not -gain <= v <= gain or kind not in ("identity", "u0", "u1"):
-        raise CertError("realizes", f"v = {v} must lie in [-{gain}, {gain}] and kind be identity, u0 or u1")
-    u0, u1, composed = _drive(spec)
-    node, (a, b) = {"identity": (composed, (v, v)), "u0": (u0, spec.u0), "u1": (u1, spec.u1)}[kind]
+    if not -gain <= v <= gain or kind not in ("identity", *spec.inputs):
+        raise CertError("realizes", f"v = {v} must lie in [-{gain}, {gain}] and kind be identity or one of "
+                        f"{', '.join(spec.inputs)}")
+    inputs, composed = _drive(spec)
+    node, (a, b) = (dict(zip(spec.inputs, zip(inputs, _input_box(spec)))) | {"identity": (composed, (v, v))})[kind]
     lo, hi = bounds(Tape([node], ("v",)).run({"v": to_fmpq(v)})[0])
     if not (hi < to_fmpq(a) or lo > to_fmpq(b)):
         raise CertError("realizes", f"{kind} at v = {v} is not certified to fail (delta(u(v)) != v, u(v) outside U)")
@@ -109,10 +124,9 @@ def _drive_rate_at(spec, point) -> tuple:
     p = pi_log if spec.plans().get("projection", "log") == "log" else iv_mul(values[m + 1], pi_log)
     law = div(mul(num(-spec.gain("drive_gain")), ("var", "p")), add(num(1), call("abs", ("var", "p"))))
     v = Tape([law], ("p",)).run({"p": p})[0]
-    u0, u1, _ = _drive(spec)
-    inputs = Tape([u0, u1], ("v",)).run({"v": v})
-    u = (saturate(inputs[0], *spec.u0), saturate(inputs[1], *spec.u1))
-    return pi_log, Tape([spec.delta], ("u0", "u1")).run({"u0": u[0], "u1": u[1]})[0]
+    nodes, _ = _drive(spec)
+    u = [saturate(value, *box) for value, box in zip(Tape(list(nodes), ("v",)).run({"v": v}), _input_box(spec))]
+    return pi_log, Tape([spec.delta], spec.inputs).run(dict(zip(spec.inputs, u)))[0]
 
 
 def check_drive_decrease(cert: dict, spec) -> str:
@@ -138,37 +152,54 @@ def check_drive_decrease(cert: dict, spec) -> str:
 
 
 def check_gain_decrease(cert: dict, spec) -> str:
-    """plan.steer.decrease and plan.done.decrease by the exact identity (method "exact"; "sos" goes to sos.py)."""
+    """plan.steer.decrease and plan.done.decrease by the exact identity (method "exact"; "sos" goes to sos.py).
+
+    Coordinate by coordinate (s_i' = sat_i(-gain sin(w_i) / 2), w_i = s_i - target_i) the identity is the same one
+    in (c, w) = (cos, sin)(w_i), so d/dt sum_i DIST(w_i) = -gain sum_i gamma_i (1 - gamma_i) before saturation,
+    and every term keeps its sign and zeros after it: the sum decreases strictly off {w : every sin w_i = 0}.
+    REFUTED {"plan", "w"}: w = s - target (a rational, or one per steering coordinate when dim S >= 2)."""
     plan, key = PLANS[cert["obligation"]]
     ev = evidence(cert, {"plan"}, {"plan", "w"})
     if ev["plan"] != plan:
         raise CertError("format", f"evidence.plan must be {plan!r}")
-    spec.steering_coordinate()
-    gain = spec.gain(key)
+    gain, ns = spec.gain(key), len(spec.steering)
     if cert["verdict"] == "REFUTED":
-        return _gain_refuted(spec, plan, gain, rational(ev["w"], "w"))
+        w = (rational(ev["w"], "w"),) if ns == 1 else vector(ev["w"], ns, "w")
+        return _gain_refuted(spec, plan, gain, w)
     saturation_keeps_sign(spec)
+    steering_invariant(spec)
     if not decoupled(spec):
         raise CertError("decoupled", "delta(0, u1) does not enclose exactly to 0 over U1: b is not fixed")
     circle = {(2, 0): Fraction(1), (0, 2): Fraction(1), (0, 0): Fraction(-1)}
     if P.sub(plan_claim(gain, gain), P.scale(circle, gain / 4)):
         raise CertError("decrease", "-d/dt gamma - gain gamma (1 - gamma) = (gain/4)(c^2 + w^2 - 1) fails")
-    return (f"{plan.upper()}: d/dt gamma = -{gain} gamma (1 - gamma) with b fixed (also after saturation to U1, "
-            f"which keeps the sign), so gamma decreases strictly away from {spec.steering[0]} - target in {{0, pi}}")
+    if ns == 1:
+        return (f"{plan.upper()}: d/dt gamma = -{gain} gamma (1 - gamma) with b fixed (also after saturation to U1, "
+                f"which keeps the sign), so gamma decreases strictly away from {spec.steering[0]} - target in {{0, pi}}")
+    return (f"{plan.upper()}: d/dt sum_i gamma_i = -{gain} sum_i gamma_i (1 - gamma_i), gamma_i = DIST(s_i - target_i), "
+            f"with b fixed (also after saturation to each interval of U1, which keeps the sign of every term), so "
+            f"the sum decreases strictly away from every s_i - target_i in {{0, pi}} ({', '.join(spec.steering)})")
 
 
-def _gain_refuted(spec, plan: str, gain: Fraction, w: Fraction) -> str:
-    """At w = s - target, sin w != 0, the saturated s' = sat(-gain sin(w) / 2) gives d/dt DIST(w) >= 0."""
-    if spec.steering_bounds is not None and (plan != "done" or not spec.in_steering((spec.nest[0] + w,))):
+def _gain_refuted(spec, plan: str, gain: Fraction, w: tuple[Fraction, ...]) -> str:
+    """At w = s - target with some sin w_i != 0, the saturated s_i' = sat_i(-gain sin(w_i) / 2) give
+    d/dt sum_i DIST(w_i) >= 0: the plan as applied does not decrease it at a point off its critical set."""
+    if spec.steering_bounds is not None and (
+            plan != "done" or not spec.in_steering(tuple(n + x for n, x in zip(spec.nest, w)))):
         raise CertError("decrease", "on an interval S a witness needs the DONE plan and s = n + w in S")
-    sin_w = Tape([call("sin", ("var", "w"))], ("w",)).run({"w": to_fmpq(w)})[0]
-    if not nonzero(sin_w):
-        raise CertError("decrease", "sin(w) is not certified nonzero: w may be a critical point of DIST")
-    applied = saturate(iv_mul(to_fmpq(-gain / 2), sin_w), *spec.u1)
-    rate = iv_mul(iv_mul(to_fmpq(Fraction(1, 2)), sin_w), applied)  # d/dt DIST(w) = sin(w) / 2 * s'
+    names = tuple(f"w{i}" for i in range(len(w)))
+    sines = Tape([call("sin", ("var", name)) for name in names], names).run(dict(zip(names, map(to_fmpq, w))))
+    if not any(nonzero(x) for x in sines):
+        raise CertError("decrease", "no sin(w_i) is certified nonzero: w may be a critical point of DIST")
+    rate = to_fmpq(0)
+    for sin_w, (lo, hi) in zip(sines, spec.u1_box):
+        applied = saturate(iv_mul(to_fmpq(-gain / 2), sin_w), lo, hi)
+        rate = iv_add(rate, iv_mul(iv_mul(to_fmpq(Fraction(1, 2)), sin_w), applied))  # d/dt DIST(w_i) = sin(w_i)/2 s_i'
     if not bounds(rate)[0] >= 0:
         raise CertError("decrease", "d/dt DIST(s - target) >= 0 after saturation is not certified at w")
-    return (f"{plan.upper()}: at s - target = {w} the input saturated to U1 = [{spec.u1[0]}, {spec.u1[1]}] gives "
+    where = ", ".join(str(x) for x in w)
+    box = " x ".join(f"[{lo}, {hi}]" for lo, hi in spec.u1_box)
+    return (f"{plan.upper()}: at s - target = ({where}) the input saturated to U1 = {box} gives "
             "d/dt DIST >= 0: the plan as applied does not decrease DIST")
 
 

@@ -12,7 +12,7 @@ from math import lcm
 
 from certify.kernel import poly as P
 from certify.kernel.boxes import CertError, canonical_bytes, integer, keys, rational
-from certify.kernel.exact import decoupled, saturation_keeps_sign
+from certify.kernel.exact import decoupled, saturation_keeps_sign, steering_invariant
 from certify.kernel.expr import parse
 
 MAX_BASIS, MAX_BLOCKS, MAX_TERMS = 400, 64, 200000
@@ -194,7 +194,10 @@ def plan_claim(gain: Fraction, margin: Fraction) -> P.Poly:
 
 
 def check_plan(cert: dict, spec) -> str:
-    """-d/dt gamma - m gamma (1 - gamma) = sigma + lambda (c^2 + w^2 - 1), m > 0, gain from the spec, b fixed."""
+    """-d/dt gamma - m gamma (1 - gamma) = sigma + lambda (c^2 + w^2 - 1), m > 0, gain from the spec, b fixed.
+
+    The identity holds in (c, w) = (cos, sin)(s_i - target_i) for every steering coordinate i alike (s_i' = -gain
+    sin(s_i - target_i) / 2), so summed over i it bounds d/dt sum_i gamma_i when dim S >= 2."""
     plan, key = PLANS[cert["obligation"]]
     if spec is None:
         raise CertError("sos", "plan obligations are re-derived from the spec; none was given")
@@ -206,12 +209,13 @@ def check_plan(cert: dict, spec) -> str:
     margin, gain = rational(ev["margin"], "margin"), spec.gain(key)
     if margin <= 0:
         raise CertError("sos", f"margin {margin} must be > 0")
-    spec.steering_coordinate()
     if not decoupled(spec):
         raise CertError("decoupled", "delta(0, u1) does not enclose exactly to 0 over U1: b is not fixed")
-    saturation_keeps_sign(spec)  # the automaton saturates s' to U1: only then is the sign kept
+    saturation_keeps_sign(spec)  # the automaton saturates each s_i' to U1[i]: only then is the sign kept
+    steering_invariant(spec)
     circle = {(2, 0): Fraction(1), (0, 2): Fraction(1), (0, 0): Fraction(-1)}
     if P.sub(plan_claim(gain, margin), certified_sum(ev, 2, [], [circle])):
         raise CertError("sos", "the identity -d/dt gamma - m gamma (1 - gamma) = sigma + lambda (c^2 + w^2 - 1) fails")
-    return (f"{plan.upper()}: d/dt gamma <= -{margin} gamma (1 - gamma) with {key} = {gain} (also after saturation "
-            f"to U1, which keeps the sign), so gamma decreases strictly away from s - target in {{0, pi}}")
+    each = "" if len(spec.steering) == 1 else f" for each of {', '.join(spec.steering)} (summed over them)"
+    return (f"{plan.upper()}: d/dt gamma <= -{margin} gamma (1 - gamma) with {key} = {gain}{each} (also after "
+            f"saturation to U1, which keeps the sign), so gamma decreases strictly away from s - target in {{0, pi}}")

@@ -146,11 +146,9 @@ def falsify_drive_decrease(system, ctx: SearchContext) -> Evidence:
     pi = np.sum(ns.grad_phi(B) * ns.c_parts(S, B)[0], axis=0)
     p = ns.projection(S, B)
     v = -float(system.plans.drive_gain) * p / (1 + np.abs(p))
-    u0 = _np_expr(system.plans.drive_u0, system.v, v)
-    u1 = _np_expr(system.plans.drive_u1, system.v, v)
-    lo0, hi0 = (float(x) for x in system.U0)
-    lo1, hi1 = (float(x) for x in system.U1)
-    applied = ns.delta(np.clip(u0, lo0, hi0), np.clip(u1, lo1, hi1))  # the inputs as the automaton applies them
+    inputs = [_np_expr(e, system.v, v) for e in (system.plans.drive_u0, *system.plans.drive_u1s)]
+    boxes = [(float(lo), float(hi)) for lo, hi in (system.U0, *system.U1_box)]
+    applied = ns.delta(*(np.clip(u, lo, hi) for u, (lo, hi) in zip(inputs, boxes)))  # as the automaton applies them
     rate, sign = pi * applied, ns.pi_log(S, B) * applied  # pi = h pi_log, h > 0: pi_log keeps the sign for large k
     finite_rate = np.where(np.isfinite(rate) & (sign > 0), rate, -np.inf) if sign.size else rate
     i = int(np.argmax(finite_rate)) if sign.size and np.max(finite_rate) > 0 else (
@@ -173,13 +171,14 @@ def _gain_decrease(system, which: str, samples: int) -> Evidence:
     s = np.linspace(-np.pi, np.pi, max(samples, 16))
     rate = 0.5 * np.sin(s) * (-gain * np.sin(s) / 2)
     bad = (rate > 0) | ((rate == 0) & (np.abs(np.sin(s)) > 1e-12))
-    lo, hi = (float(q) for q in system.U1)
-    asked = gain / 2  # the largest |u1| the plan requests
-    detail = {f"{which}_max_u1": asked, f"{which}_inputs_in_U": bool(-asked >= lo and asked <= hi)}
+    asked = gain / 2  # the largest |u1_i| the plan requests
+    inside = all(-asked >= float(lo) and asked <= float(hi) for lo, hi in system.U1_box)
+    detail = {f"{which}_max_u1": asked, f"{which}_inputs_in_U": inside}
+    shown = " x ".join(f"[{float(lo):g}, {float(hi):g}]" for lo, hi in system.U1_box)
     if np.any(bad):
         return Evidence("sampling", None, "candidate: no decrease somewhere, not yet certified", detail=detail)
     note = "" if detail[f"{which}_inputs_in_U"] else (
-        f"; note: the plan asks |u1| up to {asked:g}, outside U1 = [{lo:g}, {hi:g}] (it saturates; "
+        f"; note: the plan asks |u1| up to {asked:g}, outside U1 = {shown} (it saturates; "
         "the decrease claim is about the plan as written)")
     return Evidence("sampling", None, f"sampling found no counterexample in {s.size} points{note}", detail=detail)
 

@@ -1,8 +1,10 @@
 """The input assumptions of section 3.3: Decoupled Inputs, Full Steering and Driving Range.
 
+U1 is a box, one interval [lo_i, hi_i] per steering coordinate (s_i' = u1_i).
 inputs.decoupled: delta(0, u1) = 0 for every u1 in U1 (sympy decides delta(0, u1) == 0;
 a refutation is a u1 with delta(0, u1) != 0, re-evaluated with arb).
-inputs.full_steering_range: lo < 0 < hi for U1 (exact rationals).
+inputs.full_steering_range: lo_i < 0 < hi_i for every interval of U1 (exact rationals), so the
+box U1 contains a neighbourhood of 0 in R^m.
 inputs.full_driving_range: witnesses u+ and u- in the box U with delta(u+) >= dl and
 delta(u-) <= -dl; U is a box, hence connected, and delta continuous on it, so the
 intermediate value theorem puts [-dl, dl] in Im delta.  A refutation is a certified sign:
@@ -26,45 +28,68 @@ from certify.verdict import Evidence, Witness
 DRIVING_GRID = 33  # grid points per input coordinate where the driving-range witnesses are looked for
 
 
+def _grid(lo: Fraction, hi: Fraction, samples: int) -> list[Fraction]:
+    return [lo + (hi - lo) * Fraction(i, samples - 1) for i in range(samples)] if lo < hi else [lo]
+
+
+def _u1_names(system) -> tuple[str, ...]:
+    return tuple(s.name for s in system.u1_syms)
+
+
 def search_decoupled(system, ctx: SearchContext = SearchContext()) -> Evidence:
     at_zero = sympy.simplify(system.delta.xreplace({system.u0: sympy.Integer(0)}))
     if at_zero == 0:
         return Evidence("exact", "PROVED", "delta(0, u1) simplifies to 0", certificate={})
-    program = Program.from_sympy([at_zero], (system.u1,))
-    lo, hi = system.U1
-    candidates = [lo, hi, (lo + hi) / 2] + [lo + (hi - lo) * Fraction(i, 64) for i in range(1, 64)]
+    program = Program.from_sympy([at_zero], system.u1_syms)
+    if len(system.U1_box) == 1:
+        lo, hi = system.U1
+        candidates = [(q,) for q in [lo, hi, (lo + hi) / 2] + [lo + (hi - lo) * Fraction(i, 64) for i in range(1, 64)]]
+    else:  # corners and centre first, then a grid of about 4096 points
+        per = max(2, round(4096 ** (1 / len(system.U1_box))))
+        candidates = [tuple((lo + hi) / 2 for lo, hi in system.U1_box)]
+        candidates += list(itertools.product(*system.U1_box)) + list(itertools.product(
+            *(_grid(lo, hi, per) for lo, hi in system.U1_box)))
     for u1 in candidates:
         try:
-            val = run_arb(program, [u1])[0]
+            val = run_arb(program, list(u1))[0]
         except ValueError:
             continue
         if sign_of(val) in (1, -1):
-            return Evidence("exact", "REFUTED", f"delta(0, {float(u1):g}) = {arb_float(val):.6g} != 0: "
-                            "steering also drives the body", certificate={"u1": str(u1)},
-                            witness=Witness((0.0, float(u1)), ("u0", "u1"), "coupled_inputs",
-                                            {"delta": arb_float(val)}))
+            shown = ", ".join(f"{float(q):g}" for q in u1)
+            return Evidence("exact", "REFUTED", f"delta(0, {shown}) = {arb_float(val):.6g} != 0: "
+                            "steering also drives the body",
+                            certificate={"u1": str(u1[0]) if len(u1) == 1 else [str(q) for q in u1]},
+                            witness=Witness((0.0, *(float(q) for q in u1)), ("u0", *_u1_names(system)),
+                                            "coupled_inputs", {"delta": arb_float(val)}))
     return Evidence("exact", None, "delta(0, u1) does not simplify to 0, and no u1 with delta(0, u1) != 0 "
                     "was certified")
 
 
 def search_full_steering_range(system, ctx: SearchContext = SearchContext()) -> Evidence:
-    lo, hi = system.U1
-    if lo < 0 < hi:
-        return Evidence("exact", "PROVED", f"U1 = [{float(lo):g}, {float(hi):g}] contains a neighbourhood of 0",
-                        certificate={}, detail={"margin": float(min(-lo, hi))})
-    return Evidence("exact", "REFUTED", f"U1 = [{float(lo):g}, {float(hi):g}] does not contain a neighbourhood of 0",
-                    certificate={"u1": [str(lo), str(hi)]},
-                    witness=Witness((float(lo), float(hi)), ("u1_lo", "u1_hi"), "steering_range", {}))
+    box = system.U1_box
+    shown = " x ".join(f"[{float(lo):g}, {float(hi):g}]" for lo, hi in box)
+    bad = [i for i, (lo, hi) in enumerate(box) if not lo < 0 < hi]
+    if not bad:
+        return Evidence("exact", "PROVED", f"U1 = {shown} contains a neighbourhood of 0",
+                        certificate={}, detail={"margin": float(min(min(-lo, hi) for lo, hi in box))})
+    i = bad[0]
+    lo, hi = box[i]
+    certificate: dict = {"u1": [str(lo), str(hi)]}
+    if len(box) > 1:
+        certificate["coordinate"] = i
+    which = "U1" if len(box) == 1 else f"U1 = {shown}: its interval {i} ({system.steer_coords[i]})"
+    names = ("u1_lo", "u1_hi") if len(box) == 1 else (f"u1_{i + 1}_lo", f"u1_{i + 1}_hi")
+    return Evidence("exact", "REFUTED", f"{which} = [{float(lo):g}, {float(hi):g}] does not contain a neighbourhood "
+                    "of 0", certificate=certificate,
+                    witness=Witness((float(lo), float(hi)), names, "steering_range", {}))
 
 
 def search_full_driving_range(system, ctx: SearchContext = SearchContext()) -> Evidence:
-    samples = DRIVING_GRID
-    program = Program.from_sympy([system.delta], (system.u0, system.u1))
-    (a0, b0), (a1, b1) = system.U0, system.U1
-    grid0 = [a0 + (b0 - a0) * Fraction(i, samples - 1) for i in range(samples)] if a0 < b0 else [a0]
-    grid1 = [a1 + (b1 - a1) * Fraction(i, samples - 1) for i in range(samples)] if a1 < b1 else [a1]
-    pts = list(itertools.product(grid0, grid1))
-    vals = run(program, [np.array([float(p[0]) for p in pts]), np.array([float(p[1]) for p in pts])])[0]
+    inputs = (system.U0, *system.U1_box)
+    samples = max(2, round((DRIVING_GRID ** 2) ** (1 / len(inputs))))  # DRIVING_GRID per coordinate when dim S = 1
+    program = Program.from_sympy([system.delta], (system.u0, *system.u1_syms))
+    pts = list(itertools.product(*(_grid(lo, hi, samples) for lo, hi in inputs)))
+    vals = run(program, [np.array([float(p[j]) for p in pts]) for j in range(len(inputs))])[0]
     vals = np.nan_to_num(vals, nan=0.0)
     i_plus, i_minus = int(np.argmax(vals)), int(np.argmin(vals))
     if vals[i_plus] > 0 and vals[i_minus] < 0:
@@ -92,7 +117,7 @@ def search_full_driving_range(system, ctx: SearchContext = SearchContext()) -> E
         word = "negative" if side == "-" else "positive"
         return Evidence("exact", "REFUTED", f"delta takes no {word} value on U (certified {sign}), so Im delta "
                         "contains no interval around 0", certificate={"side": side, "bound": "0"},
-                        witness=Witness(tuple(float(q) for q in where), ("u0", "u1"), "driving_range",
+                        witness=Witness(tuple(float(q) for q in where), ("u0", *_u1_names(system)), "driving_range",
                                         {"delta": float(vals[i_minus] if side == '-' else vals[i_plus])}))
     return Evidence("exact", None, f"sampling found delta of one sign only ({'>= 0' if side == '-' else '<= 0'}) "
                     f"in {len(pts)} points, but no certificate of the sign was found")
@@ -102,9 +127,8 @@ def _certified_sign(system, program, side):
     """'delta >= 0 on U' (side '-') or 'delta <= 0 on U' (side '+') from one interval enclosure over U."""
     from certify.engines.interval.backend import run_interval
 
-    (a0, b0), (a1, b1) = system.U0, system.U1
-    (lo, hi), = run_interval(program, [np.array([float(a0)]), np.array([float(a1)])],
-                             [np.array([float(b0)]), np.array([float(b1)])])
+    inputs = (system.U0, *system.U1_box)
+    (lo, hi), = run_interval(program, [np.array([float(a)]) for a, _ in inputs], [np.array([float(b)]) for _, b in inputs])
     if side == "-" and lo[0] >= 0:
         return "delta >= 0"
     if side == "+" and hi[0] <= 0:

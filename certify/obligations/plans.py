@@ -19,12 +19,20 @@ import sympy
 
 from certify.engines.arb_eval import arb_float, run_arb, sign_of, to_arb
 from certify.expr.program import Program, as_sympy
+from certify.kernel.exact import PI_BELOW
 from certify.obligations.declaration import Obligation, Prover, SearchContext
 from certify.verdict import Evidence, Witness
 
 
 def _composed(system):
-    return as_sympy(system.delta).xreplace({system.u0: system.plans.drive_u0, system.u1: system.plans.drive_u1})
+    return as_sympy(system.delta).xreplace({system.u0: system.plans.drive_u0,
+                                            **dict(zip(system.u1_syms, system.plans.drive_u1s))})
+
+
+def _drive_inputs(system):
+    """(name, u_j(v), interval of U) for u0 and every steering input u1 (dim S = 1) or u1_1, ..., u1_m."""
+    return (("u0", system.plans.drive_u0, system.U0),
+            *zip((s.name for s in system.u1_syms), system.plans.drive_u1s, system.U1_box))
 
 
 def _is_poly(expr, v) -> bool:
@@ -36,7 +44,7 @@ def _is_poly(expr, v) -> bool:
 
 def _range_pieces(system) -> int:
     v = system.v
-    degree = max(sympy.Poly(sympy.expand(e), v).degree() for e in (system.plans.drive_u0, system.plans.drive_u1))
+    degree = max(sympy.Poly(sympy.expand(e), v).degree() for _, e, _ in _drive_inputs(system))
     return 1 if degree <= 1 else 64
 
 
@@ -44,13 +52,13 @@ def _range_witness(system):
     """A rational v in [-g, g] where u(v) leaves U for certain (endpoints and critical points)."""
     v, g = system.v, system.plans.drive_gain
     candidates = {-g, g, Fraction(0)}
-    for e in (system.plans.drive_u0, system.plans.drive_u1):
+    for _, e, _ in _drive_inputs(system):
         for root in sympy.real_roots(sympy.Poly(sympy.diff(sympy.expand(e), v), v)) if sympy.diff(e, v) != 0 else []:
             q = Fraction(float(root)).limit_denominator(10 ** 6)
             if -g <= q <= g:
                 candidates.add(q)
     for q in sorted(candidates):
-        for kind, e, (lo, hi) in (("u0", system.plans.drive_u0, system.U0), ("u1", system.plans.drive_u1, system.U1)):
+        for kind, e, (lo, hi) in _drive_inputs(system):
             val = run_arb(Program.from_sympy([e], (v,)), [q])[0]
             if val < to_arb(lo) or val > to_arb(hi):
                 return q, kind, arb_float(val)
@@ -60,7 +68,7 @@ def _range_witness(system):
 def search_drive_realizes(system, ctx: SearchContext = SearchContext()) -> Evidence:
     v = system.v
     composed = _composed(system)
-    if not (_is_poly(composed, v) and _is_poly(system.plans.drive_u0, v) and _is_poly(system.plans.drive_u1, v)):
+    if not (_is_poly(composed, v) and all(_is_poly(e, v) for _, e, _ in _drive_inputs(system))):
         return Evidence("exact", None, "the [plans.drive] inputs or delta(u0(v), u1(v)) are not polynomial in v: "
                         "no exact identity can be checked")
     residual = sympy.expand(composed - v)
@@ -99,20 +107,30 @@ def search_drive_decrease(system, ctx: SearchContext = SearchContext()) -> Evide
 
 
 def _gain_decrease(system, which: str) -> Evidence:
+    """s_i' = -gain sin(s_i - t_i) / 2 on every steering coordinate: d/dt sum_i DIST(s_i - t_i) < 0 off the critical set."""
     gain = system.plans.steer_gain if which == "steer" else system.plans.nest_gain
-    if len(system.steer_syms) != 1:
-        return Evidence("exact", None, "the plan claim is stated for one steering coordinate")
     at_zero = sympy.simplify(as_sympy(system.delta).xreplace({system.u0: sympy.Integer(0)}))
     if at_zero != 0:
         return Evidence("exact", None, "delta(0, u1) is not identically 0: u0 = 0 does not fix b (inputs.decoupled)")
     target = "z(b)" if which == "steer" else "n"
-    lo, hi = system.U1
-    if not lo < 0 < hi:
+    if not all(lo < 0 < hi for lo, hi in system.U1_box):
         return _saturation_refutation(system, which, gain, target)
-    s = system.steer_coords[0]
-    return Evidence("exact", "PROVED", f"{which.upper()}: d/dt DIST({s} - {target}) = -{float(gain):g} DIST (1 - DIST) "
-                    f"< 0 away from {s} - {target} in {{0, pi}}, b fixed", certificate={"plan": which},
-                    detail={"rate": f"-{float(gain):g} gamma (1 - gamma)", "gain": float(gain)})
+    if system.steering_space == "interval":
+        wide = [i for i, (lo, hi) in enumerate(system.steer_box) if hi - lo > PI_BELOW]
+        if wide:
+            lo, hi = system.steer_box[wide[0]]
+            return Evidence("exact", None, f"[steering] bounds[{wide[0]}] = [{float(lo):g}, {float(hi):g}] is wider "
+                            f"than pi: {which.upper()} (s' = -gain sin(s - target) / 2) may drive s out of S")
+    if len(system.steer_syms) == 1:
+        s = system.steer_coords[0]
+        return Evidence("exact", "PROVED", f"{which.upper()}: d/dt DIST({s} - {target}) = -{float(gain):g} DIST "
+                        f"(1 - DIST) < 0 away from {s} - {target} in {{0, pi}}, b fixed", certificate={"plan": which},
+                        detail={"rate": f"-{float(gain):g} gamma (1 - gamma)", "gain": float(gain)})
+    s = ", ".join(system.steer_coords)
+    return Evidence("exact", "PROVED", f"{which.upper()}: d/dt sum_i DIST(s_i - {target}_i) = -{float(gain):g} sum_i "
+                    f"DIST_i (1 - DIST_i) < 0 away from every s_i - {target}_i in {{0, pi}} (s = ({s})), b fixed",
+                    certificate={"plan": which},
+                    detail={"rate": f"-{float(gain):g} sum_i gamma_i (1 - gamma_i)", "gain": float(gain)})
 
 
 def search_steer_decrease(system, ctx: SearchContext = SearchContext()) -> Evidence:
@@ -124,16 +142,17 @@ def search_done_decrease(system, ctx: SearchContext = SearchContext()) -> Eviden
 
 
 def _saturation_refutation(system, which: str, gain, target: str) -> Evidence:
-    """U1 = [lo, hi] not around 0: at w = s - target with sin w of the sign the plan needs, the automaton's
-    saturated input sat(-gain sin(w) / 2) is >= 0 where it should be < 0 (or the reverse), so
-    d/dt DIST(w) = sin(w) / 2 * sat(...) >= 0: the plan as applied does not decrease DIST."""
-    lo, hi = system.U1
+    """U1[i] = [lo, hi] not around 0: at w = s - target with w_j = 0 for j != i and sin w_i of the sign the plan
+    needs, the automaton's saturated input sat(-gain sin(w_i) / 2) is >= 0 where it should be < 0 (or the reverse),
+    so d/dt sum_j DIST(w_j) = sin(w_i) / 2 * sat(...) >= 0: the plan as applied does not decrease it."""
+    i = next(j for j, (lo, hi) in enumerate(system.U1_box) if not lo < 0 < hi)
+    lo, hi = system.U1_box[i]
     want = 1 if lo >= 0 else -1  # lo >= 0 cannot apply a negative input: sin w > 0 asks for one
     if system.steering_space == "circle":
         candidates = [Fraction(3, 2) * want]
     elif which == "done":
-        s_lo, s_hi = system.steer_box[0]
-        n = system.nest[0]
+        s_lo, s_hi = system.steer_box[i]
+        n = system.nest[i]
         candidates = [s_lo - n + (s_hi - s_lo) * Fraction(j, 64) for j in range(65)]
         candidates = sorted((w for w in candidates if w != 0 and float(np.sin(float(w))) * want > 0),
                             key=lambda w: -abs(float(np.sin(float(w)))))
@@ -143,12 +162,17 @@ def _saturation_refutation(system, which: str, gain, target: str) -> Evidence:
     if candidates:
         w = candidates[0]
         rate = 0.5 * float(np.sin(float(w))) * min(max(-float(gain) * float(np.sin(float(w))) / 2, float(lo)), float(hi))
-        return Evidence("exact", "REFUTED", f"{which.upper()}: U1 = [{float(lo):g}, {float(hi):g}] is not a "
-                        f"neighbourhood of 0: at {system.steer_coords[0]} - {target} = {float(w):.4g} the plan asks "
+        m, name = len(system.U1_box), system.steer_coords[i]
+        ws = [Fraction(0)] * m
+        ws[i] = w
+        which_u1 = "U1" if m == 1 else f"U1[{i}]"
+        return Evidence("exact", "REFUTED", f"{which.upper()}: {which_u1} = [{float(lo):g}, {float(hi):g}] is not a "
+                        f"neighbourhood of 0: at {name} - {target} = {float(w):.4g} the plan asks "
                         f"u1 = {-float(gain) * float(np.sin(float(w))) / 2:.4g}, saturated to U1 it gives "
-                        f"d/dt DIST = {rate:.4g} >= 0", certificate={"plan": which, "w": str(w)},
-                        witness=Witness((float(w),), (f"{system.steer_coords[0]} - {target}",), "no_decrease",
-                                        {"rate": rate}))
+                        f"d/dt DIST = {rate:.4g} >= 0",
+                        certificate={"plan": which, "w": str(w) if m == 1 else [str(x) for x in ws]},
+                        witness=Witness(tuple(float(x) for x in ws), tuple(f"{c} - {target}" for c in system.steer_coords),
+                                        "no_decrease", {"rate": rate}))
     return Evidence("exact", None, f"U1 = [{float(lo):g}, {float(hi):g}] is not a neighbourhood of 0, but no "
                     "witness heading lies in S")
 
