@@ -91,7 +91,8 @@ def test_room3d_drive_decrease_and_brockett_are_accepted(room):
     parallel = _tampered(cert, v=["1", "0", "0"])          # v along c(n, d): no distance at all
     wide = _tampered(cert, radius="2")
     short = _tampered(cert, v=["0", "1"])                  # dim B components needed
-    for bad in (parallel, wide, short):
+    no_leaf = _tampered(cert, tree=[])                     # the box about (n, d) not covered
+    for bad in (parallel, wide, short, no_leaf):
         assert _kernel(room, bad)[0] == "REJECTED"
 
 
