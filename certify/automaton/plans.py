@@ -69,12 +69,13 @@ def wrap_angle(w: np.ndarray) -> np.ndarray:
 
 def _band(w0, gain: float, u1):
     """(cap, e): the automaton saturates s' to U1 = [lo, hi], so |w'| <= cap (lo caps w > 0, where the plan asks
-    s' < 0; hi caps w < 0), and the saturated band of |w| is (e, pi - e), e = arcsin(min(2 cap / gain, 1))."""
+    s' < 0; hi caps w < 0), and the saturated band of |w| is (e, pi - e), e = arcsin(min(2 cap / gain, 1)).
+    lo and hi may be arrays that broadcast against w0 (one interval per steering coordinate)."""
     w0 = np.asarray(w0, dtype=float)
     if u1 is None:
         cap = np.full(w0.shape, np.inf)
     else:
-        cap = np.where(w0 > 0, -float(u1[0]), float(u1[1]))
+        cap = np.where(w0 > 0, -np.asarray(u1[0], dtype=float), np.asarray(u1[1], dtype=float))
     with np.errstate(divide="ignore", invalid="ignore"):
         e = np.arcsin(np.clip(np.where(cap > 0, 2.0 * cap / gain, 0.0), 0.0, 1.0))
     return cap, e
@@ -137,9 +138,38 @@ def nest_angle(nest_tol: float) -> float:
     return 2.0 * float(np.arcsin(np.sqrt(min(nest_tol, 1.0))))
 
 
+def steering_inputs(system) -> tuple:
+    """The symbols of the steering inputs in delta: (u1,) for one steering coordinate, else one per coordinate."""
+    many = getattr(system, "u1_syms", None)
+    return tuple(many) if many else (system.u1,)
+
+
+def steering_input_box(system) -> tuple[tuple[float, float], ...]:
+    """U1 as one (lo, hi) per steering coordinate (System.U1_box; a System without it has one, U1)."""
+    box = getattr(system, "U1_box", ()) or (system.U1,)
+    return tuple((float(lo), float(hi)) for lo, hi in box)
+
+
+def drive_u1_expressions(system) -> tuple:
+    """`[plans.drive] u1`: one expression u1_i(v) per steering coordinate."""
+    return tuple(getattr(system.plans, "drive_u1s", ()) or (system.plans.drive_u1,))
+
+
+def branch_hints(system) -> tuple | None:
+    """`[contact] branches` as one tuple z_i(b) in S per branch (None: no hints)."""
+    vectors = getattr(system, "branch_vectors", None)
+    if vectors is not None:
+        return tuple(tuple(z) for z in vectors)
+    return None if system.branches is None else tuple((z,) for z in system.branches)
+
+
 @dataclass(frozen=True, eq=False)
 class Plans:
-    """The compiled float functions of the three plans for one System (one steering coordinate)."""
+    """The compiled float functions of the three plans for one System (m steering coordinates).
+
+    Steering values are arrays of shape (N,) when m = 1 (as in the paper) or (m, N); the
+    branches z_i(b) have shape (K, N) when m = 1, else (K, m, N).
+    """
 
     system: object
     n: int
@@ -150,8 +180,8 @@ class Plans:
     steer_gain: float
     nest_gain: float
     projection: str
-    nest: float
-    u1: tuple[float, float]  # U1: the automaton saturates STEER's and DONE's s' to it
+    nest: float | np.ndarray  # a float when m = 1, else an array of shape (m, 1)
+    u1: tuple  # U1: the automaton saturates STEER's and DONE's s' to it; (lo, hi), with arrays (m, 1) when m > 1
     body_program: Compiled
     c_program: Compiled
     c_derivatives: Compiled
@@ -159,39 +189,53 @@ class Plans:
     delta_program: Compiled
     branch_program: Compiled | None
     grid: int
+    m: int = 1
+    s_ranges: tuple = ()
 
     @classmethod
     def from_system(cls, system, grid: int = 64) -> Plans:
-        """Compile the plans; `grid` steering samples seed the numeric search for branches."""
-        if len(system.steer_syms) != 1:
-            raise ValueError(f"the simulator handles one steering coordinate (the paper's dim S = 1); "
-                             f"{system.name} has {len(system.steer_syms)}")
-        s = system.steer_syms[0]
+        """Compile the plans; `grid` steering samples (per coordinate when m = 1) seed the search for branches."""
+        steer = tuple(system.steer_syms)
+        m = len(steer)
         body_exprs = [*system.obstacles, *[d for row in system.grad_obstacles for d in row], system.gamma,
                       *system.grad_gamma]
         body_inputs = system.body_syms + system.steer_syms
         q_inputs = system.steer_syms + system.body_syms
-        dc = [sympy.diff(ci, s) for ci in system.c] + [sympy.diff(ci, s, 2) for ci in system.c]
+        # first derivatives dc_i/ds_a (a-major), then the second d2c_i/ds_a ds_b; for m = 1: dc/ds, d2c/ds2
+        dc = [sympy.diff(ci, sa) for sa in steer for ci in system.c]
+        dc += [sympy.diff(ci, sa, sb) for sa in steer for sb in steer for ci in system.c]
         branch = None
-        if system.branches is not None:
-            branch = Compiled(Program.from_sympy(list(system.branches), system.body_syms))
-        lo, hi = (float(x) for x in system.steer_box[0])
-        periodic = system.steering_space == "circle"
-        if periodic:
-            lo, hi = 0.0, TWO_PI
+        hints = branch_hints(system)
+        if hints is not None:
+            branch = Compiled(Program.from_sympy([e for z in hints for e in z], system.body_syms))
+        periodic = system.steering_space != "interval"
+        ranges = tuple((0.0, TWO_PI) if periodic else (float(lo), float(hi)) for lo, hi in system.steer_box)
+        boxes = steering_input_box(system)
+        if len(boxes) != m:
+            raise ValueError(f"{system.name}: [inputs] u1 has {len(boxes)} intervals for {m} steering coordinates")
+        if m == 1:
+            nest, u1 = float(system.nest[0]), boxes[0]
+        else:
+            nest = np.array([[float(q)] for q in system.nest])
+            u1 = (np.array([[lo] for lo, _ in boxes]), np.array([[hi] for _, hi in boxes]))
+        inputs = steering_inputs(system)
         return cls(
-            system=system, n=len(system.body_syms), k=system.k, periodic_s=periodic, s_range=(lo, hi),
+            system=system, n=len(system.body_syms), k=system.k, periodic_s=periodic, s_range=ranges[0],
             drive_gain=float(system.plans.drive_gain), steer_gain=float(system.plans.steer_gain),
-            nest_gain=float(system.plans.nest_gain), projection=system.plans.projection,
-            nest=float(system.nest[0]), u1=(float(system.U1[0]), float(system.U1[1])),
+            nest_gain=float(system.plans.nest_gain), projection=system.plans.projection, nest=nest, u1=u1,
             body_program=Compiled(Program.from_sympy(body_exprs, body_inputs)),
             c_program=Compiled(Program.from_sympy(list(system.c), q_inputs)),
             c_derivatives=Compiled(Program.from_sympy(dc, q_inputs)),
-            drive_inputs=Compiled(Program.from_sympy([system.plans.drive_u0, system.plans.drive_u1],
+            drive_inputs=Compiled(Program.from_sympy([system.plans.drive_u0, *drive_u1_expressions(system)],
                                                      (system.v,))),
-            delta_program=Compiled(Program.from_sympy([system.delta], (system.u0, system.u1))),
-            branch_program=branch, grid=grid,
+            delta_program=Compiled(Program.from_sympy([system.delta], (system.u0, *inputs))),
+            branch_program=branch, grid=grid, m=m, s_ranges=ranges,
         )
+
+    def steering(self, S) -> np.ndarray:
+        """Steering values as an array of shape (m, N)."""
+        S = np.asarray(S, dtype=float)
+        return S.reshape(self.m, -1) if S.ndim < 2 else S
 
     # body -------------------------------------------------------------------------
     def body(self, B: np.ndarray) -> BodyValues:
@@ -218,33 +262,38 @@ class Plans:
 
     # contact ----------------------------------------------------------------------
     def c(self, S: np.ndarray, B: np.ndarray) -> np.ndarray:
-        return self.c_program(np.asarray(S, dtype=float), *np.asarray(B, dtype=float))
+        return self.c_program(*self.steering(S), *np.asarray(B, dtype=float))
 
     def contact(self, S: np.ndarray, B: np.ndarray, g: np.ndarray) -> np.ndarray:
-        """pi_log(s, b) = g(b) . c(s, b); S of shape (N,), B and g of shape (n, N)."""
+        """pi_log(s, b) = g(b) . c(s, b); S of shape (N,) (m = 1) or (m, N), B and g of shape (n, N)."""
         return np.sum(g * self.c(S, B), axis=0)
 
     def contact_grid(self, S: np.ndarray, B: np.ndarray, g: np.ndarray) -> np.ndarray:
-        """pi_log at many steering values per body point: S of shape (N, G) -> (N, G)."""
-        N, G = S.shape
+        """pi_log at many steering values per body point: S of shape (N, G) (m = 1) or (m, N, G) -> (N, G)."""
+        S = np.asarray(S, dtype=float)
+        N, G = S.shape[-2:]
         Bg = np.repeat(B, G, axis=1)
         gg = np.repeat(g, G, axis=1)
-        return self.contact(S.reshape(-1), Bg, gg).reshape(N, G)
+        return self.contact(S.reshape(self.m, -1), Bg, gg).reshape(N, G)
 
     def branches(self, B: np.ndarray, g: np.ndarray) -> Branches:
         """The branches z_i(b): the spec's `[contact] branches`, else numeric maximisers of |pi_log(., b)|."""
         if self.branch_program is not None:
             z = np.atleast_2d(self.branch_program(*B))
+            if self.m > 1:
+                z = z.reshape(-1, self.m, z.shape[-1])
             if self.periodic_s:
                 z = np.mod(z, TWO_PI)
             value = np.stack([np.abs(self.contact(zi, B, g)) for zi in z])
             value = np.where(np.isfinite(value), value, -np.inf)
             return Branches(z=z, value=value, peak=np.max(value, axis=0))
+        if self.m > 1:
+            return self._numeric_branches_vector(B, g)
         return self._numeric_branches(B, g)
 
     def peak(self, B: np.ndarray, g: np.ndarray) -> np.ndarray:
         """max over s of |pi_log(s, b)| (the hints' best value, else the refined best grid point)."""
-        if self.branch_program is not None:
+        if self.branch_program is not None or self.m > 1:
             return self.branches(B, g).peak
         return self._numeric_branches(B, g, keep=1).peak
 
@@ -297,6 +346,47 @@ class Plans:
         peak = np.maximum(np.max(value, axis=0), np.max(vals, axis=1))
         return Branches(z=z, value=value, peak=peak)
 
+    def _numeric_branches_vector(self, B, g, keep: int = 4) -> Branches:
+        """m >= 2: local maximisers of |pi_log(., b)| on a product grid of S, refined by Newton steps on
+        grad_s pi_log = 0 with the m x m Hessian (steps capped at one grid spacing per coordinate)."""
+        m, n, N = self.m, self.n, B.shape[1]
+        G = max(6, int(round(self.grid ** (2.0 / (m + 1)))))  # 16 per coordinate at m = 2 for grid = 64
+        axes = [np.linspace(lo, hi, G, endpoint=not self.periodic_s) for lo, hi in self.s_ranges]
+        mesh = np.stack([a.reshape(-1) for a in np.meshgrid(*axes, indexing="ij")])  # (m, G^m)
+        P = mesh.shape[1]
+        vals = np.abs(self.contact_grid(np.broadcast_to(mesh[:, None, :], (m, N, P)), B, g))
+        vals = np.where(np.isfinite(vals), vals, -np.inf)
+        keep = min(keep, P)
+        order = np.argsort(-vals, axis=1, kind="stable")[:, :keep]           # (N, keep): the best grid points
+        start = np.take_along_axis(vals, order, axis=1).T                     # (keep, N)
+        grid_z = np.stack([mesh[a][order].T for a in range(m)], axis=1)      # (keep, m, N)
+        Bk, gk = np.tile(B, (1, keep)), np.tile(g, (1, keep))
+        z = np.transpose(grid_z, (1, 0, 2)).reshape(m, -1).copy()             # (m, keep * N)
+        caps = np.array([[(hi - lo) / G] for lo, hi in self.s_ranges])
+        for _ in range(NEWTON_STEPS):
+            d = self.c_derivatives(*z, *Bk)
+            grad = np.stack([np.sum(gk * d[a * n:(a + 1) * n], axis=0) for a in range(m)])  # (m, M)
+            off = m * n
+            H = np.stack([np.stack([np.sum(gk * d[off + (a * m + b) * n: off + (a * m + b + 1) * n], axis=0)
+                                    for b in range(m)]) for a in range(m)])              # (m, m, M)
+            Ht = np.moveaxis(H, -1, 0)
+            ok = np.all(np.isfinite(Ht), axis=(1, 2)) & (np.abs(np.linalg.det(np.nan_to_num(Ht))) > 1e-300)
+            step = np.zeros_like(z)
+            if np.any(ok):
+                step[:, ok] = np.linalg.solve(Ht[ok], grad[:, ok].T[..., None])[..., 0].T
+            z = z - np.clip(np.nan_to_num(step), -caps, caps)
+            if not self.periodic_s:
+                z = np.clip(z, [[lo] for lo, _ in self.s_ranges], [[hi] for _, hi in self.s_ranges])
+        value = np.abs(self.contact(z, Bk, gk)).reshape(keep, N)
+        z = np.transpose(z.reshape(m, keep, N), (1, 0, 2))
+        worse = ~(value >= start)
+        z = np.where(worse[:, None, :], grid_z, z)
+        value = np.where(worse, start, value)
+        if self.periodic_s:
+            z = np.mod(z, TWO_PI)
+        value = np.where(np.isfinite(value), value, -np.inf)
+        return Branches(z=z, value=value, peak=np.maximum(np.max(value, axis=0), np.max(vals, axis=1)))
+
     @staticmethod
     def alignment(pi: np.ndarray, peak: np.ndarray) -> np.ndarray:
         """|pi(s, b)| / max_s |pi(., b)|, and 0 where there is no contact information (peak 0)."""
@@ -306,12 +396,12 @@ class Plans:
 
     # DRIVE ------------------------------------------------------------------------
     def drive_field(self, Y: np.ndarray):
-        """The DRIVE vector field at Y = (s, b) of shape (1 + n, N).
+        """The DRIVE vector field at Y = (s, b) of shape (m + n, N).
 
         Returns (dY, body values at b, pi_log at (s, b)); dY is NaN where b is not in
         the interior of B, so an integrator rejects a step whose stages leave it.
         """
-        S, B = Y[0], Y[1:]
+        S, B = Y[:self.m], Y[self.m:]
         body = self.body(B)
         c = self.c(S, B)
         pi_log = np.sum(body.g * c, axis=0)
@@ -321,20 +411,21 @@ class Plans:
             # grad phi = phi (1 - phi^k) / k * g (NUMERICS.md), so pi = that scale times pi_log
             p = np.exp(body.log_phi) * body.one_minus_F / self.k * pi_log
         v = -self.drive_gain * p / (1.0 + np.abs(p))
-        u = self.drive_inputs(v)
-        u0, u1 = np.broadcast_to(u[0], v.shape), np.broadcast_to(u[1], v.shape)
-        d = self.delta_program(u0, u1)[0]
+        u = [np.broadcast_to(ui, v.shape) for ui in self.drive_inputs(v)]
+        d = self.delta_program(*u)[0]
         dY = np.empty_like(Y)
-        dY[0] = u1
-        dY[1:] = c * d
+        dY[:self.m] = u[1:]
+        dY[self.m:] = c * d
         dY[:, ~body.inside] = np.nan
         return dY, body, pi_log
 
     def steering_moves_body(self, samples: int = 33) -> float:
-        """max |delta(0, u1)| over a grid of U1: nonzero means STEER/DONE would move b."""
-        lo, hi = (float(x) for x in self.system.U1)
-        u1 = np.linspace(lo, hi, samples)
+        """max |delta(0, u1)| over a grid of U1 (per coordinate, their corners and axes when m > 1): nonzero
+        means STEER/DONE would move b."""
+        boxes = steering_input_box(self.system)
+        lines = [np.linspace(lo, hi, samples if self.m == 1 else 9) for lo, hi in boxes]
+        U = np.stack([a.reshape(-1) for a in np.meshgrid(*lines, indexing="ij")])
         with np.errstate(all="ignore"):
-            d = self.delta_program(np.zeros_like(u1), u1)[0]
+            d = np.broadcast_to(self.delta_program(np.zeros(U.shape[1]), *U)[0], U.shape[1:])
         d = np.where(np.isfinite(d), np.abs(d), np.inf)
         return float(np.max(d))

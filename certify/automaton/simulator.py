@@ -20,7 +20,7 @@ from enum import IntEnum
 import numpy as np
 
 from certify.automaton.integrator import Tolerances, dp_step, next_step_size
-from certify.automaton.plans import TWO_PI, Plans, rotate, rotation_time, wrap_angle
+from certify.automaton.plans import TWO_PI, Plans, nest_angle, rotate, rotation_time, wrap_angle
 from certify.automaton.switching import (
     Mode,
     Thresholds,
@@ -29,6 +29,7 @@ from certify.automaton.switching import (
     initial_mode,
     is_done,
     leaves_drive,
+    nest_distance,
 )
 
 
@@ -74,8 +75,8 @@ class Runs:
     """Per-run results of one simulation (arrays over runs, in start order)."""
 
     coords: tuple[str, ...]
-    starts: np.ndarray          # (N, 1 + n): s then b
-    finals: np.ndarray          # (N, 1 + n)
+    starts: np.ndarray          # (N, m + n): s then b
+    finals: np.ndarray          # (N, m + n)
     outcome: np.ndarray         # Outcome codes
     time: np.ndarray            # time of success, or of the end of the run
     switches: np.ndarray        # mode transitions per run
@@ -84,21 +85,31 @@ class Runs:
     drive_steps: int
     rejected_steps: int
     guard_residual: float       # worst |a - align_leave| at a located DRIVE -> STEER switch
-    trajectories: tuple = field(default=())  # per recorded run: arrays t, mode, s, b (n rows), log_phi
+    trajectories: tuple = field(default=())  # per recorded run: columns t, mode, s (m), b (n), log_phi
+    steer_dim: int = 1          # m = dim S: the trajectory columns 2 .. 2 + m hold s
 
 
-def sample_starts(system, runs: int, seed: int) -> np.ndarray:
-    """Starts uniform on Q = S x B: s uniform on S, b uniform in B by rejection in B's root box."""
+def sample_starts(system, runs: int, seed: int, component: bool | None = None) -> np.ndarray:
+    """Starts uniform on Q = S x B: s uniform on S, b uniform in B by rejection in B's root box.
+
+    When B is the component of the free space that holds d (`[body] component = "destination"`, or
+    component=True), points of the other components are rejected too (certify.automaton.component)."""
     if system.body_box is None:
         raise ValueError(f"{system.name}: B has no root box to sample from (declare [body] bounds)")
     rng = np.random.default_rng(seed)
     plans_box = [(0.0, TWO_PI)] * len(system.body_syms) if system.body_space == "torus" else \
         [(float(lo), float(hi)) for lo, hi in system.body_box]
-    if system.steering_space == "circle":
-        s_lo, s_hi = 0.0, TWO_PI
+    m = len(system.steer_syms)
+    if system.steering_space != "interval":
+        s_lo, s_hi = np.zeros((m, 1)), np.full((m, 1), TWO_PI)
     else:
-        s_lo, s_hi = (float(x) for x in system.steer_box[0])
-    numeric = system.numeric
+        s_lo = np.array([[float(lo)] for lo, _ in system.steer_box])
+        s_hi = np.array([[float(hi)] for _, hi in system.steer_box])
+    inside = system.numeric.inside
+    if component if component is not None else wants_component(system):
+        from certify.automaton.component import destination_component
+
+        inside = destination_component(system).contains
     kept: list[np.ndarray] = []
     count = 0
     lo = np.array([a for a, _ in plans_box])
@@ -106,7 +117,7 @@ def sample_starts(system, runs: int, seed: int) -> np.ndarray:
     for _ in range(10_000):
         batch = max(64, 2 * (runs - count))
         B = lo[:, None] + (hi - lo)[:, None] * rng.random((len(lo), batch))
-        B = B[:, numeric.inside(B)]
+        B = B[:, inside(B)]
         kept.append(B)
         count += B.shape[1]
         if count >= runs:
@@ -114,8 +125,16 @@ def sample_starts(system, runs: int, seed: int) -> np.ndarray:
     else:
         raise ValueError(f"{system.name}: rejection sampling found too few points of B in its root box")
     B = np.concatenate(kept, axis=1)[:, :runs]
-    S = s_lo + (s_hi - s_lo) * rng.random(runs)
-    return np.vstack([S[None, :], B]).T.copy()
+    S = s_lo + (s_hi - s_lo) * rng.random((m, runs))
+    return np.vstack([S, B]).T.copy()
+
+
+def wants_component(system) -> bool:
+    """Whether the spec says B is the component of the free space that holds d."""
+    try:
+        return system.spec["body"].get("component") == "destination"
+    except (KeyError, TypeError, AttributeError):
+        return False
 
 
 class _Recorder:
@@ -149,7 +168,7 @@ class _Fleet:
     th: Thresholds
     tol: Tolerances
     horizon: float
-    Y: np.ndarray                 # (1 + n, N): s then b
+    Y: np.ndarray                 # (m + n, N): s then b
     t: np.ndarray
     h: np.ndarray                 # the next DRIVE step size
     lp: np.ndarray                # log phi(b)
@@ -185,10 +204,11 @@ def _start(system, starts: np.ndarray, options: Options, plans: Plans) -> _Fleet
     th = options.thresholds or Thresholds.from_system(system)
     N = starts.shape[0]
     Y = starts.T.astype(float).copy()
-    body = plans.body(Y[1:])
+    m = plans.m
+    body = plans.body(Y[m:])
     outcome = np.full(N, Outcome.RUNNING, dtype=np.int8)
     outcome[~body.inside] = Outcome.LEFT_B
-    ratio = plans.alignment(plans.contact(Y[0], Y[1:], body.g), plans.branches(Y[1:], body.g).peak)
+    ratio = plans.alignment(plans.contact(Y[:m], Y[m:], body.g), plans.branches(Y[m:], body.g).peak)
     fleet = _Fleet(plans=plans, th=th, tol=options.tolerances, horizon=float(options.horizon), Y=Y, t=np.zeros(N),
                    h=np.full(N, options.tolerances.h_initial), lp=body.log_phi.copy(),
                    mode=initial_mode(body.log_phi, ratio, th), outcome=outcome, end_time=np.zeros(N),
@@ -198,20 +218,67 @@ def _start(system, starts: np.ndarray, options: Options, plans: Plans) -> _Fleet
     return fleet
 
 
+def _offsets(plans: Plans, S, target):
+    """w = s - target per steering coordinate (wrapped into [-pi, pi) on a circle)."""
+    return wrap_angle(S - target) if plans.periodic_s else S - target
+
+
+def _place(plans: Plans, target, w):
+    """The steering value target + w (modulo 2 pi on a circle)."""
+    return np.mod(target + w, TWO_PI) if plans.periodic_s else target + w
+
+
 def _resolve_done(f: _Fleet, idx) -> None:
     """DONE: the exact flow towards n; success when DIST(s - n) <= nest_tol in time."""
-    plans, Y = f.plans, f.Y
-    w0 = wrap_angle(Y[0, idx] - plans.nest) if plans.periodic_s else Y[0, idx] - plans.nest
-    w1 = np.sign(w0) * np.minimum(np.abs(w0), f.th.nest_angle)
-    dt = rotation_time(w0, w1, plans.nest_gain, plans.u1)
+    plans, Y, m = f.plans, f.Y, f.plans.m
+    if m == 1:
+        w0 = _offsets(plans, Y[0, idx], plans.nest)
+        w1 = np.sign(w0) * np.minimum(np.abs(w0), f.th.nest_angle)
+        dt = rotation_time(w0, w1, plans.nest_gain, plans.u1)
+    else:
+        w0 = _offsets(plans, Y[:m, idx], plans.nest)
+        dt = _nest_time(f, w0)
+        w1 = rotate(w0, plans.nest_gain, np.where(np.isfinite(dt), dt, 0.0), plans.u1)
     ok = f.t[idx] + dt <= f.horizon
     dt = np.where(ok, dt, f.horizon - f.t[idx])
     w_end = np.where(ok, w1, rotate(w0, plans.nest_gain, dt, plans.u1))
-    _record_rotation(f.rec, idx, f.t, w0, w_end, plans.nest, plans.nest_gain, Mode.DONE, Y, f.lp, plans.u1)
-    Y[0, idx] = np.mod(plans.nest + w_end, TWO_PI) if plans.periodic_s else plans.nest + w_end
+    _record_rotation(f.rec, idx, f.t, w0, w_end, plans.nest, plans.nest_gain, Mode.DONE, Y, f.lp, plans.u1, m=m)
+    if m == 1:
+        Y[0, idx] = _place(plans, plans.nest, w_end)
+    else:
+        Y[:m, idx] = _place(plans, plans.nest, w_end)
     f.t[idx] += dt
     f.finish(idx[ok], Outcome.REACHED, f.t[idx[ok]])
     f.finish(idx[~ok], Outcome.HORIZON, f.t[idx[~ok]])
+
+
+def _nest_time(f: _Fleet, w0):
+    """m >= 2: the first time at which DIST(w(t)) = sum_i sin(w_i(t) / 2)^2 <= nest_tol along the exact
+    per-coordinate DONE flow (each term falls monotonically, so the crossing is bisected in t; +inf if never)."""
+    plans, m = f.plans, f.plans.m
+    # by the time every |w_i| is at most the angle of nest_tol / m, the sum is at most nest_tol
+    w1 = np.sign(w0) * np.minimum(np.abs(w0), nest_angle(f.th.nest_tol / m))
+    hi = np.max(rotation_time(w0, w1, plans.nest_gain, plans.u1), axis=0)
+    lo = np.zeros_like(hi)
+    finite = np.isfinite(hi)
+    hi_f = np.where(finite, hi, 0.0)
+    for _ in range(BISECTIONS):
+        mid = 0.5 * (lo + hi_f)
+        there = nest_distance(rotate(w0, plans.nest_gain, mid, plans.u1)) <= f.th.nest_tol
+        hi_f = np.where(there, mid, hi_f)
+        lo = np.where(there, lo, mid)
+    return np.where(finite, hi_f, np.inf)
+
+
+def _flow(plans: Plans, w0, gain: float, lam):
+    """m >= 2: the exact STEER flow at 'progress' lam in [0, 1] (shape (N, G)): time t = T (-log lam), with T
+    the time the slowest coordinate takes to shrink its offset by the factor e; lam = 0 is t = infinity."""
+    T = np.max(rotation_time(w0, w0 / np.e, gain, plans.u1), axis=0)  # (N,)
+    T = np.where(np.isfinite(T) & (T > 0), T, 1.0)
+    with np.errstate(divide="ignore"):
+        t = T[:, None] * -np.log(lam)
+    W = rotate(w0[:, :, None], gain, t[None, :, :], tuple(np.asarray(u)[..., None] for u in plans.u1))
+    return W, t
 
 
 def _steer_target(f: _Fleet, w0, z, B, g, peak):
@@ -232,21 +299,51 @@ def _steer_target(f: _Fleet, w0, z, B, g, peak):
     return np.where(found & (first > 0), hi, np.where(found, w0, 0.0)), found
 
 
+def _steer_target_vector(f: _Fleet, w0, z, B, g, peak):
+    """m >= 2: as _steer_target, along the exact per-coordinate flow parametrised by its progress (_flow);
+    also returns the time the flow takes to get there (+inf when it never does)."""
+    plans, N = f.plans, w0.shape[1]
+    lam = np.broadcast_to(1.0 - np.linspace(0.0, 1.0, STEER_SAMPLES), (N, STEER_SAMPLES))
+    W, _ = _flow(plans, w0, plans.steer_gain, lam)
+    r = plans.alignment(plans.contact_grid(z[:, :, None] + W, B, g), peak[:, None])
+    ok = enters_drive(r, f.th)
+    found = ok.any(axis=1)
+    first = np.argmax(ok, axis=1)
+    rows = np.arange(N)
+    lo, hi = lam[rows, np.maximum(first - 1, 0)], lam[rows, first]
+    for _ in range(BISECTIONS):
+        mid = 0.5 * (lo + hi)
+        Wm = _flow(plans, w0, plans.steer_gain, mid[:, None])[0][:, :, 0]
+        passed = enters_drive(plans.alignment(plans.contact(z + Wm, B, g), peak), f.th)
+        hi = np.where(passed, mid, hi)
+        lo = np.where(passed, lo, mid)
+    lam_end = np.where(found & (first > 0), hi, np.where(found, 1.0, 0.0))
+    W, t = _flow(plans, w0, plans.steer_gain, lam_end[:, None])
+    return W[:, :, 0], found, t[:, 0]
+
+
 def _resolve_steer(f: _Fleet, idx) -> None:
     """STEER: b fixed; the exact flow towards z_mu(b) until the alignment reaches align_enter, then DRIVE."""
-    plans, Y = f.plans, f.Y
-    B, S = Y[1:, idx], Y[0, idx]
+    plans, Y, m = f.plans, f.Y, f.plans.m
+    B = Y[m:, idx]
+    S = Y[0, idx] if m == 1 else Y[:m, idx]
     bv = plans.body(B)
     branches = plans.branches(B, bv.g)
     z = choose_branch(S, branches, plans.periodic_s)
-    w0 = wrap_angle(S - z) if plans.periodic_s else S - z
-    w1, found = _steer_target(f, w0, z, B, bv.g, branches.peak)
-    dt = rotation_time(w0, w1, plans.steer_gain, plans.u1)
+    w0 = _offsets(plans, S, z)
+    if m == 1:
+        w1, found = _steer_target(f, w0, z, B, bv.g, branches.peak)
+        dt = rotation_time(w0, w1, plans.steer_gain, plans.u1)
+    else:
+        w1, found, dt = _steer_target_vector(f, w0, z, B, bv.g, branches.peak)
     ok = found & (f.t[idx] + dt <= f.horizon)
     dt_run = np.where(ok, dt, f.horizon - f.t[idx])
     w_end = np.where(ok, w1, rotate(w0, plans.steer_gain, dt_run, plans.u1))
-    _record_rotation(f.rec, idx, f.t, w0, w_end, z, plans.steer_gain, Mode.STEER, Y, f.lp, plans.u1)
-    Y[0, idx] = np.mod(z + w_end, TWO_PI) if plans.periodic_s else z + w_end
+    _record_rotation(f.rec, idx, f.t, w0, w_end, z, plans.steer_gain, Mode.STEER, Y, f.lp, plans.u1, m=m)
+    if m == 1:
+        Y[0, idx] = _place(plans, z, w_end)
+    else:
+        Y[:m, idx] = _place(plans, z, w_end)
     f.t[idx] += dt_run
     go = idx[ok]
     f.switch(go, Mode.DRIVE)
@@ -257,14 +354,15 @@ def _resolve_steer(f: _Fleet, idx) -> None:
 
 def _drive_guards(f: _Fleet, Yx, bv, pi):
     """(enter DONE, leave DRIVE for STEER, left B, alignment ratio) at states Yx under DRIVE."""
-    ratio = f.plans.alignment(pi, f.plans.peak(Yx[1:], bv.g))
+    ratio = f.plans.alignment(pi, f.plans.peak(Yx[f.plans.m:], bv.g))
     return is_done(bv.log_phi, f.th), leaves_drive(ratio, f.th), ~bv.inside, ratio
 
 
 def _guard_value(f: _Fleet, Yx):
     """min of the DRIVE guards' margins: > 0 while DRIVE goes on, <= 0 once a guard holds."""
-    bv = f.plans.body(Yx[1:])
-    ratio = f.plans.alignment(f.plans.contact(Yx[0], Yx[1:], bv.g), f.plans.peak(Yx[1:], bv.g))
+    m = f.plans.m
+    bv = f.plans.body(Yx[m:])
+    ratio = f.plans.alignment(f.plans.contact(Yx[:m], Yx[m:], bv.g), f.plans.peak(Yx[m:], bv.g))
     value = np.minimum(ratio - f.th.align_leave, bv.log_phi - f.th.log_done_phi)
     return np.where(bv.inside & np.isfinite(value), value, -1.0)
 
@@ -296,8 +394,9 @@ def _locate_guards(f: _Fleet, st, accept, done, leave, out, Y_new, lp_new, ha) -
     sub = st.take(np.flatnonzero(accept)[fired])
     theta = _locate(lambda Yx: _guard_value(f, Yx), sub)
     Yf = sub.dense(theta)
-    bf = f.plans.body(Yf[1:])
-    df, _, of, rf = _drive_guards(f, Yf, bf, f.plans.contact(Yf[0], Yf[1:], bf.g))
+    m = f.plans.m
+    bf = f.plans.body(Yf[m:])
+    df, _, of, rf = _drive_guards(f, Yf, bf, f.plans.contact(Yf[:m], Yf[m:], bf.g))
     # the located state has margin <= 0: a guard's boundary belongs to the switch
     lf = ~df & ~of
     Y_new[:, fired] = Yf
@@ -324,7 +423,7 @@ def _advance_drive(f: _Fleet, idx) -> None:
     f.rises[a_idx] += lp_new - f.lp[a_idx] > RISE_TOL * (1.0 + np.abs(f.lp[a_idx]))
     f.Y[:, a_idx] = Y_new
     if f.plans.periodic_s:
-        f.Y[0, a_idx] = np.mod(f.Y[0, a_idx], TWO_PI)
+        f.Y[:f.plans.m, a_idx] = np.mod(f.Y[:f.plans.m, a_idx], TWO_PI)
     f.t[a_idx] += ha
     f.lp[a_idx] = lp_new
     f.fsal[:, a_idx] = st.K_end[:, accept]
@@ -353,10 +452,11 @@ def _classify_stalls(f: _Fleet) -> None:
     """A run that ran out of time where phi has no gradient sits at a critical point of phi: which kind."""
     hz = np.flatnonzero(f.outcome == Outcome.HORIZON)
     if hz.size:
-        gnorm = np.linalg.norm(f.plans.body(f.Y[1:, hz]).g, axis=0)
+        m = f.plans.m
+        gnorm = np.linalg.norm(f.plans.body(f.Y[m:, hz]).g, axis=0)
         stuck = hz[gnorm < SADDLE_TOL]
         if stuck.size:
-            f.outcome[stuck] = critical_kind(f.plans, f.Y[1:, stuck])
+            f.outcome[stuck] = critical_kind(f.plans, f.Y[m:, stuck])
 
 
 def critical_kind(plans: Plans, B: np.ndarray) -> np.ndarray:
@@ -414,7 +514,7 @@ def simulate(system, starts: np.ndarray, options: Options = Options(),
                 finals=f.Y.T.copy(), outcome=f.outcome, time=f.end_time, switches=f.switches, phi_rises=f.rises,
                 zero_length=f.zero_length, drive_steps=f.counters["drive_steps"],
                 rejected_steps=f.counters["rejected"], guard_residual=f.counters["residual"],
-                trajectories=f.rec.arrays())
+                trajectories=f.rec.arrays(), steer_dim=plans.m)
 
 
 def _take(bv, mask):
@@ -459,17 +559,24 @@ def _locate(guard_value, step, tol_value: float = 1e-12, tol_theta: float = 1e-1
     return hi
 
 
-def _record_rotation(rec, idx, t, w0, w_end, target, gain, mode, Y, lp, u1=None, points: int = 12):
-    """Record a STEER or DONE segment (b fixed) as samples of the exact (saturated) flow."""
+def _record_rotation(rec, idx, t, w0, w_end, target, gain, mode, Y, lp, u1=None, points: int = 12, m: int = 1):
+    """Record a STEER or DONE segment (b fixed) as samples of the exact (saturated) flow, per coordinate when m > 1."""
     sel = np.flatnonzero(idx < rec.count)
     if not sel.size:
         return
-    target = np.broadcast_to(target, idx.shape)
+    if m == 1:
+        w0, w_end = w0[None, :], w_end[None, :]
+        target = np.broadcast_to(target, idx.shape)[None, :]
+        u1 = None if u1 is None else tuple(np.full((1, 1), float(u)) for u in u1)
+    else:
+        target = np.broadcast_to(target, w0.shape)
     for j in sel:
-        total = float(rotation_time(w0[j], w_end[j], gain, u1))
-        total = total if np.isfinite(total) else 0.0
+        lo_hi = None if u1 is None else tuple(np.asarray(u)[:, 0] for u in u1)
+        times = rotation_time(w0[:, j], w_end[:, j], gain, lo_hi)
+        times = np.where(np.isfinite(times), times, 0.0)
+        total = float(np.max(times))
         for tau in np.linspace(0.0, total, points)[1:] if total > 0 else ():
-            w = rotate(w0[j], gain, tau, u1)
+            w = rotate(w0[:, j], gain, tau, lo_hi)
             yy = Y[:, idx[j]].copy()
-            yy[0] = target[j] + w
+            yy[:m] = target[:, j] + w
             rec.rows[idx[j]].append((float(t[idx[j]] + tau), int(mode), *map(float, yy), float(lp[idx[j]])))

@@ -4,7 +4,8 @@ With the alignment ratio a(s, b) = |pi(s, b)| / max_s' |pi(s', b)| (scale-free, 
 log form pi_log gives the same value) and the thresholds of `[automaton]`:
 
 - any mode -> DONE once phi(b) <= done_phi (b moves only in DRIVE, so it is checked
-  there and at the start); DONE is finished when DIST(s - n) <= nest_tol;
+  there and at the start); DONE is finished when DIST(s - n) <= nest_tol (with m steering
+  coordinates DIST(s - n) = sum_i DIST(s_i - n_i));
 - DRIVE -> STEER when a(s, b) < align_leave;
 - STEER -> DRIVE when a(s, b) >= align_enter, steering towards the most promising branch
   z_mu(b): the greatest |pi(z_i(b), b)|, ties (within `TIE`) to the branch nearest s.
@@ -71,11 +72,22 @@ def initial_mode(log_phi: np.ndarray, ratio: np.ndarray, th: Thresholds) -> np.n
 
 
 def choose_branch(s: np.ndarray, branches: Branches, periodic: bool = True) -> np.ndarray:
-    """z_mu(b): the branch with the greatest |pi(z_i(b), b)|; a tie goes to the branch nearest s."""
+    """z_mu(b): the branch with the greatest |pi(z_i(b), b)|; a tie goes to the branch nearest s.
+
+    One steering coordinate: s of shape (N,), z of shape (K, N). m of them: s (m, N), z (K, m, N), and
+    "nearest" sums the per-coordinate distances |s_i - z_i| (modulo 2 pi on a circle)."""
     value, z = branches.value, branches.z
     best = np.max(value, axis=0)
     tied = value >= best * (1.0 - TIE)
-    dist = np.abs(wrap_angle(z - s)) if periodic else np.abs(z - s)
+    gap = np.abs(wrap_angle(z - s)) if periodic else np.abs(z - s)
+    dist = gap if z.ndim == 2 else np.sum(gap, axis=1)
     dist = np.where(tied & np.isfinite(value), dist, np.inf)
     pick = np.argmin(dist, axis=0)
-    return np.take_along_axis(z, pick[None, :], axis=0)[0]
+    if z.ndim == 2:
+        return np.take_along_axis(z, pick[None, :], axis=0)[0]
+    return np.take_along_axis(z, pick[None, None, :], axis=0)[0]
+
+
+def nest_distance(w: np.ndarray) -> np.ndarray:
+    """DIST(s - n) for offsets w = s - n of shape (m, N): sum_i sin(w_i / 2)^2 (for m = 1 the paper's DIST)."""
+    return np.sum(np.sin(np.asarray(w, dtype=float) / 2.0) ** 2, axis=0)
