@@ -55,7 +55,10 @@ def accessible_svg(text: str, title: str) -> str:
 
 TITLES = {"simulation-trajectories": "Trajectories of the body over phi's contours",
           "simulation-modes": "Mode timeline: DRIVE, STEER and DONE over time",
-          "simulation-phi": "phi along the runs"}
+          "simulation-phi": "phi along the runs",
+          "simulation-projections": "Trajectories of the body projected on pairs of body coordinates",
+          "simulation-necklace": "Beads on the circle along the runs: start, end and destination"}
+BEAD_COLORS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22")
 
 
 def _save(fig, out: Path, stem: str, title: str) -> list[Path]:
@@ -118,10 +121,11 @@ def trajectories_figure(system, runs, certified: bool, critical_points=(), grid:
     for j in range(e.shape[0]):
         ax.contour(X, Y, e[j].reshape(X.shape), levels=[0.0], colors="black", linewidths=1.4)
     periodic = system.body_space == "torus"
+    first = 2 + getattr(runs, "steer_dim", 1)
     for traj in runs.trajectories:
-        if traj.shape[0] < 1 or traj.shape[1] < 5:
+        if traj.shape[0] < 1 or traj.shape[1] < first + 3:
             continue
-        bx, by = traj[:, 3], traj[:, 4]
+        bx, by = traj[:, first], traj[:, first + 1]
         if periodic:
             bx, by = wrap_into_window(system, bx, 0), wrap_into_window(system, by, 1)
         # b moves only in DRIVE; break the line where it wraps around the torus
@@ -149,6 +153,110 @@ def trajectories_figure(system, runs, certified: bool, critical_points=(), grid:
     ax.set_ylabel(system.body_coords[1])
     fig.legend(loc="outside lower center", ncols=3, fontsize=7, frameon=False)
     ax.set_title(_title(system, f"{len(runs.trajectories)} trajectories (starts in red)", certified), fontsize=10)
+    _label(fig, certified)
+    return fig
+
+
+def body_pairs(n: int, limit: int = 6) -> list[tuple[int, int]]:
+    """The pairs of body coordinates a picture shows: every pair up to `limit` of them, else neighbours."""
+    pairs = [(i, j) for i in range(n) for j in range(i + 1, n)]
+    return pairs if len(pairs) <= limit else [(i, i + 1) for i in range(min(n - 1, limit))]
+
+
+def _body_columns(runs, traj) -> np.ndarray:
+    """The body coordinates of one recorded trajectory: rows over time, one column per coordinate."""
+    first = 2 + getattr(runs, "steer_dim", 1)
+    return traj[:, first:-1]
+
+
+def _broken(system, values: np.ndarray) -> np.ndarray:
+    """Torus coordinates moved into the window, with NaN where the path wraps (so no line crosses the picture)."""
+    out = np.array(values, dtype=float)
+    if system.body_space != "torus":
+        return out
+    for i in range(out.shape[1]):
+        out[:, i] = wrap_into_window(system, out[:, i], i)
+    jump = np.zeros(out.shape[0], dtype=bool)
+    jump[1:] = np.any(np.abs(np.diff(out, axis=0)) > np.pi, axis=1)
+    out[jump] = np.nan
+    return out
+
+
+def projections_figure(system, runs, certified: bool, critical_points=()):
+    """dim B >= 3: the recorded body trajectories projected on pairs (b_i, b_j), with d and the certified
+    critical points projected alike (a projection, not a slice: phi depends on every coordinate)."""
+    n = len(system.body_syms)
+    pairs = body_pairs(n)
+    cols = min(3, len(pairs))
+    rows = -(-len(pairs) // cols)
+    fig = _figure(3.3 * cols + 0.4, 3.3 * rows + 0.9)
+    window = body_window(system)
+    d = [float(wrap_into_window(system, float(q), i)) for i, q in enumerate(system.destination)]
+    crit = [([float(wrap_into_window(system, x, i)) for i, x in enumerate(p)], index)
+            for p, index in critical_points if len(p) == n]
+    for k, (i, j) in enumerate(pairs):
+        ax = fig.add_subplot(rows, cols, k + 1)
+        for traj in runs.trajectories:
+            if traj.shape[0] < 1:
+                continue
+            b = _broken(system, _body_columns(runs, traj))
+            ax.plot(b[:, i], b[:, j], color=MODE_COLORS[Mode.DRIVE], linewidth=0.8, alpha=0.8)
+            ax.plot(b[:1, i], b[:1, j], "o", color="#d62728", markersize=3)
+        shown = set()
+        for point, index in crit:
+            marker, name = INDEX_MARKERS.get(index, ("s", f"index {index}"))
+            ax.plot([point[i]], [point[j]], marker, color="#9467bd", markeredgecolor="black", markersize=6,
+                    label=None if (k or name in shown) else f"critical point: {name}")
+            shown.add(name)
+        ax.plot([d[i]], [d[j]], "*", color="gold", markeredgecolor="black", markersize=12,
+                label="destination d" if k == 0 else None, zorder=6)
+        ax.set_xlim(*window[i])
+        ax.set_ylim(*window[j])
+        ax.set_aspect("equal")
+        ax.set_xlabel(system.body_coords[i], fontsize=8)
+        ax.set_ylabel(system.body_coords[j], fontsize=8)
+        ax.tick_params(labelsize=7)
+    fig.legend(loc="outside lower center", ncols=4, fontsize=7, frameon=False)
+    fig.suptitle(_title(system, f"{len(runs.trajectories)} trajectories projected on pairs of body coordinates "
+                                "(starts in red)", certified), fontsize=10)
+    _label(fig, certified)
+    return fig
+
+
+def necklace_figure(system, runs, certified: bool, panels: int = 4):
+    """A torus B (beads on a necklace): per recorded run, every bead's angle over time on a polar picture,
+    the radius growing with time from the start (hollow circle, inner ring) to the end (disc, outer ring);
+    stars outside the ring are the destination d; grey, the steering angle when S is a circle."""
+    shown = [(k, traj) for k, traj in enumerate(runs.trajectories) if traj.shape[0] >= 2][:panels]
+    cols = min(2, max(1, len(shown)))
+    rows = max(1, -(-len(shown) // cols))
+    fig = _figure(3.6 * cols + 0.4, 3.7 * rows + 0.9)
+    m = getattr(runs, "steer_dim", 1)
+    d = [float(q) for q in system.destination]
+    for p, (k, traj) in enumerate(shown):
+        ax = fig.add_subplot(rows, cols, p + 1, projection="polar")
+        t = traj[:, 0]
+        span = float(t[-1] - t[0]) or 1.0
+        radius = 0.25 + 0.75 * (t - t[0]) / span
+        if system.steering_space != "interval" and m == 1:
+            ax.plot(np.unwrap(traj[:, 2]), radius, color="#9e9e9e", linewidth=0.6,
+                    label=f"steering {system.steer_coords[0]}" if p == 0 else None)
+        b = _body_columns(runs, traj)
+        for i in range(b.shape[1]):
+            color = BEAD_COLORS[i % len(BEAD_COLORS)]
+            ax.plot(np.unwrap(b[:, i]), radius, color=color, linewidth=1.2,
+                    label=system.body_coords[i] if p == 0 else None)
+            ax.plot([b[0, i]], [radius[0]], "o", markerfacecolor="white", markeredgecolor=color, markersize=6)
+            ax.plot([b[-1, i]], [radius[-1]], "o", color=color, markeredgecolor="black", markersize=6)
+            ax.plot([d[i]], [1.12], "*", color=color, markeredgecolor="black", markersize=11, clip_on=False)
+        ax.set_ylim(0.0, 1.15)
+        ax.set_yticks([])
+        ax.set_xticks(np.linspace(0, 2 * np.pi, 8, endpoint=False))
+        ax.tick_params(labelsize=6)
+        ax.set_title(f"run {k}: t = {t[0]:.3g} to {t[-1]:.3g}", fontsize=8)
+    fig.legend(loc="outside lower center", ncols=min(6, len(system.body_syms) + 1), fontsize=7, frameon=False)
+    fig.suptitle(_title(system, "beads on the circle (radius: time; hollow: start, disc: end, star: d)",
+                        certified), fontsize=10)
     _label(fig, certified)
     return fig
 
@@ -197,13 +305,21 @@ def phi_figure(system, runs, certified: bool):
 
 
 def write_figures(system, runs, out: Path, certified: bool, critical_points=()) -> list[Path]:
-    """simulation-{trajectories,modes,phi}.{png,svg} under `out`; returns the paths written."""
+    """simulation-{trajectories,modes,phi}.{png,svg} under `out` (dim B = 2), simulation-projections for
+    dim B >= 3 and simulation-necklace for a torus of dim >= 3; returns the paths written."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     paths = []
-    if len(system.body_syms) == 2 and (system.body_box is not None or system.body_space == "torus"):
+    n = len(system.body_syms)
+    if n == 2 and (system.body_box is not None or system.body_space == "torus"):
         paths += _save(trajectories_figure(system, runs, certified, critical_points), out, "simulation-trajectories",
                        _title(system, TITLES["simulation-trajectories"], certified))
+    if n >= 3:
+        paths += _save(projections_figure(system, runs, certified, critical_points), out, "simulation-projections",
+                       _title(system, TITLES["simulation-projections"], certified))
+        if system.body_space == "torus":
+            paths += _save(necklace_figure(system, runs, certified), out, "simulation-necklace",
+                           _title(system, TITLES["simulation-necklace"], certified))
     for stem, draw in (("simulation-modes", modes_figure), ("simulation-phi", phi_figure)):
         paths += _save(draw(system, runs, certified), out, stem, _title(system, TITLES[stem], certified))
     return paths
