@@ -110,6 +110,11 @@ class System:
         return (self.body_space == "torus",) * len(self.body_syms)
 
     @property
+    def component(self) -> str | None:
+        """`[body] component`: "destination" when B is the component of the free space that holds d."""
+        return self.spec["body"]["component"]
+
+    @property
     def steer_periodic(self) -> tuple[bool, ...]:
         return (self.steering_space == "circle",) * len(self.steer_syms)
 

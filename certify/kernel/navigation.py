@@ -36,8 +36,10 @@ from certify.kernel.boxes import (
     vector,
 )
 from certify.kernel.calculus import add, derivative, div, mul, nonnegative, num, sub
+from certify.kernel.component import check_component
 from certify.kernel.domain import TWO_PI, _disjoint, check_domain, inside_translate, point_in_box
 from certify.kernel.poly import inertia
+from certify.kernel.slopes import slope_fails, slope_tape
 
 
 @dataclass(frozen=True)
@@ -50,6 +52,7 @@ class Field:
     N: Tape
     DN: Tape
     gamma_nonnegative: bool  # gamma >= 0 by its form (sums of squares, DIST, ...)
+    slopes: Tape  # D_i gamma, D_i e_j (slopes.py)
 
 
 def navigation_field(spec) -> Field:
@@ -71,7 +74,7 @@ def navigation_field(spec) -> Field:
         field.append(sub(mul(mul(num(spec.k), beta), derivative(spec.gamma, name)), mul(spec.gamma, dbeta)))
     jac = [derivative(f, name) for f in field for name in spec.body]
     return Field(len(entries), len(spec.body), Tape(list(entries) + [spec.gamma], spec.body),
-                 Tape(field, spec.body), Tape(jac, spec.body), nonnegative(spec.gamma))
+                 Tape(field, spec.body), Tape(jac, spec.body), nonnegative(spec.gamma), slope_tape(spec))
 
 
 def log_gradient(spec) -> list:
@@ -96,11 +99,14 @@ def _point(spec, p) -> dict:
 
 def _leaf_fails(field: Field, spec, zeros, leaf, kind: str, idx, allowed: str) -> str | None:
     """Why the leaf tag fails, or None: o:j e_j < 0; x:i N_i != 0; z:q in zeros[q].box; b:i gamma > 0, N_i != 0;
-    n inside int B with gamma >= 0."""
-    if kind not in allowed or (kind == "n") != (idx is None):
+    n inside int B with gamma >= 0; g:q a sign of g . v inside B (slopes.py); c another component
+    (component.py checks the classes)."""
+    if kind not in allowed or (kind in "nc") != (idx is None):
         return "tag not allowed here"
-    if idx is not None and idx >= (len(zeros) if kind == "z" else field.m if kind == "o" else field.n):
+    if idx is not None and kind != "g" and idx >= (len(zeros) if kind == "z" else field.m if kind == "o" else field.n):
         return "no such zero, entry or component"
+    if kind == "c":
+        return None
     values = _env(spec, leaf)
     if kind == "o":
         return None if field.levels.run(values, ENCLOSE, (idx,))[0] < 0 else f"e_{idx} not < 0"
@@ -113,13 +119,17 @@ def _leaf_fails(field: Field, spec, zeros, leaf, kind: str, idx, allowed: str) -
         return "gamma not > 0"
     if kind in "xb":
         return None if nonzero(field.N.run(values, ENCLOSE, (idx,))[0]) else f"N_{idx} may vanish"
+    if kind == "g":
+        return slope_fails(field.slopes, spec.k, levels, values, idx, field.n)
     if not all(v > 0 for v in levels[:field.m]):
         return "not inside int B"
     return None if field.gamma_nonnegative or levels[field.m] >= 0 else "gamma not >= 0"
 
 
 def check_leaves(field: Field, spec, zeros, tree, root, allowed: str) -> int:
-    rebuilt = leaves(tree, root)
+    """Every leaf's tag holds; with `[body] component`, "c" leaves are allowed and the classes are checked."""
+    rebuilt, kinds = leaves(tree, root), []
+    allowed = allowed + "g" + ("c" if spec.component else "")
     for pos, (leaf, text) in enumerate(rebuilt):
         kind, idx = tag(text, f"leaf {pos}")
         try:
@@ -128,6 +138,12 @@ def check_leaves(field: Field, spec, zeros, tree, root, allowed: str) -> int:
             failure = f"domain error: {err}"
         if failure:
             raise CertError("tree", f"leaf {pos} ({text}): {failure}")
+        kinds.append((leaf, kind))
+    if spec.component:
+        check_component(spec, kinds, root)
+        held = {idx for (_, text) in rebuilt for kind, idx in [tag(text, "leaf")] if kind == "z"}
+        if held != set(range(len(zeros))):
+            raise CertError("component", "a listed zero has no \"z\" leaf, so it is not shown to lie in B")
     return len(rebuilt)
 
 
@@ -195,7 +211,7 @@ def check_morse(cert: dict, spec) -> str:
     """
     refuted = cert["verdict"] == "REFUTED"
     base = {"domain", "tree", "zeros", "euler_characteristic"}
-    ev = evidence(cert, base, base | {"reason"})
+    ev = evidence(cert, base, base | {"reason"} | ({"path"} if spec.component else set()))
     n, reason, chi = len(spec.body), ev.get("reason"), ev["euler_characteristic"]
     if refuted and reason != "spurious_minimum":
         raise CertError("format", f"evidence.reason {reason!r:.40} is not \"spurious_minimum\" (a count that differs "
@@ -231,13 +247,44 @@ def check_morse(cert: dict, spec) -> str:
             raise CertError("morse", "a zero other than d does not have gamma > 0 on its box")
         if chi is None:
             raise CertError("morse", "chi(B) is unknown: the spec declares no euler_characteristic")
-    elif not any(z.index == 0 and pos and d_in == "no" for z, (d_in, pos) in zip(zeros, found)):
-        raise CertError("morse", "no zero of index 0 with gamma > 0 away from d")
+        if spec.component and not field.gamma_nonnegative:
+            raise CertError("component", "gamma is not visibly >= 0: phi = 1 on the boundary of each component is "
+                            "not known, so d being the only minimum does not make B one component")
+    else:
+        spurious = [q for q, (z, (d_in, pos)) in enumerate(zip(zeros, found)) if z.index == 0 and pos and d_in == "no"]
+        if not spurious:
+            raise CertError("morse", "no zero of index 0 with gamma > 0 away from d")
+        if spec.component:
+            check_path(field, spec, ev["path"], [zeros[q] for q in spurious])
     count = check_leaves(field, spec, zeros, ev["tree"], root, "oxz") if full else 0
     if not refuted and total != chi:
         return (f"{len(zeros)} zeros, {count} leaves; WARNING: the declared euler_characteristic {chi} is wrong: "
                 f"the certified complete list gives chi(B) = {total} (Poincare-Hopf)")
     return f"{len(zeros)} zeros, {count} leaves"
+
+
+MAX_PATH = 100_000
+
+
+def check_path(field: Field, spec, raw, targets: list[Zero]) -> None:
+    """B is the component of d: a chain of boxes inside int B (every e_j > 0), each meeting the next (in R^n, no
+    translation), the first holding d (modulo 2 pi), the last meeting a target zero's box, joins d to that zero."""
+    if not isinstance(raw, list) or not 0 < len(raw) <= MAX_PATH:
+        raise CertError("format", f"path: expected a list of 1 to {MAX_PATH} boxes")
+    chain = [box(b, field.n, f"path[{i}]") for i, b in enumerate(raw)]
+    for i, b in enumerate(chain):
+        try:
+            values = field.levels.run(_env(spec, b))
+        except DomainError as err:
+            raise CertError("component", f"path[{i}]: domain error: {err}") from None
+        if not all(v > 0 for v in values[:field.m]):
+            raise CertError("component", f"path[{i}] is not certified inside int B")
+        if i and not all(lo <= b_hi and b_lo <= hi for (lo, hi), (b_lo, b_hi) in zip(chain[i - 1], b)):
+            raise CertError("component", f"path[{i}] does not meet path[{i - 1}]")
+    if point_in_box(spec, chain[0], spec.destination) != "yes":
+        raise CertError("component", "path[0] does not hold d")
+    if not any(all(lo <= z_hi and z_lo <= hi for (lo, hi), (z_lo, z_hi) in zip(chain[-1], z.box)) for z in targets):
+        raise CertError("component", "the last box of the path meets no spurious minimum's box")
 
 
 def check_boundary(cert: dict, spec) -> str:

@@ -55,6 +55,7 @@ class KernelSpec:
     delta: Node
     chi: int | None
     toml: dict
+    component: str | None = None  # "destination": B is the component of the free space that holds d
 
     @property
     def periodic(self) -> bool:
@@ -226,7 +227,9 @@ def read_spec(data: bytes) -> KernelSpec:
         functions[key] = ("x", _expr(text, f"[functions] {key}", {"x"}, constants, dict(functions)))
     steering_t, body_t, task, nav = (_table(doc, t) for t in ("steering", "body", "task", "navigation"))
     steering, body = _names(steering_t.get("coords"), "[steering] coords"), _names(body_t.get("coords"), "[body] coords")
-    space = body_t.get("space")
+    space, component = body_t.get("space"), body_t.get("component")
+    if component not in (None, "destination"):
+        raise SpecError(f"[body] component = {component!r:.40}: expected \"destination\"")
     if space not in ("plane", "torus"):
         raise SpecError("[body] space: expected \"plane\" or \"torus\"")
     if set(steering) & set(body):
@@ -287,4 +290,4 @@ def read_spec(data: bytes) -> KernelSpec:
         u0=_interval(inputs.get("u0"), "[inputs] u0"), u1=_interval(inputs.get("u1"), "[inputs] u1"),
         c=tuple(_expr(t, f"[dynamics] c[{i}]", q, constants, functions) for i, t in enumerate(c_texts)),
         delta=_expr(dyn.get("delta"), "[dynamics] delta", {"u0", "u1"}, constants, functions),
-        chi=chi, toml=doc)
+        chi=chi, toml=doc, component=component)

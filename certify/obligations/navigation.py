@@ -30,13 +30,15 @@ from fractions import Fraction
 
 import numpy as np
 
-from certify.engines.interval.bnb import Budget, Search, branch_and_bound
+from certify.engines.interval.bnb import UNDECIDED, Budget, Search, branch_and_bound
+from certify.engines.interval.component import Components, component_width, components, interior_path
 from certify.engines.interval.critical import (
     TWO_PI,
     CriticalMaps,
     IsolatedZero,
     MorseSearch,
     boundary_classifier,
+    clearly_negative,
     float_zeros,
 )
 from certify.obligations.declaration import Obligation, Prover, SearchContext
@@ -202,17 +204,58 @@ def _search_detail(search: Search) -> dict:
             "domain": {"lo": list(search.root_lo), "hi": list(search.root_hi)}}
 
 
+def _components(system, maps, lo, hi, budget: Budget) -> Components | None:
+    """The coarse B / other-component leaves of `[body] component = "destination"` over the root box."""
+    return components(maps, lo, hi, tuple(system.body_periodic), system.destination, component_width(lo, hi),
+                      budget)
+
+
+def _restricted(classify, comps: Components, maps):
+    """classify on boxes inside coarse B (or outside) leaves; "c" inside other-component leaves; a box that holds
+    several coarse leaves is tagged "o:j" when it can be, else split (so no B-leaf meets a "c" leaf)."""
+    M = maps.M
+
+    def run(lo, hi):
+        st = comps.status(lo, hi)
+        tags = np.full(lo.shape[0], UNDECIDED, dtype=object)
+        tags[st == 2] = "c"
+        ours = (st == 0) | (st == 1)
+        if np.any(ours):
+            tags[ours] = classify(lo[ours], hi[ours])
+        mixed = st == -1
+        if np.any(mixed):
+            e_lo, e_hi = maps.main(lo[mixed], hi[mixed])
+            sub = np.full(int(np.sum(mixed)), UNDECIDED, dtype=object)
+            for j in reversed(range(M)):
+                sub[clearly_negative(e_lo[:, j], e_hi[:, j])] = f"o:{j}"
+            tags[mixed] = sub
+        return tags
+
+    return run
+
+
+_NO_COMPONENT = ("[body] component = \"destination\": the component of d could not be parted from the rest of the "
+                 "free space (coarse tree over budget, or d on no candidate leaf)")
+
+
 def _run_morse(system, maps, seams, budget, progress, t0):
     lo, hi, can_lo, can_hi = _domain(system, seams)
     scale = float(np.max(hi - lo))
     state = MorseSearch(maps, lo, hi, tuple(system.body_periodic), can_lo, can_hi, tuple(system.destination), scale)
+    classify, state.comps = state.classify, None
+    if system.component:
+        state.comps = _components(system, maps, lo, hi, budget)
+        if state.comps is None:
+            return state, None
+        state.admit = state.comps.holds
+        classify = _restricted(state.classify, state.comps, maps)
     z = state.certify(tuple(system.destination), is_destination=True)
     if z is not None:
         state.add(z)
     else:
         state.failed.append(tuple(float(q) for q in system.destination))
     left = Budget(budget.max_boxes, max(0.0, budget.seconds - (time.process_time() - t0)))
-    search = branch_and_bound(lo, hi, state.classify, left, progress, min_width=np.full(lo.size, scale * 2.0 ** -40))
+    search = branch_and_bound(lo, hi, classify, left, progress, min_width=np.full(lo.size, scale * 2.0 ** -40))
     return state, search
 
 
@@ -231,10 +274,28 @@ def search_morse(system, ctx: SearchContext = SearchContext()) -> Evidence:
         avoid = float_zeros(maps, lo0, hi0, periodic)
     for _ in range(_MAX_ATTEMPTS):
         state, search = _run_morse(system, maps, _choose_seams(system, avoid), budget, progress, t0)
+        if search is None:
+            return _unknown(_NO_COMPONENT)
         if not state.seam_conflicts:
             break
         avoid = avoid + state.seam_conflicts
     return _morse_verdict(system, state, search)
+
+
+ADVICE_BUDGET = Budget(max_boxes=100_000, seconds=20.0)
+
+
+def _component_advice(system, state: MorseSearch, point) -> str:
+    """Advice, not a verdict: when the free space falls apart at the coarse resolution and `point` is not in the
+    part that holds d, say so and name the spec key that makes B the component of d."""
+    lo, hi = state.domain_lo, state.domain_hi
+    comps = _components(system, _maps(system), lo, hi, ADVICE_BUDGET)
+    if comps is None or comps.count < 2 or bool(comps.holds(np.array([point]))[0]):
+        return ""
+    return (f". This minimum lies in another component of the free space: no path in the free space joins it to d "
+            f"(a coarse tree of the free space parts into {comps.count} pieces that do not touch; advice, not a "
+            "certificate). If B is meant to be the component of the free space that holds d, add "
+            "[body] component = \"destination\" to the spec")
 
 
 def _morse_verdict(system, state: MorseSearch, search: Search) -> Evidence:
@@ -253,9 +314,20 @@ def _morse_verdict(system, state: MorseSearch, search: Search) -> Evidence:
         cert = {"domain": domain, "tree": [], "zeros": [_zero_json(z)], "reason": "spurious_minimum"}
         if chi is not None:
             cert["euler_characteristic"] = chi
+        where = ""
+        if system.component:
+            path = interior_path(state.comps, _maps(system), system.destination, np.array(z.lo), np.array(z.hi))
+            if path is None:
+                return _unknown(f"a minimum at {_fmt_point(system, mid)} other than d, but no chain of boxes inside "
+                                "the free space joining it to d was found (B is the component of d)", detail)
+            cert["path"] = [_box_json(a, b) for a, b in path]
+            where = f"; a chain of {len(path)} boxes inside the free space joins it to d"
+        else:
+            where = _component_advice(system, state, mid)
         return Evidence("interval", "REFUTED",
                         f"spurious local minimum at {_fmt_point(system, mid)}, phi = {phi:.3g} "
-                        f"(certified: exactly one nondegenerate zero of N of index 0 in a box of radius {z.radius:.2g})",
+                        f"(certified: exactly one nondegenerate zero of N of index 0 in a box of radius {z.radius:.2g})"
+                        + where,
                         certificate=cert,
                         witness=Witness(mid, tuple(system.body_coords), "minimum",
                                         {"phi": phi, "index": 0, "box_radius": z.radius}),

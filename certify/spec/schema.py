@@ -134,6 +134,7 @@ TABLES: dict[str, dict[str, Field]] = {
         "space": Field(choice("plane", "torus"), True),
         "obstacles": Field(strings),
         "bounds": Field(intervals),
+        "component": Field(choice("destination")),
     },
     "inputs": {"u0": Field(interval, True), "u1": Field(interval, True)},
     "dynamics": {"c": Field(strings, True), "delta": Field(string, True)},

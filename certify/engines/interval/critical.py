@@ -86,6 +86,9 @@ class CriticalMaps:
         self.main = IntervalFunction([*system.obstacles, *N, system.gamma], syms)
         self.jet = IntervalFunction([*N, *DN], syms)
         self._float_newton = Program.from_sympy([*N, *DN], syms)
+        self.k = int(system.k)
+        # D_i gamma, D_i e_0, ..., D_i e_{M-1} for i = 0..n-1 (the leaf tags "p:i" and "m:i")
+        self.slopes = IntervalFunction([sympy.diff(f, b) for b in syms for f in (system.gamma, *system.obstacles)], syms)
         self._float_obstacles = Program.from_sympy(list(system.obstacles) or [sympy.Integer(1)], syms)
 
     # floats (search only) -----------------------------------------------------
@@ -179,6 +182,7 @@ class MorseSearch:
         self.thresholds = [scale * 2.0 ** -k for k in (6, 9, 12, 15)]
         self.stuck_width = scale * 2.0 ** -16
         self.stuck_reach = scale * 2.0 ** -7
+        self.admit = None  # with [body] component: points (rows) -> mask of those in B's coarse leaves
 
     # certification of one zero -----------------------------------------------
     def certify(self, m: tuple[Fraction, ...] | np.ndarray, is_destination: bool) -> IsolatedZero | None:
@@ -268,6 +272,8 @@ class MorseSearch:
             return
         P = np.array([self._canonical(p) for p in P])
         inside = self.maps.float_inside(P)
+        if self.admit is not None:
+            inside &= self.admit(P)
         P, conv = P[inside], conv[inside]
         order = np.argsort(~conv, kind="stable")  # converged points first: they certify
         for p, exact in zip(P[order], conv[order]):
@@ -295,6 +301,11 @@ class MorseSearch:
         for i in reversed(range(n)):
             ex = clearly_nonzero(e_lo[:, M + i], e_hi[:, M + i]) & und
             tags[ex] = f"x:{i}"
+        und = tags == UNDECIDED
+        near = und & ~np.all(clearly_positive(e_lo[:, :M], e_hi[:, :M]), axis=1)  # boxes that may meet the boundary
+        if np.any(near):
+            tags[near] = slope_tags(maps, lo[near], hi[near], e_lo[near, :M], e_hi[near, :M], e_lo[near, M + n],
+                                    e_hi[near, M + n])
         und = tags == UNDECIDED
         if not np.any(und):
             return tags
@@ -334,6 +345,93 @@ class MorseSearch:
             if per:
                 d[..., i] = np.minimum(d[..., i] % TWO_PI, TWO_PI - d[..., i] % TWO_PI)
         return np.any(np.max(d, axis=2) <= self.stuck_reach, axis=1)
+
+
+def _upper_ratio(a_lo, a_hi, b_lo, b_hi):
+    with np.errstate(all="ignore"):
+        return np.where(a_hi >= 0, A.up(a_hi / b_lo), A.up(a_hi / b_hi))
+
+
+RADIUS = 2  # direction entries of the "g:q" tags (certify/kernel/slopes.py)
+
+
+def _direction_code(v: np.ndarray) -> np.ndarray:
+    """q = sum_i (v_i + RADIUS) (2 RADIUS + 1)^i for integer directions v (rows)."""
+    base = 2 * RADIUS + 1
+    return np.sum((v + RADIUS) * base ** np.arange(v.shape[1]), axis=1)
+
+
+def _candidates(maps: CriticalMaps, lo, hi, may_vanish) -> list[np.ndarray]:
+    """Integer directions to try per box: the rounded sums of the unit normals of the entries that may vanish
+    (at the box centre), then the coordinate axes both ways."""
+    M, n = maps.M, maps.n
+    c = 0.5 * (lo + hi)
+    d, _ = maps.slopes(c, c)
+    normals = np.zeros_like(c)
+    for j in range(M):
+        grad = np.stack([d[:, i * (M + 1) + 1 + j] for i in range(n)], axis=1)
+        size = np.linalg.norm(grad, axis=1, keepdims=True)
+        with np.errstate(all="ignore"):
+            normals += np.where(may_vanish[:, j:j + 1] & (size > 0), grad / size, 0.0)
+    out = []
+    top = np.max(np.abs(normals), axis=1, keepdims=True)
+    for r in (RADIUS, 1):
+        with np.errstate(all="ignore"):
+            v = np.where(top > 0, np.rint(r * normals / top), 0.0)
+        out.append(np.nan_to_num(v).astype(int))
+    for i in range(n):
+        for sgn in (1, -1):
+            v = np.zeros((lo.shape[0], n), dtype=int)
+            v[:, i] = sgn
+            out.append(v)
+    return out
+
+
+def slope_tags(maps: CriticalMaps, lo, hi, e_lo, e_hi, g_lo, g_hi) -> np.ndarray:
+    """Tags "g:q" (certify/kernel/slopes.py): gamma > 0, and g . v < 0 on the box's points inside B, each e_j that
+    may vanish growing along v.  UNDECIDED where no candidate direction works (e_lo, e_hi: (b, M))."""
+    M, n = maps.M, maps.n
+    tags = np.full(lo.shape[0], UNDECIDED, dtype=object)
+    gpos = clearly_positive(g_lo, g_hi) & np.all(e_hi > TAG_MARGIN * np.maximum(np.abs(e_lo), np.abs(e_hi)), axis=1)
+    if not np.any(gpos):
+        return tags
+    lo, hi = lo[gpos], hi[gpos]
+    d_lo, d_hi = maps.slopes(lo, hi)
+    e_l, e_h, gl, gh = e_lo[gpos], e_hi[gpos], g_lo[gpos], g_hi[gpos]
+    pos = clearly_positive(e_l, e_h)
+    found = np.full(lo.shape[0], UNDECIDED, dtype=object)
+
+    def along(v, c):  # enclosure of sum_i v_i D_i (column c of each row)
+        a_lo = np.zeros(lo.shape[0])
+        a_hi = np.zeros(lo.shape[0])
+        for i in range(n):
+            col_lo, col_hi = d_lo[:, i * (M + 1) + c], d_hi[:, i * (M + 1) + c]
+            a_lo = a_lo + np.where(v[:, i] > 0, v[:, i] * col_lo, v[:, i] * col_hi)
+            a_hi = a_hi + np.where(v[:, i] > 0, v[:, i] * col_hi, v[:, i] * col_lo)
+        return A.down(a_lo), A.up(a_hi)
+
+    for v in _candidates(maps, lo, hi, ~pos):
+        todo = (found == UNDECIDED) & np.any(v != 0, axis=1)
+        if not np.any(todo):
+            continue
+        a_lo, a_hi = along(v, 0)
+        total = _upper_ratio(maps.k * a_lo, maps.k * a_hi, gl, gh)
+        scale = np.abs(total)
+        for j in range(M):
+            a_lo, a_hi = along(v, 1 + j)
+            grow = clearly_positive(a_lo, a_hi)
+            with np.errstate(all="ignore"):
+                term = np.where(pos[:, j], _upper_ratio(-a_hi, -a_lo, e_l[:, j], e_h[:, j]),
+                                np.where(grow, A.up(-a_lo / e_h[:, j]), np.inf))
+            total = total + term
+            scale = scale + np.abs(term)
+        with np.errstate(all="ignore"):
+            ok = todo & np.isfinite(total) & (total < -TAG_MARGIN * scale)
+        codes = _direction_code(v)
+        for q in np.flatnonzero(ok):
+            found[q] = f"g:{int(codes[q])}"
+    tags[gpos] = found
+    return tags
 
 
 def float_zeros(maps: CriticalMaps, lo, hi, periodic, per_axis: int | None = None) -> list[tuple[float, ...]]:
@@ -379,6 +477,9 @@ def boundary_classifier(maps: CriticalMaps):
         for j in range(M):
             interior &= clearly_positive(e_lo[:, j], e_hi[:, j])
         tags[interior] = "n"
+        und = tags == UNDECIDED
+        if np.any(und):
+            tags[und] = slope_tags(maps, lo[und], hi[und], e_lo[und, :M], e_hi[und, :M], *(v[und] for v in g))
         for j in reversed(range(M)):
             tags[clearly_negative(e_lo[:, j], e_hi[:, j])] = f"o:{j}"
         return tags

@@ -1,0 +1,218 @@
+"""The component of the free space that holds d, as leaves of a coarse tree (for `[body] component`).
+
+A first subdivision tags each box "o:j" (some e_j < 0, outside the free space) or keeps it, once it is at most
+`width` wide (or certainly free), as a candidate leaf.  Candidate leaves that touch (closed boxes, modulo 2 pi on
+a torus, with a small float slack so that near misses count as touching) are joined by union-find over a grid
+hash; the class of the leaf that holds d is B, every other class "c".  A later tree over the same root box
+refines this one (the same bisection rule), so each of its boxes lies in one coarse leaf or holds several:
+`Components.status` gives "c" or "B" for the first kind and "split" for the second, and no B-leaf of the later
+tree can meet a "c" leaf.  The kernel checks that itself (certify/kernel/component.py); nothing here is trusted.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from certify.engines.interval.bnb import UNDECIDED, Budget, branch_and_bound
+from certify.engines.interval.critical import TWO_PI, CriticalMaps, clearly_negative, clearly_positive
+
+SLACK = 1e-9
+
+
+@dataclass
+class Components:
+    """Coarse leaves (lo, hi: (L, n)) with their class: 0 outside, 1 B, 2 other; the tree as node arrays."""
+
+    lo: np.ndarray
+    hi: np.ndarray
+    cls: np.ndarray
+    split_dim: np.ndarray  # per node: coordinate bisected, -1 for a leaf
+    mid: np.ndarray
+    left: np.ndarray
+    right: np.ndarray
+    leaf: np.ndarray  # per node: leaf number, -1 for an inner node
+    count: int  # number of classes of candidate leaves (free components seen at this resolution)
+
+    def locate(self, p: np.ndarray) -> np.ndarray:
+        """The coarse leaf holding each point (rows of p)."""
+        node = np.zeros(p.shape[0], dtype=int)
+        while True:
+            d = self.split_dim[node]
+            inner = d >= 0
+            if not np.any(inner):
+                return self.leaf[node]
+            rows = np.flatnonzero(inner)
+            go_right = p[rows, d[rows]] >= self.mid[node[rows]]
+            node[rows] = np.where(go_right, self.right[node[rows]], self.left[node[rows]])
+
+    def status(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """Per box: 0 inside a leaf outside the free space, 1 inside a B leaf, 2 inside an other leaf, -1 neither."""
+        k = self.locate(0.5 * (lo + hi))
+        inside = np.all((lo >= self.lo[k]) & (hi <= self.hi[k]), axis=1)
+        return np.where(inside, self.cls[k], -1)
+
+    def holds(self, p: np.ndarray) -> np.ndarray:
+        """Whether each point (rows) lies in a B leaf (a float test, for the search only)."""
+        return self.cls[self.locate(p)] == 1
+
+
+def _nodes(root_lo, root_hi, tree):
+    """Node arrays of a pre-order tree: split coordinate (-1 at a leaf), midpoint, children, leaf number; leaves."""
+    split_dim, mid, left, right, leaf, boxes = [], [], [], [], [], []
+    stack = [(np.array(root_lo, float), np.array(root_hi, float), -1, 0)]
+    for item in tree:
+        lo, hi, parent, side = stack.pop()
+        me = len(split_dim)
+        if parent >= 0:
+            (left if side == 0 else right)[parent] = me
+        split_dim.append(-1)
+        mid.append(0.0)
+        left.append(-1)
+        right.append(-1)
+        leaf.append(-1)
+        if isinstance(item, str):
+            leaf[me] = len(boxes)
+            boxes.append((lo, hi, item))
+            continue
+        d = int(item)
+        m = (lo[d] + hi[d]) * 0.5
+        split_dim[me], mid[me] = d, m
+        l_hi, r_lo = hi.copy(), lo.copy()
+        l_hi[d], r_lo[d] = m, m
+        stack.append((r_lo, hi, me, 1))
+        stack.append((lo, l_hi, me, 0))
+    return np.array(split_dim), np.array(mid), np.array(left), np.array(right), np.array(leaf), boxes
+
+
+def _touching(lo, hi, periodic) -> list[tuple[int, int]]:
+    """Pairs of boxes that touch (closed, with SLACK), modulo 2 pi where periodic: a grid hash."""
+    n = lo.shape[1]
+    size = np.median(hi - lo, axis=0)
+    base = lo.min(axis=0) - 1.0
+    shifts = [np.zeros(n)]
+    for i, per in enumerate(periodic):
+        if per:
+            shifts = shifts + [s + k * TWO_PI * np.eye(n)[i] for s in shifts for k in (-1, 1)]
+    grid: dict[tuple, list[int]] = {}
+    for q in range(lo.shape[0]):
+        a = np.floor((lo[q] - SLACK - base) / size).astype(int)
+        b = np.floor((hi[q] + SLACK - base) / size).astype(int)
+        for key in np.ndindex(*(b - a + 1)):
+            grid.setdefault(tuple(a + np.array(key)), []).append(q)
+    pairs = set()
+    for q in range(lo.shape[0]):
+        for s in shifts:
+            slo, shi = lo[q] + s, hi[q] + s
+            a = np.floor((slo - SLACK - base) / size).astype(int)
+            b = np.floor((shi + SLACK - base) / size).astype(int)
+            for key in np.ndindex(*(b - a + 1)):
+                for r in grid.get(tuple(a + np.array(key)), ()):
+                    if r > q and np.all(slo <= hi[r] + SLACK) and np.all(lo[r] <= shi + SLACK):
+                        pairs.add((q, r))
+    return sorted(pairs)
+
+
+def _find(parent: list[int], i: int) -> int:
+    while parent[i] != i:
+        parent[i] = parent[parent[i]]
+        i = parent[i]
+    return i
+
+
+def components(maps: CriticalMaps, root_lo, root_hi, periodic, destination, width: float,
+               budget: Budget) -> Components | None:
+    """The coarse tree at `width` and its classes; None when the budget ran out or d is in no candidate leaf."""
+    M = maps.M
+
+    def classify(lo, hi):
+        e_lo, e_hi = maps.main(lo, hi)
+        tags = np.full(lo.shape[0], UNDECIDED, dtype=object)
+        small = np.max(hi - lo, axis=1) <= width
+        free = np.all(clearly_positive(e_lo[:, :M], e_hi[:, :M]), axis=1)
+        tags[small | free] = "a"
+        for j in reversed(range(M)):
+            tags[clearly_negative(e_lo[:, j], e_hi[:, j])] = f"o:{j}"
+        return tags
+
+    search = branch_and_bound(root_lo, root_hi, classify, budget)
+    if not search.complete:
+        return None
+    sd, md, lt, rt, lf, boxes = _nodes(search.root_lo, search.root_hi, search.tree)
+    lo = np.array([b[0] for b in boxes])
+    hi = np.array([b[1] for b in boxes])
+    cand = np.array([b[2] == "a" for b in boxes])
+    idx = np.flatnonzero(cand)
+    parent = list(range(idx.size))
+    for a, b in _touching(lo[idx], hi[idx], periodic):
+        ra, rb = _find(parent, a), _find(parent, b)
+        if ra != rb:
+            parent[max(ra, rb)] = min(ra, rb)
+    roots = [_find(parent, i) for i in range(idx.size)]
+    d = np.array([float(v) for v in destination])
+    lifts = [d]
+    for i, per in enumerate(periodic):
+        if per:
+            lifts = lifts + [p + k * TWO_PI * np.eye(len(d))[i] for p in lifts for k in (-1, 1)]
+    holding = {roots[q] for q in range(idx.size) for p in lifts
+               if np.all(lo[idx[q]] - SLACK <= p) and np.all(p <= hi[idx[q]] + SLACK)}
+    if len(holding) != 1:
+        return None
+    mine = holding.pop()
+    cls = np.zeros(len(boxes), dtype=int)
+    cls[idx] = np.where(np.array(roots) == mine, 1, 2)
+    return Components(lo, hi, cls, sd, md, lt, rt, lf, len(set(roots)))
+
+
+def component_width(lo, hi) -> float:
+    """The coarse resolution: 1/32 of the largest root side (enough to part the necklace's cyclic orders)."""
+    return float(np.max(np.asarray(hi) - np.asarray(lo))) / 32.0
+
+
+def interior_path(comps: Components, maps: CriticalMaps, destination, goal_lo, goal_hi) -> list | None:
+    """Boxes inside int B (every e_j certainly > 0), each meeting the next in R^n, from a small box about d to the
+    box [goal_lo, goal_hi]: the coarse B leaves certified free, joined breadth first; None if none is found."""
+    M = maps.M
+    d = np.array([float(v) for v in destination])
+    start = None
+    for r in (2.0 ** -k for k in range(6, 30)):
+        lo, hi = (d - r)[None], (d + r)[None]
+        e_lo, e_hi = maps.main(lo, hi)
+        if np.all(clearly_positive(e_lo[0, :M], e_hi[0, :M])):
+            start = (lo[0], hi[0])
+            break
+    if start is None:
+        return None
+    idx = np.flatnonzero(comps.cls == 1)
+    lo, hi = comps.lo[idx], comps.hi[idx]
+    e_lo, e_hi = maps.main(lo, hi)
+    free = np.all(clearly_positive(e_lo[:, :M], e_hi[:, :M]), axis=1)
+    lo, hi = lo[free], hi[free]
+    pairs = _touching(lo, hi, (False,) * lo.shape[1])
+    nbrs: dict[int, list[int]] = {}
+    for a, b in pairs:
+        if np.all(lo[a] <= hi[b]) and np.all(lo[b] <= hi[a]):  # exact: shared dyadic faces
+            nbrs.setdefault(a, []).append(b)
+            nbrs.setdefault(b, []).append(a)
+
+    def meets(q, box_lo, box_hi) -> bool:
+        return bool(np.all(lo[q] <= box_hi) and np.all(box_lo <= hi[q]))
+
+    firsts = [q for q in range(lo.shape[0]) if meets(q, *start)]
+    back: dict[int, int] = {q: -1 for q in firsts}
+    queue, head = list(firsts), 0
+    while head < len(queue):
+        q = queue[head]
+        head += 1
+        if meets(q, goal_lo, goal_hi):
+            chain = []
+            while q >= 0:
+                chain.append((lo[q], hi[q]))
+                q = back[q]
+            return [start] + chain[::-1] + [(np.asarray(goal_lo), np.asarray(goal_hi))]
+        for r in nbrs.get(q, ()):
+            if r not in back:
+                back[r] = q
+                queue.append(r)
+    return None

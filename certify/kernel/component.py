@@ -1,0 +1,100 @@
+"""`[body] component = "destination"`: B is the connected component of the free space F = {every e_j >= 0} that
+holds d, certified on the leaves of a tree over the root box with no topology library.
+
+The leaves are split into B-leaves (every tag but "o:j" and "c"), other-component leaves ("c") and leaves
+certified outside F ("o:j", which need no class).  The checks: no B-leaf meets a "c" leaf as closed boxes
+(modulo 2 pi on a torus: a "c" box is translated by 2 pi k, 2 pi enclosed by rationals, so a near miss counts
+as a meeting), and d (modulo 2 pi) lies in a B-leaf.
+
+Claim.  Let F_B be the points of F in B-leaves.  F_B is closed in F (a finite union of closed boxes).  It is open
+in F: a point p of F_B has a lift inside the root box's interior (every side is longer than 2 pi); the leaves
+holding that lift cover a neighbourhood of it, none is "o" (e_j < 0 on its closed box) nor "c" (it would meet
+a B-leaf at p), so the neighbourhood's points of F are in F_B.  So F_B is a union of components of F, and it
+holds d: F_B contains B.  The navigation certificates then prove their claims over F_B, a superset of B;
+navigation.morse ("d is the only minimum") makes F_B exactly B (see navigation.py).
+
+The meeting test is a grid hash (cells of one dyadic size per coordinate) with exact comparisons of the
+candidate pairs; its work (cells visited plus pairs compared) is counted against MAX_COMPONENT_WORK.
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+from itertools import product
+from math import ceil, floor, prod
+
+from certify.kernel.boxes import CertError
+from certify.kernel.domain import point_in_box, turns
+
+MAX_COMPONENT_WORK = 30_000_000  # cells visited + pairs compared: a count, the same on every machine
+
+
+def _meets(a, b) -> bool:
+    return all(alo <= bhi and blo <= ahi for (alo, ahi), (blo, bhi) in zip(a, b))
+
+
+def _translates(spec, leaf, root) -> list:
+    """The leaf and (on a torus) its translates by 2 pi k that meet the root box, each enlarged to hold every
+    translate by the rational enclosure of 2 pi k."""
+    if not spec.periodic:
+        return [leaf]
+    out: list[tuple] = [()]
+    for (lo, hi), (rlo, rhi) in zip(leaf, root):
+        reach = ceil((rhi - rlo) / 6) + 1  # 2 pi > 6
+        sides = []
+        for k in range(-reach, reach + 1):
+            t_lo, t_hi = turns(k)
+            side = (lo + t_lo, hi + t_hi)
+            if side[0] <= rhi and rlo <= side[1]:
+                sides.append(side)
+        out = [b + (s,) for b in out for s in sides]
+    return out
+
+
+def _cells(b, root, h) -> list[range]:
+    """The grid cells (per coordinate, a range of indices) a closed box meets."""
+    return [range(floor((lo - rlo) / step), floor((hi - rlo) / step) + 1) for (lo, hi), (rlo, _), step in zip(b, root, h)]
+
+
+def check_component(spec, rebuilt, root) -> str:
+    """rebuilt: the (box, kind) leaves.  Raises CertError unless B-leaves and "c" leaves never meet and d is in a
+    B-leaf; returns a summary."""
+    ours = [leaf for leaf, kind in rebuilt if kind not in ("o", "c")]
+    others = [leaf for leaf, kind in rebuilt if kind == "c"]
+    if not any(point_in_box(spec, leaf, spec.destination) == "yes" for leaf in ours):
+        raise CertError("component", "d is not certified to lie in a leaf of B (a leaf other than \"o:j\" and \"c\")")
+    if not others:
+        return f"{len(ours)} leaves of B, no other component"
+    # one cell size per coordinate: the median side of the "c" leaves, a dyadic fraction of the root side
+    h = []
+    for i, (rlo, rhi) in enumerate(root):
+        sides = sorted(leaf[i][1] - leaf[i][0] for leaf in others)
+        step = Fraction(rhi - rlo)
+        while step / 2 >= sides[len(sides) // 2]:
+            step /= 2
+        h.append(step)
+    work = [0]
+
+    def spend(n: int) -> None:
+        work[0] += n
+        if work[0] > MAX_COMPONENT_WORK:
+            raise CertError("component", f"the adjacency check exceeds its budget of {MAX_COMPONENT_WORK} steps")
+
+    grid: dict[tuple, list] = {}
+    for leaf in others:
+        for b in _translates(spec, leaf, root):
+            cells = _cells(b, root, h)
+            spend(prod(len(r) for r in cells))
+            for key in product(*cells):
+                grid.setdefault(key, []).append(b)
+    for leaf in ours:
+        cells = _cells(leaf, root, h)
+        spend(prod(len(r) for r in cells))
+        for key in product(*cells):
+            near = grid.get(key, ())
+            spend(len(near))
+            if any(_meets(leaf, b) for b in near):
+                where = ", ".join(f"{name} in [{float(lo):.6g}, {float(hi):.6g}]" for name, (lo, hi) in
+                                  zip(spec.body, leaf))
+                raise CertError("component", f"a leaf of B ({where}) meets a leaf of another component (\"c\")")
+    return f"{len(ours)} leaves of B, {len(others)} of other components, none meeting"
