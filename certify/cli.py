@@ -319,7 +319,7 @@ def _broken_command(name: str, module: str, exc: BaseException) -> click.Command
 def _attach_commands():
     """The commands kept in their own modules; one that fails to import says so when run, never vanishes."""
     for module, name in (("certify.sos_cli", "sos"), ("certify.simulate_cli", "simulate"),
-                         ("certify.report.cli", "report")):
+                         ("certify.report.cli", "report"), ("certify.sweep_cli", "sweep")):
         try:
             cmd = getattr(importlib.import_module(module), name)
         except Exception as exc:  # noqa: BLE001 - a broken module is reported by its command (exit 4)

@@ -1,0 +1,96 @@
+"""`certify sweep`: run a set of specs, or a grid of variants of them, and write one summary."""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+import click
+
+from certify.cli import UsageFailure, _check_ids, _check_outputs, _guard, engine_options, terminal_options
+
+SWEEP_EPILOG = """\b
+Grid axes: --grid KEY=V1,V2,... (repeatable; KEY is a spec key such as
+navigation.k, constants.rho or body.sphere_world.disks[1].radius; the values
+are TOML values), or --grid-file FILE with one table [grid] of "KEY" = [values].
+Each grid point of each SPEC is written as sweeps/NAME/<system>-<i>.toml in the
+project (the parent of --proofs), next to sweep.json and sweep.html.
+
+\b
+Exit codes: 0 every obligation of every item PROVED; 1 something REFUTED;
+2 usage, spec or grid error (nothing runs, nothing is written); 3 something
+UNKNOWN and nothing REFUTED; 4 internal error."""
+
+
+@click.command(epilog=SWEEP_EPILOG)
+@click.argument("specs", nargs=-1, required=True, type=click.Path(dir_okay=False))
+@click.option("--grid", "grid", multiple=True, metavar="KEY=V1,V2", help="A grid axis (repeatable).")
+@click.option("--grid-file", type=click.Path(dir_okay=False), default=None, help="Grid axes from a TOML file.")
+@click.option("--name", default=None, help="Name of the sweep (folder sweeps/NAME; default: the spec's stem).")
+@click.option("--only", multiple=True, metavar="ID", help="Check only these obligation ids (repeatable).")
+@click.option("--executor", type=click.Choice(["local", "dask"]), default="local", show_default=True,
+              help="local: this machine's processes; dask: a dask.distributed cluster.")
+@click.option("--scheduler", default=None, metavar="ADDRESS",
+              help="Dask scheduler address (tcp://host:8786); without it --executor dask starts a LocalCluster.")
+@click.option("--workers", type=click.IntRange(min=1, max=1024), default=None,
+              help="Worker processes of the local pool or LocalCluster (default: the CPU count; 1 = in this process).")
+@click.option("--json", "as_json", is_flag=True, help="Print the summary JSON on stdout.")
+@click.option("--reproducible", is_flag=True, help="Report 0.0 seconds so the JSON bytes depend on spec and seed only.")
+@engine_options
+@terminal_options
+def sweep(specs, grid, grid_file, name, only, executor, scheduler, workers, as_json, reproducible, seed, samples,
+          proofs, seconds, max_boxes):
+    """Run every SPEC (or every grid variant of it); verdicts are decided here by the kernel's re-check."""
+    from certify import pipeline
+    from certify.spec.errors import SpecError
+    from certify.sweep import prepare
+    from certify.sweep.executors import ExecutorError
+    from certify.sweep.grid import GridError, axes_from_file, axis_from_option
+
+    _check_ids(only)
+    if scheduler and executor != "dask":
+        raise UsageFailure(f"--scheduler {scheduler}: needs --executor dask")
+    try:
+        axes = [axis_from_option(g) for g in grid] + (axes_from_file(grid_file) if grid_file else [])
+        plan = prepare(list(specs), axes, Path(proofs), name)
+    except (GridError, SpecError) as exc:
+        raise UsageFailure(str(exc)) from None
+    _check_outputs([e.system for e in plan.entries if e.system is not None], Path(proofs), None)
+    if any(e.variant is None for e in plan.entries):
+        names = [e.system.name for e in plan.entries]
+        dup = sorted({n for n in names if names.count(n) > 1})
+        if dup:
+            raise UsageFailure(f"two specs share the system name {dup[0]!r}; proofs/ needs distinct names")
+    workers = workers or os.cpu_count() or 1
+    options = pipeline.RunOptions(samples=samples, seed=seed, proofs=Path(proofs), seconds=seconds,
+                                  max_boxes=max_boxes, only=tuple(only))
+    from certify.ui import Progress
+
+    with Progress(enabled=not as_json, total=len(plan.entries), unit="specs") as bar:
+        summary = _guard(lambda: _run(plan, options, executor, workers, scheduler, bar))
+    if isinstance(summary, ExecutorError):
+        raise UsageFailure(str(summary))
+    from certify.sweep.summary import dumps, exit_code, print_summary, to_html
+
+    text = dumps(summary, reproducible)
+    plan.folder.mkdir(parents=True, exist_ok=True)
+    (plan.folder / "sweep.json").write_text(text + "\n", encoding="utf-8")
+    (plan.folder / "sweep.html").write_text(to_html(summary), encoding="utf-8")
+    if as_json:
+        click.echo(text)
+    else:
+        print_summary(summary)
+        click.echo(f"summary: {(plan.folder / 'sweep.json').as_posix()}, {(plan.folder / 'sweep.html').as_posix()}")
+    sys.exit(exit_code(summary))
+
+
+def _run(plan, options, executor, workers, scheduler, bar):
+    from certify.sweep import run_sweep
+    from certify.sweep.executors import ExecutorError
+
+    try:
+        return run_sweep(plan, options, executor, workers, scheduler, progress=lambda done, s: bar.step(s, done))
+    except ExecutorError as exc:  # the cluster could not be reached: a usage error; anything else is internal (_guard)
+        return exc
+
