@@ -65,12 +65,19 @@ def sweep(specs, grid, grid_file, name, only, executor, scheduler, workers, as_j
     workers = workers or os.cpu_count() or 1
     options = pipeline.RunOptions(samples=samples, seed=seed, proofs=Path(proofs), seconds=seconds,
                                   max_boxes=max_boxes, only=tuple(only))
+    from certify.sweep import run_sweep
+    from certify.sweep.executors import Executor
     from certify.ui import Progress
 
-    with Progress(enabled=not as_json, total=len(plan.entries), unit="specs") as bar:
-        summary = _guard(lambda: _run(plan, options, executor, workers, scheduler, bar))
-    if isinstance(summary, ExecutorError):
-        raise UsageFailure(str(summary))
+    try:  # the cluster is reached before anything is written
+        pool = Executor(executor, workers, scheduler).__enter__()
+    except ExecutorError as exc:
+        raise UsageFailure(str(exc)) from None
+    try:
+        with Progress(enabled=not as_json, total=len(plan.entries), unit="specs") as bar:
+            summary = _guard(lambda: run_sweep(plan, options, pool, progress=lambda done, s: bar.step(s, done)))
+    finally:
+        pool.__exit__()
     from certify.sweep.summary import dumps, exit_code, print_summary, to_html
 
     text = dumps(summary, reproducible)
@@ -83,14 +90,4 @@ def sweep(specs, grid, grid_file, name, only, executor, scheduler, workers, as_j
         print_summary(summary)
         click.echo(f"summary: {(plan.folder / 'sweep.json').as_posix()}, {(plan.folder / 'sweep.html').as_posix()}")
     sys.exit(exit_code(summary))
-
-
-def _run(plan, options, executor, workers, scheduler, bar):
-    from certify.sweep import run_sweep
-    from certify.sweep.executors import ExecutorError
-
-    try:
-        return run_sweep(plan, options, executor, workers, scheduler, progress=lambda done, s: bar.step(s, done))
-    except ExecutorError as exc:  # the cluster could not be reached: a usage error; anything else is internal (_guard)
-        return exc
 
