@@ -264,3 +264,46 @@ def test_dim_one_certificates_are_the_committed_bytes(name):
         if committed["method"] == ev.method:
             assert ev.certificate == committed["evidence"], oid
         assert check_certificate(committed, Path(system.spec_path).read_bytes()).status == "ACCEPTED", oid
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_random_steering_boxes_against_a_simulated_flow(tmp_path, seed):
+    """Held-out boxes U1 (two or three coordinates, endpoints on either side of 0): the kernel's verdicts on
+    inputs.full_steering_range and plan.done.decrease agree with an independent Euler simulation of the
+    saturated law s_i' = clip(-(gain/2) sin(s_i - n_i), U1[i]), which decreases sum_i DIST(s_i - n_i) from
+    every start exactly when every interval holds 0 in its interior."""
+    rng = np.random.default_rng(seed)
+    m = 2 + seed % 2
+    box = []
+    for _ in range(m):
+        if seed % 4 < 2:  # every interval around 0
+            lo, hi = Fraction(-int(rng.integers(1, 7)), 4), Fraction(int(rng.integers(1, 7)), 4)
+        else:
+            lo, hi = sorted(Fraction(int(x), 4) for x in rng.integers(-6, 7, 2))
+            hi = hi if hi > lo else lo + Fraction(1, 4)
+        box.append((lo, hi))
+    coords = ["yaw", "pitch", "roll"][:m]
+    c = {2: ['"cos(yaw) * cos(pitch)"', '"sin(yaw) * cos(pitch)"', '"sin(pitch)"'],
+         3: ['"cos(yaw) * cos(pitch)"', '"sin(yaw) * cos(pitch) + 0 * roll"', '"sin(pitch)"']}[m]
+    u1 = "[" + ", ".join(f"[{float(lo)}, {float(hi)}]" for lo, hi in box) + "]"
+    system = _variant(tmp_path, ('coords = ["yaw", "pitch"]', f"coords = {json.dumps(coords)}"),
+                      ("u1 = [[-1.0, 1.0], [-0.5, 0.5]]", f"u1 = {u1}"),
+                      ('c = ["cos(yaw) * cos(pitch)", "sin(yaw) * cos(pitch)", "sin(pitch)"]', f"c = [{', '.join(c)}]"),
+                      ("nest = [0.0, 0.0]", f"nest = {[0.0] * m}"), ('u1 = ["0", "0"]', f"u1 = {json.dumps(['0'] * m)}"))
+    truth = all(lo < 0 < hi for lo, hi in box)
+    for oid in ("inputs.full_steering_range", "plan.done.decrease"):
+        ev = (inputs.search_full_steering_range if oid.startswith("inputs") else plans.search_done_decrease)(system)
+        status, verdict, reason = _kernel(system, _cert(system, oid, ev))
+        assert status == "ACCEPTED" and verdict == ("PROVED" if truth else "REFUTED"), (box, oid, reason)
+    # independent: Euler steps of the saturated DONE law from random starts
+    lo = np.array([float(a) for a, _ in box])
+    hi = np.array([float(b) for _, b in box])
+    s = rng.uniform(-np.pi, np.pi, (m, 400))
+    stuck = False
+    for _ in range(50):
+        v0 = np.sum((1 - np.cos(s)) / 2, axis=0)
+        s = s + 1e-2 * np.clip(-2.0 * np.sin(s), lo[:, None], hi[:, None])
+        v1 = np.sum((1 - np.cos(s)) / 2, axis=0)
+        off = np.any(np.abs(np.sin(s)) > 1e-3, axis=0)
+        stuck |= bool(np.any(off & (v1 >= v0 - 1e-12)))
+    assert stuck == (not truth), box
