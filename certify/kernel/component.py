@@ -24,8 +24,12 @@ from itertools import product
 from math import ceil, floor, prod
 
 from certify.kernel.boxes import CertError
-from certify.kernel.domain import point_in_box, turns
+from certify.kernel.domain import TWO_PI, point_in_box
 
+# 2 pi enclosed by short rationals (checked against the kernel's own enclosure): translates stay cheap to compare
+TURN = (Fraction(6283185307, 10**9), Fraction(6283185308, 10**9))
+if not (TURN[0] <= TWO_PI[0] and TWO_PI[1] <= TURN[1]):
+    raise AssertionError("TURN does not enclose 2 pi")
 MAX_COMPONENT_WORK = 30_000_000  # cells visited + pairs compared: a count, the same on every machine
 
 
@@ -43,12 +47,20 @@ def _translates(spec, leaf, root) -> list:
         reach = ceil((rhi - rlo) / 6) + 1  # 2 pi > 6
         sides = []
         for k in range(-reach, reach + 1):
-            t_lo, t_hi = turns(k)
+            t_lo, t_hi = min(k * TURN[0], k * TURN[1]), max(k * TURN[0], k * TURN[1])
             side = (lo + t_lo, hi + t_hi)
             if side[0] <= rhi and rlo <= side[1]:
                 sides.append(side)
         out = [b + (s,) for b in out for s in sides]
     return out
+
+
+def _near_mod(x: float, lo: float, hi: float, periodic: bool) -> bool:
+    """x within 1e-6 of [lo, hi], modulo 2 pi when periodic (floats: a filter before the exact test)."""
+    if periodic:
+        x = lo + (x - lo) % 6.283185307179586
+        return x <= hi + 1e-6 or x >= lo + 6.283185307179586 - 1e-6
+    return lo - 1e-6 <= x <= hi + 1e-6
 
 
 def _cells(b, root, h) -> list[range]:
@@ -61,7 +73,10 @@ def check_component(spec, rebuilt, root) -> str:
     B-leaf; returns a summary."""
     ours = [leaf for leaf, kind in rebuilt if kind not in ("o", "c")]
     others = [leaf for leaf, kind in rebuilt if kind == "c"]
-    if not any(point_in_box(spec, leaf, spec.destination) == "yes" for leaf in ours):
+    d = tuple(float(x) for x in spec.destination)
+    close = [leaf for leaf in ours if all(_near_mod(x, float(lo), float(hi), spec.periodic) for x, (lo, hi) in
+                                          zip(d, leaf))]  # a float filter; the exact test decides
+    if not any(point_in_box(spec, leaf, spec.destination) == "yes" for leaf in close):
         raise CertError("component", "d is not certified to lie in a leaf of B (a leaf other than \"o:j\" and \"c\")")
     if not others:
         return f"{len(ours)} leaves of B, no other component"
@@ -91,7 +106,7 @@ def check_component(spec, rebuilt, root) -> str:
         cells = _cells(leaf, root, h)
         spend(prod(len(r) for r in cells))
         for key in product(*cells):
-            near = grid.get(key, ())
+            near = grid.get(key, [])
             spend(len(near))
             if any(_meets(leaf, b) for b in near):
                 where = ", ".join(f"{name} in [{float(lo):.6g}, {float(hi):.6g}]" for name, (lo, hi) in

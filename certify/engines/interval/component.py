@@ -14,6 +14,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 from certify.engines.interval.bnb import UNDECIDED, Budget, branch_and_bound
 from certify.engines.interval.critical import TWO_PI, CriticalMaps, clearly_negative, clearly_positive
@@ -86,39 +88,58 @@ def _nodes(root_lo, root_hi, tree):
     return np.array(split_dim), np.array(mid), np.array(left), np.array(right), np.array(leaf), boxes
 
 
-def _touching(lo, hi, periodic) -> list[tuple[int, int]]:
-    """Pairs of boxes that touch (closed, with SLACK), modulo 2 pi where periodic: a grid hash."""
-    n = lo.shape[1]
+def _touching(lo, hi, periodic) -> np.ndarray:
+    """Pairs (rows i < j) of boxes that touch (closed, with SLACK), modulo 2 pi where periodic: a grid hash with
+    cells of the median side, vectorised over the boxes."""
+    count, n = lo.shape
+    if count == 0:
+        return np.zeros((0, 2), dtype=int)
     size = np.median(hi - lo, axis=0)
-    base = lo.min(axis=0) - 1.0
+    r_lo, r_hi = lo.min(axis=0), hi.max(axis=0)
+    base = r_lo - 2 * TWO_PI - 1.0
+    los, his, owners = [lo], [hi], [np.arange(count)]
     shifts = [np.zeros(n)]
     for i, per in enumerate(periodic):
         if per:
             shifts = shifts + [s + k * TWO_PI * np.eye(n)[i] for s in shifts for k in (-1, 1)]
-    grid: dict[tuple, list[int]] = {}
-    for q in range(lo.shape[0]):
-        a = np.floor((lo[q] - SLACK - base) / size).astype(int)
-        b = np.floor((hi[q] + SLACK - base) / size).astype(int)
-        for key in np.ndindex(*(b - a + 1)):
-            grid.setdefault(tuple(a + np.array(key)), []).append(q)
-    pairs = set()
-    for q in range(lo.shape[0]):
-        for s in shifts:
-            slo, shi = lo[q] + s, hi[q] + s
-            a = np.floor((slo - SLACK - base) / size).astype(int)
-            b = np.floor((shi + SLACK - base) / size).astype(int)
-            for key in np.ndindex(*(b - a + 1)):
-                for r in grid.get(tuple(a + np.array(key)), ()):
-                    if r > q and np.all(slo <= hi[r] + SLACK) and np.all(lo[r] <= shi + SLACK):
-                        pairs.add((q, r))
-    return sorted(pairs)
-
-
-def _find(parent: list[int], i: int) -> int:
-    while parent[i] != i:
-        parent[i] = parent[parent[i]]
-        i = parent[i]
-    return i
+    for s in shifts[1:]:
+        keep = np.all((lo + s <= r_hi + SLACK) & (hi + s >= r_lo - SLACK), axis=1)
+        los.append(lo[keep] + s)
+        his.append(hi[keep] + s)
+        owners.append(np.flatnonzero(keep))
+    LO, HI, OWN = np.concatenate(los), np.concatenate(his), np.concatenate(owners)
+    a = np.floor((LO - SLACK - base) / size).astype(np.int64)
+    b = np.floor((HI + SLACK - base) / size).astype(np.int64)
+    dims = tuple(int(v) + 2 for v in b.max(axis=0))
+    keys, rows = [], []
+    small = np.all(b - a <= 1, axis=1)
+    for offset in np.ndindex(*(2,) * n):
+        o = np.array(offset)
+        ok = small & np.all(a + o <= b, axis=1)
+        keys.append(np.ravel_multi_index(tuple((a[ok] + o).T), dims))
+        rows.append(np.flatnonzero(ok))
+    for q in np.flatnonzero(~small):
+        cells = np.array(list(np.ndindex(*(b[q] - a[q] + 1)))) + a[q]
+        keys.append(np.ravel_multi_index(tuple(cells.T), dims))
+        rows.append(np.full(cells.shape[0], q))
+    key, row = np.concatenate(keys), np.concatenate(rows)
+    order = np.argsort(key, kind="stable")
+    key, row = key[order], row[order]
+    pairs = []
+    off = 1
+    while off < key.size:
+        same = np.flatnonzero(key[:-off] == key[off:])
+        if same.size == 0:
+            break
+        p, q = row[same], row[same + off]
+        hit = np.all((LO[p] <= HI[q] + SLACK) & (LO[q] <= HI[p] + SLACK), axis=1)
+        pairs.append(np.stack([OWN[p[hit]], OWN[q[hit]]], axis=1))
+        off += 1
+    if not pairs:
+        return np.zeros((0, 2), dtype=int)
+    out = np.sort(np.concatenate(pairs), axis=1)
+    out = out[out[:, 0] != out[:, 1]]
+    return np.unique(out, axis=0)
 
 
 def components(maps: CriticalMaps, root_lo, root_hi, periodic, destination, width: float,
@@ -144,24 +165,23 @@ def components(maps: CriticalMaps, root_lo, root_hi, periodic, destination, widt
     hi = np.array([b[1] for b in boxes])
     cand = np.array([b[2] == "a" for b in boxes])
     idx = np.flatnonzero(cand)
-    parent = list(range(idx.size))
-    for a, b in _touching(lo[idx], hi[idx], periodic):
-        ra, rb = _find(parent, a), _find(parent, b)
-        if ra != rb:
-            parent[max(ra, rb)] = min(ra, rb)
-    roots = [_find(parent, i) for i in range(idx.size)]
+    pairs = _touching(lo[idx], hi[idx], periodic)
+    graph = coo_matrix((np.ones(pairs.shape[0]), (pairs[:, 0], pairs[:, 1])), shape=(idx.size, idx.size))
+    _, roots = connected_components(graph, directed=False)
     d = np.array([float(v) for v in destination])
     lifts = [d]
     for i, per in enumerate(periodic):
         if per:
             lifts = lifts + [p + k * TWO_PI * np.eye(len(d))[i] for p in lifts for k in (-1, 1)]
-    holding = {roots[q] for q in range(idx.size) for p in lifts
-               if np.all(lo[idx[q]] - SLACK <= p) and np.all(p <= hi[idx[q]] + SLACK)}
+    holding = set()
+    for p in lifts:
+        at = np.all((lo[idx] - SLACK <= p) & (p <= hi[idx] + SLACK), axis=1)
+        holding |= set(roots[at].tolist())
     if len(holding) != 1:
         return None
     mine = holding.pop()
     cls = np.zeros(len(boxes), dtype=int)
-    cls[idx] = np.where(np.array(roots) == mine, 1, 2)
+    cls[idx] = np.where(roots == mine, 1, 2)
     return Components(lo, hi, cls, sd, md, lt, rt, lf, len(set(roots)))
 
 
@@ -191,7 +211,7 @@ def interior_path(comps: Components, maps: CriticalMaps, destination, goal_lo, g
     lo, hi = lo[free], hi[free]
     pairs = _touching(lo, hi, (False,) * lo.shape[1])
     nbrs: dict[int, list[int]] = {}
-    for a, b in pairs:
+    for a, b in pairs.tolist():
         if np.all(lo[a] <= hi[b]) and np.all(lo[b] <= hi[a]):  # exact: shared dyadic faces
             nbrs.setdefault(a, []).append(b)
             nbrs.setdefault(b, []).append(a)
