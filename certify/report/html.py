@@ -192,8 +192,16 @@ def _figures(system, results: list[Result], options, out_dir: Path, body_marks, 
         notes.append("The planar pictures of phi and the contact branches are skipped: B is not known to be "
                      "bounded (declare [body] bounds).")
     else:
-        notes.append(f"The body has dimension {len(system.body_syms)}, not 2: the planar pictures of phi, the "
-                     "contact branches and the branch-and-bound boxes are skipped.")
+        from certify.report import slices
+
+        points, certified = F.critical_points(results)
+        if len(system.body_syms) >= 3:
+            pictures.append(slices.phi_slices(system, points, certified))
+            if system.body_space == "torus":
+                pictures.append(slices.bead_configurations(system, points, certified))
+        drawn = "phi is drawn on slices through d; " if len(system.body_syms) >= 3 else ""
+        notes.append(f"The body has dimension {len(system.body_syms)}, not 2: {drawn}the planar pictures of phi, the "
+                     "contact branches and the branch-and-bound boxes are not drawn.")
     pictures.append(figures.driving_map(system, input_marks, _driving_witnesses(system, options)))
     for oid in TREE_OBLIGATIONS:
         path = certificate_path(Path(options.proofs), system.name, oid)
