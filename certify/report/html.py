@@ -157,10 +157,10 @@ def _failures(system, results: list[Result], options, planar: bool) -> tuple[lis
             continue
         figure = ""
         if r.witness is not None:
-            mark = _body_mark(system, r) if planar else None
+            mark = _body_mark(system, r) if planar or _sliced(system) else None
             if mark is not None:
                 body_marks.append(mark)
-                figure = "phi"
+                figure = "phi" if planar else "phi-slices"
             else:
                 mark = _input_mark(r)
                 if mark is not None:
@@ -174,6 +174,11 @@ def _failures(system, results: list[Result], options, planar: bool) -> tuple[lis
             point, values, kind = (), (), "certificate"
         failures.append(Failure(r.id, r.detail, kind, point, values, figure, replay_command(system, r.id, options)))
     return failures, body_marks, input_marks
+
+
+def _sliced(system) -> bool:
+    """dim B >= 3 with a root box: phi is drawn on slices through d."""
+    return len(system.body_syms) >= 3 and system.body_box is not None
 
 
 def _figures(system, results: list[Result], options, out_dir: Path, body_marks, input_marks):
@@ -195,8 +200,8 @@ def _figures(system, results: list[Result], options, out_dir: Path, body_marks, 
         from certify.report import slices
 
         points, certified = F.critical_points(results)
-        if len(system.body_syms) >= 3:
-            pictures.append(slices.phi_slices(system, points, certified))
+        if _sliced(system):
+            pictures.append(slices.phi_slices(system, points, certified, body_marks))
             if system.body_space == "torus":
                 pictures.append(slices.bead_configurations(system, points, certified))
         drawn = "phi is drawn on slices through d; " if len(system.body_syms) >= 3 else ""

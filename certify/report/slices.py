@@ -15,7 +15,7 @@ import numpy as np
 
 from certify.automaton.figures import BEAD_COLORS, body_pairs, body_window, phi_levels, phi_tick_labels
 from certify.report.facts import CriticalPoint
-from certify.report.figures import INDEX_STYLE, Picture, _svg
+from certify.report.figures import INDEX_STYLE, RED, Picture, _svg
 
 SLICE_TOL = 1e-6
 
@@ -48,8 +48,9 @@ def kind_name(index: int | None, n: int) -> str:
     return "minimum" if index == 0 else "maximum" if index == n else "saddle"
 
 
-def phi_slices(system, points: list[CriticalPoint], certified: bool, grid: int = 81) -> Picture:
-    """phi on the planes through d spanned by pairs of body coordinates, with the critical points projected."""
+def phi_slices(system, points: list[CriticalPoint], certified: bool, marks=(), grid: int = 81) -> Picture:
+    """phi on the planes through d spanned by pairs of body coordinates, with the critical points projected
+    and the witnesses of refuted claims (`marks`, figures.Mark) projected alike as red crosses."""
     from certify.report.figures import _figure
 
     n = len(system.body_syms)
@@ -93,6 +94,11 @@ def phi_slices(system, points: list[CriticalPoint], certified: bool, grid: int =
                     markeredgewidth=1.0 if on else 1.6, clip_on=False)
             ax.annotate(f"{p.index}" if p.index is not None else "?", (p.point[i], p.point[j]), xytext=(4, -10),
                         textcoords="offset points", fontsize=7, fontweight="bold")
+        for q, mark in enumerate(marks):
+            w = _wrap(system, mark.point)
+            ax.plot([w[i]], [w[j]], marker="x", markersize=10, markeredgewidth=2.5, color=RED, linestyle="none",
+                    label="REFUTED witness" if q == 0 and k == 0 else None, clip_on=False, zorder=7)
+            ax.annotate(mark.label, (w[i], w[j]), xytext=(5, 5), textcoords="offset points", fontsize=7, color=RED)
         ax.plot([d[i]], [d[j]], marker="*", markersize=13, color="gold", markeredgecolor="black", linestyle="none",
                 zorder=6, clip_on=False)
         ax.set_xlim(xs[0], xs[-1])
@@ -126,6 +132,9 @@ def phi_slices(system, points: list[CriticalPoint], certified: bool, grid: int =
     caption = (f"phi on {len(pairs)} planes through the destination d (every other body coordinate fixed at d's "
                f"value), each on a {grid} x {grid} grid (floats, for orientation only). Black: where the slice meets "
                f"the boundary of B (e_j = 0); grey: outside B; star: d. {crit_text}")
+    if marks:
+        caption += (f" Red crosses: the {len(marks)} witness{'es' if len(marks) != 1 else ''} of refuted claims, "
+                    "projected on every slice.")
     title = "Navigation function phi: slices through d, with its critical points"
     return Picture("phi-slices", title, caption, _svg(fig, f"{system.name}-phi-slices", f"{system.name}: {title}"))
 

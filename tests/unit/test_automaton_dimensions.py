@@ -159,3 +159,20 @@ def test_dimension_figures_are_written_and_deterministic(necklace3, necklace_run
         assert a.read_bytes() == b.read_bytes()
     text = (tmp_path / "a" / "simulation-projections.svg").read_text()
     assert "Date" not in text and "aria-label=" in text
+
+
+def test_vector_numeric_branches_point_along_the_gradient(room3d):
+    """Without [contact] hints the branches are numeric maximisers over S = T^2 of |pi_log| = |g . c(yaw, pitch)|;
+    c is a unit vector, so the peak is |g| and the maximiser points along +g or -g (a closed form)."""
+    plans = Plans.from_system(room3d)
+    B = sample_starts(room3d, 40, 9)[:, 2:].T
+    g = plans.body(B).g
+    br = plans.branches(B, g)
+    assert br.z.shape[:2] == (4, 2)
+    norm = np.linalg.norm(g, axis=0)
+    assert np.allclose(br.peak, norm, rtol=1e-9)
+    best = np.argmax(br.value, axis=0)
+    yaw, pitch = (br.z[best, a, np.arange(B.shape[1])] for a in (0, 1))
+    c = np.stack([np.cos(yaw) * np.cos(pitch), np.sin(yaw) * np.cos(pitch), np.sin(pitch)])
+    assert np.allclose(np.abs(np.sum(c * g, axis=0)), norm, rtol=1e-9)
+    assert np.allclose(np.abs(c), np.abs(g / norm), atol=1e-5)

@@ -99,3 +99,15 @@ def test_necklace4_slices_every_pair(tmp_path):
     system = load_system(SPECS / "necklace" / "necklace4.toml")
     pic = slices.phi_slices(system, [], True, grid=31)
     assert len(re.findall(r"slice t\d = ", pic.svg)) == 6
+
+
+def test_a_refuted_witness_in_dim_3_is_located_on_the_slices(necklace3, tmp_path):
+    """The issue's spurious minimum of the 3-bead necklace (the other cyclic order) as a REFUTED witness."""
+    from certify.verdict import Witness
+
+    witness = Witness((1.9387, 0.1557, 4.1888), ("t1", "t2", "t3"), "spurious minimum")
+    results = [Result("navigation.morse", Verdict.REFUTED, "interval", "local minimum other than d", 0.0,
+                      witness=witness)]
+    text = _render(necklace3, results, tmp_path)
+    assert 'Located on the figure <a href="#fig-phi-slices">' in text
+    assert "Red crosses: the 1 witness of refuted claims, projected on every slice." in text
