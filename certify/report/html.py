@@ -157,10 +157,10 @@ def _failures(system, results: list[Result], options, planar: bool) -> tuple[lis
             continue
         figure = ""
         if r.witness is not None:
-            mark = _body_mark(system, r) if planar else None
+            mark = _body_mark(system, r) if planar or _sliced(system) else None
             if mark is not None:
                 body_marks.append(mark)
-                figure = "phi"
+                figure = "phi" if planar else "phi-slices"
             else:
                 mark = _input_mark(r)
                 if mark is not None:
@@ -174,6 +174,11 @@ def _failures(system, results: list[Result], options, planar: bool) -> tuple[lis
             point, values, kind = (), (), "certificate"
         failures.append(Failure(r.id, r.detail, kind, point, values, figure, replay_command(system, r.id, options)))
     return failures, body_marks, input_marks
+
+
+def _sliced(system) -> bool:
+    """dim B >= 3 with a root box: phi is drawn on slices through d."""
+    return len(system.body_syms) >= 3 and system.body_box is not None
 
 
 def _figures(system, results: list[Result], options, out_dir: Path, body_marks, input_marks):
@@ -192,8 +197,16 @@ def _figures(system, results: list[Result], options, out_dir: Path, body_marks, 
         notes.append("The planar pictures of phi and the contact branches are skipped: B is not known to be "
                      "bounded (declare [body] bounds).")
     else:
-        notes.append(f"The body has dimension {len(system.body_syms)}, not 2: the planar pictures of phi, the "
-                     "contact branches and the branch-and-bound boxes are skipped.")
+        from certify.report import slices
+
+        points, certified = F.critical_points(results)
+        if _sliced(system):
+            pictures.append(slices.phi_slices(system, points, certified, body_marks))
+            if system.body_space == "torus":
+                pictures.append(slices.bead_configurations(system, points, certified))
+        drawn = "phi is drawn on slices through d; " if len(system.body_syms) >= 3 else ""
+        notes.append(f"The body has dimension {len(system.body_syms)}, not 2: {drawn}the planar pictures of phi, the "
+                     "contact branches and the branch-and-bound boxes are not drawn.")
     pictures.append(figures.driving_map(system, input_marks, _driving_witnesses(system, options)))
     for oid in TREE_OBLIGATIONS:
         path = certificate_path(Path(options.proofs), system.name, oid)
