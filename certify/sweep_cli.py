@@ -57,11 +57,11 @@ def sweep(specs, grid, grid_file, name, only, executor, scheduler, workers, as_j
     except (GridError, SpecError) as exc:
         raise UsageFailure(str(exc)) from None
     _check_outputs([e.system for e in plan.entries if e.system is not None], Path(proofs), None)
-    if any(e.variant is None for e in plan.entries):
-        names = [e.system.name for e in plan.entries]
-        dup = sorted({n for n in names if names.count(n) > 1})
-        if dup:
-            raise UsageFailure(f"two specs share the system name {dup[0]!r}; proofs/ needs distinct names")
+    names = [e.variant.name if e.variant is not None else e.system.name for e in plan.entries]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise UsageFailure(f"two sweep items would share the system name {dup[0]!r} (two specs with one [system] "
+                           "name); proofs/ needs distinct names")
     workers = workers or os.cpu_count() or 1
     options = pipeline.RunOptions(samples=samples, seed=seed, proofs=Path(proofs), seconds=seconds,
                                   max_boxes=max_boxes, only=tuple(only))

@@ -104,6 +104,9 @@ def test_a_spec_outside_the_project_and_a_bad_name_are_refused(project, tmp_path
     assert run.exit_code == 0, run.stderr
     assert (outside.parent / "sweeps" / "unicycle" / "unicycle-0.toml").is_file()
     assert _sweep(project, "--name", "Bad Name").exit_code == 2
+    (project / "systems" / "copy.toml").write_bytes((project / "systems" / "unicycle.toml").read_bytes())
+    run = _sweep(project, project / "systems" / "copy.toml", "--grid", "navigation.k=4")  # both named unicycle
+    assert run.exit_code == 2 and "'unicycle-0'" in run.stderr
     run = _sweep(project, "--scheduler", "tcp://127.0.0.1:1")
     assert run.exit_code == 2 and "needs --executor dask" in run.stderr
 
