@@ -24,9 +24,9 @@ def assemble(system, spec_rel: str, output: dict, proofs: Path, ids: tuple[str, 
     sent = {r.get("id"): r for r in output.get("results", []) if isinstance(r, dict)}
     rows = []
     for oid in ids:
-        row = dict(sent.get(oid) or {"id": oid, "verdict": "UNKNOWN", "method": "none", "methods": [], "seconds": 0.0,
-                                     "detail": "the worker returned no result", "witness": None, "certificate": None,
-                                     "facts": {}})
+        missing = {"id": oid, "verdict": "UNKNOWN", "method": "none", "methods": [], "seconds": 0.0, "witness": None,
+                   "detail": output.get("error") or "the worker returned no result", "certificate": None, "facts": {}}
+        row = dict(sent.get(oid) or missing)
         path = certificates.certificate_path(proofs, system.name, oid)
         data = output.get("certificates", {}).get(oid)
         claim = row.get("verdict")

@@ -59,7 +59,7 @@ class Executor:
         with ProcessPoolExecutor(max_workers=min(self.workers, len(items)), mp_context=context) as pool:
             futures = {pool.submit(run_item, item): i for i, item in enumerate(items)}
             for future in as_completed(futures):
-                yield futures[future], future.result()
+                yield futures[future], _output(future)
 
     def _connect(self) -> None:
         try:
@@ -85,4 +85,14 @@ class Executor:
         futures = self.client.map(run_item, items, key=[f"certify-sweep-{token}-{i}" for i in range(len(items))])
         index = {f.key: i for i, f in enumerate(futures)}
         for future in as_completed(futures):
-            yield index[future.key], future.result()
+            yield index[future.key], _output(future)
+
+
+def _output(future) -> dict:
+    """The item's output, or, when its worker died or raised, an output without results (each obligation is then
+    UNKNOWN naming the failure; the other items go on)."""
+    try:
+        return future.result()
+    except Exception as exc:  # noqa: BLE001 - a lost worker (killed, out of memory) is reported per item
+        return {"results": [], "certificates": {}, "cpu_seconds": 0.0,
+                "error": f"the worker failed ({type(exc).__name__}: {str(exc)[:200]})"}

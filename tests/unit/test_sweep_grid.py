@@ -190,3 +190,16 @@ def test_tampered_missing_or_misplaced_certificates_are_unknown(project):
 
     garbage = dict(output, certificates=dict(output["certificates"], **{oid: b"\xff not json"}))
     assert _assemble(project, system, garbage)[oid]["verdict"] == "UNKNOWN"
+
+
+def test_a_lost_worker_is_unknown_for_its_item_only(project):
+    from certify.sweep.executors import _output
+
+    class Dead:
+        def result(self):
+            raise MemoryError("worker killed")
+
+    system, _ = _worker_output(project)
+    rows = _assemble(project, system, _output(Dead()))
+    assert {r["verdict"] for r in rows.values()} == {"UNKNOWN"}
+    assert all("the worker failed (MemoryError: worker killed)" in r["detail"] for r in rows.values())
