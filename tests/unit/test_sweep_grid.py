@@ -104,6 +104,9 @@ def test_a_spec_outside_the_project_and_a_bad_name_are_refused(project, tmp_path
     assert run.exit_code == 0, run.stderr
     assert (outside.parent / "sweeps" / "unicycle" / "unicycle-0.toml").is_file()
     assert _sweep(project, "--name", "Bad Name").exit_code == 2
+    (project / "systems" / "copy.toml").write_bytes((project / "systems" / "unicycle.toml").read_bytes())
+    run = _sweep(project, project / "systems" / "copy.toml", "--grid", "navigation.k=4")  # both named unicycle
+    assert run.exit_code == 2 and "'unicycle-0'" in run.stderr
     run = _sweep(project, "--scheduler", "tcp://127.0.0.1:1")
     assert run.exit_code == 2 and "needs --executor dask" in run.stderr
 
@@ -187,3 +190,16 @@ def test_tampered_missing_or_misplaced_certificates_are_unknown(project):
 
     garbage = dict(output, certificates=dict(output["certificates"], **{oid: b"\xff not json"}))
     assert _assemble(project, system, garbage)[oid]["verdict"] == "UNKNOWN"
+
+
+def test_a_lost_worker_is_unknown_for_its_item_only(project):
+    from certify.sweep.executors import _output
+
+    class Dead:
+        def result(self):
+            raise MemoryError("worker killed")
+
+    system, _ = _worker_output(project)
+    rows = _assemble(project, system, _output(Dead()))
+    assert {r["verdict"] for r in rows.values()} == {"UNKNOWN"}
+    assert all("the worker failed (MemoryError: worker killed)" in r["detail"] for r in rows.values())
