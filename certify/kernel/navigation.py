@@ -118,12 +118,25 @@ def _leaf_fails(field: Field, spec, zeros, leaf, kind: str, idx, allowed: str) -
     if kind == "b" and not levels[field.m] > 0:
         return "gamma not > 0"
     if kind in "xb":
-        return None if nonzero(field.N.run(values, ENCLOSE, (idx,))[0]) else f"N_{idx} may vanish"
+        return None if nonzero(field.N.run(values, ENCLOSE, (idx,))[0]) or _mean_value_excludes(
+            field, spec, leaf, values, idx) else f"N_{idx} may vanish"
     if kind == "g":
         return slope_fails(field.slopes, spec.k, levels, values, idx, field.n)
     if not all(v > 0 for v in levels[:field.m]):
         return "not inside int B"
     return None if field.gamma_nonnegative or levels[field.m] >= 0 else "gamma not >= 0"
+
+
+def _mean_value_excludes(field: Field, spec, leaf, values, i: int) -> bool:
+    """N_i(m) + sum_j DN_ij(leaf) (leaf_j - m_j) excludes 0, m the leaf's midpoint: the mean value theorem (N is
+    C^1 on the leaf, gamma and every e_j being smooth there) puts N_i(leaf) inside it."""
+    n = field.n
+    m = tuple((lo + hi) / 2 for lo, hi in leaf)
+    acc = field.N.run(_point(spec, m), ENCLOSE, (i,))[0]
+    row = field.DN.run(values, ENCLOSE, tuple(i * n + j for j in range(n)))
+    for j, ((lo, hi), mj) in enumerate(zip(leaf, m)):
+        acc = iv_add(acc, iv_mul(row[j], box_value(lo - mj, hi - mj)))
+    return nonzero(acc)
 
 
 def check_leaves(field: Field, spec, zeros, tree, root, allowed: str) -> int:

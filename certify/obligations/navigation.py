@@ -198,6 +198,18 @@ def _fmt_point(system, p) -> str:
     return "(" + ", ".join(system.body_coords) + ") = (" + ", ".join(f"{v:.4f}" for v in p) + ")"
 
 
+def _undecided_where(system, search: Search, detail: dict) -> str:
+    """Where the undecided boxes are: the centres of the largest few (their mean would say nothing)."""
+    if not search.undecided_lo.shape[0]:
+        return ""
+    vol = np.prod(search.undecided_hi - search.undecided_lo, axis=1)
+    top = np.argsort(-vol, kind="stable")[:3]
+    centres = 0.5 * (search.undecided_lo[top] + search.undecided_hi[top])
+    detail["candidates"] = [list(np.round(c, 12)) for c in centres]
+    return (f"; {search.undecided_lo.shape[0]} undecided boxes, the largest around "
+            + ", ".join(_fmt_point(system, c) for c in centres))
+
+
 def _search_detail(search: Search) -> dict:
     return {"boxes": search.nodes, "leaves": search.leaves, "tags": search.tag_counts,
             "undecided_volume": search.undecided_volume,
@@ -338,10 +350,8 @@ def _morse_verdict(system, state: MorseSearch, search: Search) -> Evidence:
             where = "; no Krawczyk box isolates the zero of N near " + ", ".join(
                 _fmt_point(system, p) for p in state.failed[:3]) + " (a degenerate critical point?)"
             detail["candidates"] = [list(p) for p in state.failed]
-        elif search.undecided_lo.shape[0]:
-            c = 0.5 * (search.undecided_lo + search.undecided_hi)
-            detail["candidates"] = [list(np.round(np.mean(c, axis=0), 12))]
-            where = f"; undecided boxes around {_fmt_point(system, detail['candidates'][0])}"
+        else:
+            where = _undecided_where(system, search, detail)
         return _unknown(f"{search.reason}: undecided volume {search.undecided_volume:.3g} of the root box{where}",
                         detail)
     dest = [z for z in zeros if z.is_destination]
@@ -390,20 +400,22 @@ def search_boundary(system, ctx: SearchContext = SearchContext()) -> Evidence:
     seams = _choose_seams(system, [])
     lo, hi, _, _ = _domain(system, seams)
     scale = float(np.max(hi - lo))
-    search = branch_and_bound(lo, hi, boundary_classifier(maps), budget, progress,
-                              min_width=np.full(lo.size, scale * 2.0 ** -30))
+    classify = boundary_classifier(maps)
+    search = branch_and_bound(lo, hi, classify, budget, progress, min_width=np.full(lo.size, scale * 2.0 ** -30))
+    if not search.complete and system.component:
+        # over the whole free space it failed: B is only the component of d, so try the tree over that component
+        comps = _components(system, maps, lo, hi, budget)
+        if comps is not None and comps.count > 1:
+            search = branch_and_bound(lo, hi, _restricted(classify, comps, maps), budget, progress,
+                                      min_width=np.full(lo.size, scale * 2.0 ** -30))
     detail = _search_detail(search)
     if not search.complete:
-        where = ""
-        if search.undecided_lo.shape[0]:
-            c = np.mean(0.5 * (search.undecided_lo + search.undecided_hi), axis=0)
-            detail["candidates"] = [list(np.round(c, 12))]
-            where = f"; undecided boxes around {_fmt_point(system, c)}"
+        where = _undecided_where(system, search, detail)
         return _unknown(f"{search.reason}: undecided volume {search.undecided_volume:.3g} of the root box{where}",
                         detail)
     cert = {"domain": _box_json(search.root_lo, search.root_hi), "tree": search.tree}
     return Evidence("interval", "PROVED",
-                    f"gamma >= 0 on B and gamma > 0, N != 0 near the boundary ({search.leaves} leaves)",
+                    f"gamma >= 0 on B, gamma > 0 on the boundary and no critical point near it ({search.leaves} leaves)",
                     certificate=cert, detail=detail)
 
 

@@ -302,6 +302,9 @@ class MorseSearch:
             ex = clearly_nonzero(e_lo[:, M + i], e_hi[:, M + i]) & und
             tags[ex] = f"x:{i}"
         und = tags == UNDECIDED
+        if np.any(und):
+            tags[und] = mean_value_tags(maps, lo[und], hi[und])
+            und = tags == UNDECIDED
         near = und & ~np.all(clearly_positive(e_lo[:, :M], e_hi[:, :M]), axis=1)  # boxes that may meet the boundary
         if np.any(near):
             tags[near] = slope_tags(maps, lo[near], hi[near], e_lo[near, :M], e_hi[near, :M], e_lo[near, M + n],
@@ -345,6 +348,27 @@ class MorseSearch:
             if per:
                 d[..., i] = np.minimum(d[..., i] % TWO_PI, TWO_PI - d[..., i] % TWO_PI)
         return np.any(np.max(d, axis=2) <= self.stuck_reach, axis=1)
+
+
+MV_MARGIN = 0.25  # a mean-value tag needs its enclosure this many widths away from 0
+
+
+def mean_value_tags(maps: CriticalMaps, lo, hi) -> np.ndarray:
+    """Tags "x:i" from the mean-value form N_i(m) + sum_j DN_ij(X) (X_j - m_j), m the box's exact midpoint (the
+    kernel tries it when the natural enclosure of N_i does not exclude 0); UNDECIDED elsewhere."""
+    n = maps.n
+    tags = np.full(lo.shape[0], UNDECIDED, dtype=object)
+    m = 0.5 * (lo + hi)
+    f_lo, f_hi = maps.jet(m, m)
+    j_lo, j_hi = maps.jet(lo, hi)
+    for i in reversed(range(n)):
+        acc = (f_lo[:, i], f_hi[:, i])
+        for j in range(n):
+            acc = A.add(acc, A.mul((j_lo[:, n + i * n + j], j_hi[:, n + i * n + j]), (lo[:, j] - m[:, j], hi[:, j] - m[:, j])))
+        # the kernel's own forms of N and DN enclose differently (not only by rounding): a margin of the width
+        gap = MV_MARGIN * (acc[1] - acc[0])
+        tags[clearly_nonzero(*acc) & ((acc[0] > gap) | (acc[1] < -gap))] = f"x:{i}"
+    return tags
 
 
 def _upper_ratio(a_lo, a_hi, b_lo, b_hi):
