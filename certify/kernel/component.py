@@ -23,7 +23,8 @@ from fractions import Fraction
 from itertools import product
 from math import ceil, floor, prod
 
-from certify.kernel.boxes import CertError
+from certify.kernel.balls import DomainError, env
+from certify.kernel.boxes import CertError, box
 from certify.kernel.domain import TWO_PI, point_in_box
 
 # 2 pi enclosed by short rationals (checked against the kernel's own enclosure): translates stay cheap to compare
@@ -113,3 +114,27 @@ def check_component(spec, rebuilt, root) -> str:
                                   zip(spec.body, leaf))
                 raise CertError("component", f"a leaf of B ({where}) meets a leaf of another component (\"c\")")
     return f"{len(ours)} leaves of B, {len(others)} of other components, none meeting"
+
+
+MAX_PATH = 100_000
+
+
+def check_path(field, spec, raw, targets: list) -> None:
+    """B is the component of d: a chain of boxes inside int B (every e_j > 0), each meeting the next (in R^n, no
+    translation), the first holding d (modulo 2 pi), the last meeting a target zero's box, joins d to that zero."""
+    if not isinstance(raw, list) or not 0 < len(raw) <= MAX_PATH:
+        raise CertError("format", f"path: expected a list of 1 to {MAX_PATH} boxes")
+    chain = [box(b, field.n, f"path[{i}]") for i, b in enumerate(raw)]
+    for i, b in enumerate(chain):
+        try:
+            values = field.levels.run(env(spec.body, b))
+        except DomainError as err:
+            raise CertError("component", f"path[{i}]: domain error: {err}") from None
+        if not all(v > 0 for v in values[:field.m]):
+            raise CertError("component", f"path[{i}] is not certified inside int B")
+        if i and not all(lo <= b_hi and b_lo <= hi for (lo, hi), (b_lo, b_hi) in zip(chain[i - 1], b)):
+            raise CertError("component", f"path[{i}] does not meet path[{i - 1}]")
+    if point_in_box(spec, chain[0], spec.destination) != "yes":
+        raise CertError("component", "path[0] does not hold d")
+    if not any(all(lo <= z_hi and z_lo <= hi for (lo, hi), (z_lo, z_hi) in zip(chain[-1], z.box)) for z in targets):
+        raise CertError("component", "the last box of the path meets no spurious minimum's box")

@@ -36,7 +36,7 @@ from certify.kernel.boxes import (
     vector,
 )
 from certify.kernel.calculus import add, derivative, div, mul, nonnegative, num, sub
-from certify.kernel.component import check_component
+from certify.kernel.component import check_component, check_path
 from certify.kernel.domain import TWO_PI, _disjoint, check_domain, inside_translate, point_in_box
 from certify.kernel.poly import inertia
 from certify.kernel.slopes import slope_fails, slope_tape
@@ -274,30 +274,6 @@ def check_morse(cert: dict, spec) -> str:
         return (f"{len(zeros)} zeros, {count} leaves; WARNING: the declared euler_characteristic {chi} is wrong: "
                 f"the certified complete list gives chi(B) = {total} (Poincare-Hopf)")
     return f"{len(zeros)} zeros, {count} leaves"
-
-
-MAX_PATH = 100_000
-
-
-def check_path(field: Field, spec, raw, targets: list[Zero]) -> None:
-    """B is the component of d: a chain of boxes inside int B (every e_j > 0), each meeting the next (in R^n, no
-    translation), the first holding d (modulo 2 pi), the last meeting a target zero's box, joins d to that zero."""
-    if not isinstance(raw, list) or not 0 < len(raw) <= MAX_PATH:
-        raise CertError("format", f"path: expected a list of 1 to {MAX_PATH} boxes")
-    chain = [box(b, field.n, f"path[{i}]") for i, b in enumerate(raw)]
-    for i, b in enumerate(chain):
-        try:
-            values = field.levels.run(_env(spec, b))
-        except DomainError as err:
-            raise CertError("component", f"path[{i}]: domain error: {err}") from None
-        if not all(v > 0 for v in values[:field.m]):
-            raise CertError("component", f"path[{i}] is not certified inside int B")
-        if i and not all(lo <= b_hi and b_lo <= hi for (lo, hi), (b_lo, b_hi) in zip(chain[i - 1], b)):
-            raise CertError("component", f"path[{i}] does not meet path[{i - 1}]")
-    if point_in_box(spec, chain[0], spec.destination) != "yes":
-        raise CertError("component", "path[0] does not hold d")
-    if not any(all(lo <= z_hi and z_lo <= hi for (lo, hi), (z_lo, z_hi) in zip(chain[-1], z.box)) for z in targets):
-        raise CertError("component", "the last box of the path meets no spurious minimum's box")
 
 
 def check_boundary(cert: dict, spec) -> str:

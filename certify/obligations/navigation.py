@@ -19,6 +19,16 @@ navigation.boundary: leaves "o:j", "n" (inside int B, gamma >= 0) and "b:i" (gam
 and N_i excludes 0, allowed to meet the boundary): gamma >= 0 on B, gamma > 0 on the
 boundary, and no critical point near it.
 
+Both trees also use "g:q" leaves (gamma > 0 and grad log(gamma^k / beta) . v < 0 on the
+leaf's points inside B, v an integer direction along which every entry that may vanish
+grows): they hold corners of B, where two entries vanish and N = 0, which no "x" or "b"
+leaf can hold.  "x:i" takes the natural or the mean-value enclosure of N_i.  With
+`[body] component = "destination"` the leaves of other components of the free space are
+tagged "c" (a coarse tree parts the free space first, certify/engines/interval/component.py),
+and a spurious minimum in B is refuted with a chain of free boxes joining it to d.  Without
+the key, a minimum in a part of the free space that does not touch d's is reported with
+advice to add it (the REFUTED verdict stands: it is true of the free space the spec declared).
+
 These are claims for the kernel (certify.kernel), which alone can make them PROVED.
 """
 
@@ -223,18 +233,18 @@ def _components(system, maps, lo, hi, budget: Budget) -> Components | None:
 
 
 def _restricted(classify, comps: Components, maps):
-    """classify on boxes inside coarse B (or outside) leaves; "c" inside other-component leaves; a box that holds
-    several coarse leaves is tagged "o:j" when it can be, else split (so no B-leaf meets a "c" leaf)."""
+    """classify on boxes made of coarse B leaves; "c" on boxes made of other-component leaves; any other box is
+    tagged "o:j" when it can be, else split (so no B-leaf meets a "c" leaf)."""
     M = maps.M
 
     def run(lo, hi):
         st = comps.status(lo, hi)
         tags = np.full(lo.shape[0], UNDECIDED, dtype=object)
         tags[st == 2] = "c"
-        ours = (st == 0) | (st == 1)
+        ours = st == 1
         if np.any(ours):
             tags[ours] = classify(lo[ours], hi[ours])
-        mixed = st == -1
+        mixed = (st == -1) | (st == 0)  # only "o:j" here: any other tag would make a leaf of B that may touch "c"
         if np.any(mixed):
             e_lo, e_hi = maps.main(lo[mixed], hi[mixed])
             sub = np.full(int(np.sum(mixed)), UNDECIDED, dtype=object)

@@ -36,6 +36,9 @@ class Components:
     right: np.ndarray
     leaf: np.ndarray  # per node: leaf number, -1 for an inner node
     count: int  # number of classes of candidate leaves (free components seen at this resolution)
+    node_lo: np.ndarray
+    node_hi: np.ndarray
+    mask: np.ndarray  # per node: bit c set when a leaf below it has class c
 
     def locate(self, p: np.ndarray) -> np.ndarray:
         """The coarse leaf holding each point (rows of p)."""
@@ -50,10 +53,23 @@ class Components:
             node[rows] = np.where(go_right, self.right[node[rows]], self.left[node[rows]])
 
     def status(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-        """Per box: 0 inside a leaf outside the free space, 1 inside a B leaf, 2 inside an other leaf, -1 neither."""
-        k = self.locate(0.5 * (lo + hi))
-        inside = np.all((lo >= self.lo[k]) & (hi <= self.hi[k]), axis=1)
-        return np.where(inside, self.cls[k], -1)
+        """Per box (a node of the same bisection): 0, 1 or 2 when every coarse leaf it meets has that class (0
+        outside the free space, 1 B, 2 another component), -1 when it holds leaves of several classes."""
+        c = 0.5 * (lo + hi)
+        node = np.zeros(lo.shape[0], dtype=int)
+        while True:
+            d = self.split_dim[node]
+            same = np.all((self.node_lo[node] == lo) & (self.node_hi[node] == hi), axis=1)
+            go = (d >= 0) & ~same
+            if not np.any(go):
+                break
+            rows = np.flatnonzero(go)
+            right = c[rows, d[rows]] >= self.mid[node[rows]]
+            node[rows] = np.where(right, self.right[node[rows]], self.left[node[rows]])
+        inside = np.all((lo >= self.node_lo[node]) & (hi <= self.node_hi[node]), axis=1)
+        m = self.mask[node]
+        pure = np.where(m == 1, 0, np.where(m == 2, 1, np.where(m == 4, 2, -1)))
+        return np.where(inside, pure, -1)
 
     def holds(self, p: np.ndarray) -> np.ndarray:
         """Whether each point (rows) lies in a B leaf (a float test, for the search only)."""
@@ -62,7 +78,7 @@ class Components:
 
 def _nodes(root_lo, root_hi, tree):
     """Node arrays of a pre-order tree: split coordinate (-1 at a leaf), midpoint, children, leaf number; leaves."""
-    split_dim, mid, left, right, leaf, boxes = [], [], [], [], [], []
+    split_dim, mid, left, right, leaf, boxes, node_lo, node_hi = [], [], [], [], [], [], [], []
     stack = [(np.array(root_lo, float), np.array(root_hi, float), -1, 0)]
     for item in tree:
         lo, hi, parent, side = stack.pop()
@@ -70,6 +86,8 @@ def _nodes(root_lo, root_hi, tree):
         if parent >= 0:
             (left if side == 0 else right)[parent] = me
         split_dim.append(-1)
+        node_lo.append(lo)
+        node_hi.append(hi)
         mid.append(0.0)
         left.append(-1)
         right.append(-1)
@@ -85,7 +103,8 @@ def _nodes(root_lo, root_hi, tree):
         l_hi[d], r_lo[d] = m, m
         stack.append((r_lo, hi, me, 1))
         stack.append((lo, l_hi, me, 0))
-    return np.array(split_dim), np.array(mid), np.array(left), np.array(right), np.array(leaf), boxes
+    return (np.array(split_dim), np.array(mid), np.array(left), np.array(right), np.array(leaf), boxes,
+            np.array(node_lo), np.array(node_hi))
 
 
 def _touching(lo, hi, periodic) -> np.ndarray:
@@ -160,7 +179,7 @@ def components(maps: CriticalMaps, root_lo, root_hi, periodic, destination, widt
     search = branch_and_bound(root_lo, root_hi, classify, budget)
     if not search.complete:
         return None
-    sd, md, lt, rt, lf, boxes = _nodes(search.root_lo, search.root_hi, search.tree)
+    sd, md, lt, rt, lf, boxes, n_lo, n_hi = _nodes(search.root_lo, search.root_hi, search.tree)
     lo = np.array([b[0] for b in boxes])
     hi = np.array([b[1] for b in boxes])
     cand = np.array([b[2] == "a" for b in boxes])
@@ -182,7 +201,13 @@ def components(maps: CriticalMaps, root_lo, root_hi, periodic, destination, widt
     mine = holding.pop()
     cls = np.zeros(len(boxes), dtype=int)
     cls[idx] = np.where(roots == mine, 1, 2)
-    return Components(lo, hi, cls, sd, md, lt, rt, lf, len(set(roots)))
+    mask = np.zeros(sd.size, dtype=int)
+    at_leaf = lf >= 0
+    mask[at_leaf] = 1 << cls[lf[at_leaf]]
+    for i in range(sd.size - 1, -1, -1):  # children come after their parent in pre-order
+        if sd[i] >= 0:
+            mask[i] = mask[lt[i]] | mask[rt[i]]
+    return Components(lo, hi, cls, sd, md, lt, rt, lf, len(set(roots.tolist())), n_lo, n_hi, mask)
 
 
 def component_width(lo, hi) -> float:
