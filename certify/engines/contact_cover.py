@@ -23,6 +23,34 @@ from certify.expr.numeric import run
 from certify.expr.program import Program, as_sympy
 
 
+def covers_circle(groups: dict, shifts: dict) -> bool:
+    """Float mirror of the kernel's cover test: the spans of each anchor a (groups[a]), merged and shifted by
+    the interval shifts[a] = (lo, hi) of z_a - z_primary, keeping what holds for every shift, cover the circle."""
+    items = []
+    for a, spans in groups.items():
+        olo, ohi = shifts[a]
+        merged: list = []
+        for lo, hi in sorted(spans):
+            if merged and lo <= merged[-1][1]:
+                merged[-1] = (merged[-1][0], max(merged[-1][1], hi))
+            else:
+                merged.append((lo, hi))
+        items += [(ohi + lo + 1e-9, olo + hi - 1e-9) for lo, hi in merged]
+    items = [(l, r) for l, r in items if l <= r]
+    if not items:
+        return False
+    start = min(l for l, _ in items)
+    ext = [(l + k * 2 * math.pi + 1e-9 * abs(k), r + k * 2 * math.pi - 1e-9 * abs(k))
+           for l, r in items for k in range(-2, 3)]
+    cur, target = start, start + 2 * math.pi + 1e-9
+    while cur < target:
+        best = max((r for l, r in ext if l <= cur), default=None)
+        if best is None or best <= cur:
+            return False
+        cur = best
+    return True
+
+
 def torus_transform(system):
     """b = T y on a torus whose hints are two distinct body coordinates: y0 = b_h, y1 = b_o - b_h."""
     if system.body_space != "torus" or not system.branches or len(system.body_syms) != 2:
@@ -367,28 +395,9 @@ class CoverSearch:
         groups: dict = {}
         for a, lo, hi, *_ in list(branches) + list(pieces):
             groups.setdefault(a, []).append((float(lo), float(hi)))
-        items = []
-        for a, spans in groups.items():
+        shifts = {}
+        for a in groups:
             olo, ohi = self.m.offsets[a, primary](y_lo[None, :], y_hi[None, :])
-            olo, ohi = float(olo[0, 0]), float(ohi[0, 0])
-            merged = []
-            for lo, hi in sorted(spans):
-                if merged and lo <= merged[-1][1]:
-                    merged[-1] = (merged[-1][0], max(merged[-1][1], hi))
-                else:
-                    merged.append((lo, hi))
-            items += [(ohi + lo + 1e-9, olo + hi - 1e-9) for lo, hi in merged]
-        items = [(l, r) for l, r in items if l <= r]
-        if not items:
-            return False
-        start = min(l for l, _ in items)
-        ext = [(l + k * 2 * math.pi + 1e-9 * abs(k), r + k * 2 * math.pi - 1e-9 * abs(k))
-               for l, r in items for k in range(-2, 3)]
-        cur, target = start, start + 2 * math.pi + 1e-9
-        while cur < target:
-            best = max((r for l, r in ext if l <= cur), default=None)
-            if best is None or best <= cur:
-                return False
-            cur = best
-        return True
+            shifts[a] = (float(olo[0, 0]), float(ohi[0, 0]))
+        return covers_circle(groups, shifts)
 

@@ -13,7 +13,7 @@ from fractions import Fraction
 
 from flint import fmpq
 
-from certify.kernel.balls import ENCLOSE, PI, SMOOTH, Tape, bounds, box_value, env, lower_abs, make, nonzero, to_fmpq
+from certify.kernel.balls import ENCLOSE, SMOOTH, Tape, bounds, box_value, env, lower_abs, make, nonzero, to_fmpq
 from certify.kernel.boxes import CertError, box, evidence, integer, is_int, keys, leaves, rational, vector
 from certify.kernel.calculus import (
     add,
@@ -29,45 +29,19 @@ from certify.kernel.calculus import (
     sub,
     substitute,
 )
+from certify.kernel.contact_separated import Separated, check_separated_cell, covers_period, spans_cover, transform_map
 from certify.kernel.domain import TWO_PI, check_domain
 from certify.kernel.navigation import log_gradient
 
 ALPHA, SIGMA, MAX_ORDER = "@alpha", "@s", 8
 
 
-def covers_period(items) -> bool:
-    """The closed intervals [l, r] (fmpq), shifted by multiples of 2 pi, certainly cover the circle."""
-    items = [(l, r) for l, r in items if l <= r]
-    if not items:
-        return False
-    ext = []
-    for k in range(-2, 3):
-        lo, hi = sorted((2 * k * PI[0], 2 * k * PI[1]))
-        ext += [(l + hi, r + lo) for l, r in items if l + hi <= r + lo]  # what a shifted copy certainly covers
-    start = min(l for l, _ in items)
-    cur, target = start, start + 2 * PI[1]
-    while cur < target:
-        best = max((r for l, r in ext if l <= cur), default=None)
-        if best is None or best <= cur:
-            return False
-        cur = best
-    return True
-
-
 class _Cover:
     """P, D_s P, D_s^2 P per anchor a at s = z_a(b) + sigma, over (alpha, sigma, y) with b = T y."""
 
     def __init__(self, spec, anchors, transform):
-        s, zs, n = spec.steering_coordinate(), spec.branches(), len(spec.body)
-        self.ys = tuple(spec.body) if transform is None else tuple(f"@y{i}" for i in range(n))
-
-        def to_y(node):
-            for i, name in enumerate(spec.body if transform is not None else ()):
-                image = num(0)
-                for j, y in enumerate(self.ys):
-                    image = add(image, mul(num(transform[i][j]), ("var", y)))
-                node = substitute(node, name, image)
-            return node
+        s, zs = spec.steering_coordinate(), spec.branches()
+        self.ys, to_y = transform_map(spec, transform)
 
         self.z_raw = [num(0) if a is None else zs[integer(a, 0, len(zs) - 1, f"anchors[{i}]")]
                       for i, a in enumerate(anchors)]
@@ -138,52 +112,63 @@ def _check_cell(cover: _Cover, raw, q: int, leaf) -> None:
         p = cover.tapes[a][0].run(base | {SIGMA: box_value(lo, hi)}, ENCLOSE, (0,))[0]
         if not (-level < p < level):
             raise CertError("cover", f"cell {q} piece {i}: |P| is not certified below the branch value")
-    groups: dict[int, list] = {}
-    certain: list = []
-    for a, lo, hi, *_ in branches + pieces:
-        groups.setdefault(a, []).append((lo, hi))
-    for a, spans in groups.items():  # merged, shifted by z_a - z_primary, keeping what holds for every b
-        shift_lo, shift_hi = bounds(cover.offset(a, primary, {y: base[y] for y in cover.ys}))
-        merged: list = []
-        for lo, hi in sorted(spans):
-            if merged and lo <= merged[-1][1]:
-                merged[-1] = (merged[-1][0], max(merged[-1][1], hi))
-            else:
-                merged.append((lo, hi))
-        certain += [(shift_hi + to_fmpq(lo), shift_lo + to_fmpq(hi)) for lo, hi in merged]
-    if not covers_period(certain):
+    ys = {y: base[y] for y in cover.ys}
+    if not spans_cover([(a, lo, hi) for a, lo, hi, *_ in branches + pieces], lambda a: cover.offset(a, primary, ys)):
         raise CertError("cover", f"cell {q}: the branches and pieces do not cover the circle for every b of the cell")
 
 
+def _det(rows) -> Fraction:
+    """The exact determinant of a square integer matrix (Gaussian elimination over the rationals)."""
+    a, det = [[Fraction(x) for x in r] for r in rows], Fraction(1)
+    for col in range(len(a)):
+        pivot = next((r for r in range(col, len(a)) if a[r][col] != 0), None)
+        if pivot is None:
+            return Fraction(0)
+        if pivot != col:
+            a[col], a[pivot], det = a[pivot], a[col], -det
+        det *= a[col][col]
+        for r in range(col + 1, len(a)):
+            f = a[r][col] / a[col][col]
+            a[r] = [x - f * y for x, y in zip(a[r], a[col])]
+    return det
+
+
 def check_smooth_cover(cert: dict, spec) -> str:
-    """PROVED: every cell on its leaf of the (alpha, y) tree; REFUTED "flat" at one point b."""
+    """PROVED: every cell on its leaf of the (alpha, y) tree, or of the y tree in the "separated" form
+    (certify.kernel.contact_separated, any dim B); REFUTED "flat" or "endpoint" at one point b."""
     if cert["verdict"] == "REFUTED":
         reason = cert["evidence"].get("reason") if isinstance(cert["evidence"], dict) else None
         return _check_endpoint(cert, spec) if reason == "endpoint" else _check_flat(cert, spec)
-    ev = evidence(cert, {"anchors", "transform", "domain", "tree", "cells"})
+    separated = isinstance(cert["evidence"], dict) and "form" in cert["evidence"]
+    ev = evidence(cert, {"anchors", "transform", "domain", "tree", "cells"} | ({"form"} if separated else set()))
     n = len(spec.body)
-    if n != 2 or spec.steering_space != "circle":
-        raise CertError("cover", "the cover certificate is stated for dim B = 2 and a circle of headings")
+    if separated and ev["form"] != "separated":
+        raise CertError("format", "evidence.form: the only named form is \"separated\"")
+    if spec.steering_space != "circle" or len(spec.steering) != 1 or not (separated or n == 2):
+        raise CertError("cover", "the cover certificate is stated for a circle of headings and dim B = 2 "
+                        "(the separated form: any dim B)")
     anchors, transform = ev["anchors"], ev["transform"]
     if not isinstance(anchors, list) or not 1 <= len(anchors) <= 16:
         raise CertError("format", "anchors: expected a list of 1 to 16 anchors")
     if transform is not None:
-        if not (isinstance(transform, list) and len(transform) == 2 and all(
-                isinstance(r, list) and len(r) == 2 and all(is_int(x) for x in r) for r in transform)):
-            raise CertError("format", "transform: expected a 2x2 integer matrix")
-        if not spec.periodic or abs(transform[0][0] * transform[1][1] - transform[0][1] * transform[1][0]) != 1:
+        if not (isinstance(transform, list) and len(transform) == n and all(
+                isinstance(r, list) and len(r) == n and all(is_int(x) for x in r) for r in transform)):
+            raise CertError("format", f"transform: expected a {n}x{n} integer matrix")
+        if not spec.periodic or abs(_det(transform)) != 1:
             raise CertError("domain", "a transform b = T y needs a torus and an integer T with det = +-1")
     s = spec.steering_coordinate()
     if not all(periodic(cj, s) for cj in spec.c):
         raise CertError("domain", f"c is not visibly 2*pi-periodic in the heading {s}: the cover of one turn proves nothing")
-    cover, cells = _Cover(spec, anchors, transform), ev["cells"]
+    cover = Separated(spec, anchors, transform) if separated else _Cover(spec, anchors, transform)
+    cells, head = ev["cells"], 0 if separated else 1  # head: the direction side of the root box
     if not isinstance(cells, list):
         raise CertError("format", "cells: expected a list")
-    root = box(ev["domain"], 1 + (n if cover.body_dependent else 0), "domain")
-    if not root[0][1] - root[0][0] > TWO_PI[1]:
+    on_body = separated or cover.body_dependent
+    root = box(ev["domain"], head + (n if on_body else 0), "domain")
+    if not separated and not root[0][1] - root[0][0] > TWO_PI[1]:
         raise CertError("domain", "the direction side of the root box is not longer than 2*pi")
-    if cover.body_dependent:
-        check_domain(spec, root[1:])
+    if on_body:
+        check_domain(spec, root[head:])
         for name in spec.body if spec.periodic else ():
             if not all(periodic(cj, name) for cj in spec.c):
                 raise CertError("domain", f"c is not visibly 2*pi-periodic in {name}")
@@ -191,14 +176,17 @@ def check_smooth_cover(cert: dict, spec) -> str:
                 raise CertError("domain", f"a branch heading does not move by whole turns in {name}")
     rebuilt = leaves(ev["tree"], root, "oc|")
     for pos, (leaf, kind, idx) in enumerate(rebuilt):
-        if kind == "o" and cover.body_dependent and idx < len(spec.entries):
-            if not cover.levels.run(env(cover.ys, leaf[1:]), ENCLOSE, (idx,))[0] < 0:
+        if kind == "o" and on_body and idx < len(spec.entries):
+            if not cover.levels.run(env(cover.ys, leaf[head:]), ENCLOSE, (idx,))[0] < 0:
                 raise CertError("tree", f"leaf {pos} (o:{idx}): e_{idx} is not certified < 0")
-        elif kind == "c" and idx < len(cells):
-            _check_cell(cover, cells[idx], idx, leaf if cover.body_dependent else leaf + ((0, 0),) * n)
+        elif kind == "c" and idx < len(cells) and isinstance(cover, Separated):
+            check_separated_cell(cover, cells[idx], idx, leaf)
+        elif kind == "c" and idx < len(cells) and isinstance(cover, _Cover):
+            _check_cell(cover, cells[idx], idx, leaf if on_body else leaf + ((0, 0),) * n)
         else:
             raise CertError("tree", f"leaf {pos}: tag {kind}:{idx} not allowed here")
-    return f"every maximiser of |pi(., b)| is a nondegenerate branch ({len(rebuilt)} leaves, {len(cells)} cells)"
+    what = "a maximiser of an arc where one gripper acts alone" if separated else "a nondegenerate branch"
+    return f"every maximiser of |pi(., b)| is {what} ({len(rebuilt)} leaves, {len(cells)} cells)"
 
 
 def _regular_point(spec, point) -> tuple:

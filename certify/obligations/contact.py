@@ -23,6 +23,7 @@ import numpy as np
 
 from certify.engines.certificate_numbers import dyadic, rational_strings
 from certify.engines.contact_cover import CoverModel, CoverSearch
+from certify.engines.contact_separated import SeparatedModel, SeparatedSearch
 from certify.engines.subdivision import BudgetExceeded, Deadline, subdivide, subdivide_batched
 from certify.obligations.contact_domain import body_root
 from certify.obligations.contact_endpoint import refute_endpoint
@@ -48,13 +49,13 @@ def search_smooth_cover(system, ctx: SearchContext = SearchContext()) -> Evidenc
                         "(no maximiser of |pi| at an end of S with D_s pi != 0 was found)")
     if len(system.steer_syms) != 1 or system.steering_space != "circle":
         return Evidence("interval", None, "smooth contact cover is implemented for one circular steering coordinate")
-    if len(system.body_syms) != 2:
-        return Evidence("interval", None, "smooth contact cover is implemented for dim B = 2")
     steer = set(system.steer_syms)
     if any(getattr(e, "free_symbols", set()) & steer for e in system.obstacles):
         return Evidence("interval", None, "the obstacles depend on the steering coordinate "
                         "(structure.decoupled_obstacles fails), so B is not a set of body points")
     deadline = Deadline.of(budget)
+    if len(system.body_syms) != 2:
+        return search_separated(system, budget, progress, deadline)
     flat = None
     try:
         flat = flat_candidate(system, deadline=deadline)
@@ -104,6 +105,41 @@ def search_smooth_cover(system, ctx: SearchContext = SearchContext()) -> Evidenc
     return Evidence("interval", "PROVED", f"every maximiser of |pi(., b)| is a nondegenerate branch for every b in B "
                     f"outside E_phi ({len(search.cells)} cells; |pi| off the branches stays below "
                     f"{1 - margin:.3f} of the branch value)", certificate=cert, detail=detail)
+
+
+def search_separated(system, budget, progress, deadline: Deadline) -> Evidence:
+    """The separated form (any dim B): cells over body boxes where each gripper acts alone on an arc."""
+    if not system.branches:
+        return Evidence("interval", None, "the separated cover needs [contact] branches (a heading per gripper)")
+    model = SeparatedModel(system)
+    search = SeparatedSearch(model, deadline)
+    n = len(model.ys)
+    if model.T is not None:
+        root_lo, root_hi = [0.0] * n, [float(TWO_PI_UP)] * n
+    else:
+        root = body_root(system)
+        if root is None:
+            return Evidence("interval", None, "B is not known to be bounded: declare [body] bounds")
+        root_lo, root_hi = root
+    try:
+        tree, nodes = subdivide_batched(root_lo, root_hi, search.classify, model.relevant, budget, progress, deadline)
+    except BudgetExceeded as exc:
+        names = ", ".join(str(y).rstrip("_") for y in model.ys)
+        return _undecided(f"no separated cover certificate over the ({names}) root box (no cell where each "
+                          f"gripper acts alone on an arc was found on part of it): {exc}", budget, deadline, exc,
+                          {"cells_found": len(search.cells)})
+    cert = {"form": "separated", "anchors": model.anchors, "transform": model.T,
+            "domain": {"lo": rational_strings(root_lo), "hi": rational_strings(root_hi)}, "tree": tree,
+            "cells": search.cells}
+    leaves = sum(isinstance(t, str) for t in tree)
+    level = min(search.levels) if search.levels else 0.0
+    detail = {"cells": len(search.cells), "leaves": leaves, "boxes": nodes, "level": round(float(level), 6),
+              "excluded": [], "seconds": round(deadline.elapsed(), 3),
+              "note": "certified for every direction of dphi over the free space, so no neighbourhood of E_phi "
+                      "is excluded"}
+    return Evidence("interval", "PROVED", f"at every b of the free space the grippers act one at a time: every "
+                    f"maximiser of |pi(., b)| is the strict maximum of one gripper's arc ({len(search.cells)} cells, "
+                    f"max |pi(., b)| >= {level:.3f} max_i |D_i phi|)", certificate=cert, detail=detail)
 
 
 def _undecided(reason: str, budget, deadline: Deadline, exc: BudgetExceeded, detail: dict) -> Evidence:

@@ -1,0 +1,116 @@
+"""contact.smooth_cover in the separated form (dim B = 3): the 3-bead necklace, the kernel, tampering."""
+
+from __future__ import annotations
+
+import copy
+from fractions import Fraction
+from pathlib import Path
+
+import pytest
+
+from certify import certificates
+from certify.kernel import check_certificate
+from certify.kernel.boxes import CertError, leaves
+from certify.kernel.contact_separated import Separated, check_separated_cell
+from certify.kernel.spec import read_spec
+from certify.obligations import contact
+from certify.system import load_system
+
+ROOT = Path(__file__).resolve().parents[2]
+NECKLACE3 = ROOT / "tests" / "specs" / "necklace3_contact.toml"
+
+
+def kernel(system, evidence, claim="PROVED"):
+    cert = certificates.envelope(system, "contact.smooth_cover", claim, "interval", evidence, ROOT)
+    return check_certificate(cert, Path(system.spec_path).read_bytes())
+
+
+@pytest.fixture(scope="module")
+def necklace3():
+    system = load_system(NECKLACE3)
+    return system, contact.search_smooth_cover(system)
+
+
+def test_the_three_bead_necklace_is_proved_and_accepted(necklace3):
+    system, ev = necklace3
+    assert ev.claim == "PROVED", ev.reason
+    assert ev.certificate["form"] == "separated" and len(ev.certificate["transform"]) == 3
+    verdict = kernel(system, ev.certificate)
+    assert verdict.status == "ACCEPTED", verdict.reason
+    assert ev.detail["excluded"] == [] and ev.detail["level"] > 0.99  # xi(0) = 1 at every arc
+
+
+def _cell_and_leaf(system, cert, which=0):
+    """(cover, the cell, its leaf) of the certificate's which-th cell, as the kernel rebuilds them."""
+    spec = read_spec(Path(system.spec_path).read_bytes())
+    root = tuple((Fraction(a), Fraction(b)) for a, b in zip(cert["domain"]["lo"], cert["domain"]["hi"]))
+    found = [leaf for leaf, text in leaves(cert["tree"], root) if text == f"c:{which}"]
+    return Separated(spec, cert["anchors"], cert["transform"]), cert["cells"][which], found[0]
+
+
+def test_a_cell_is_accepted_on_its_own_leaf(necklace3):
+    system, ev = necklace3
+    cover, cell, leaf = _cell_and_leaf(system, ev.certificate)
+    check_separated_cell(cover, cell, 0, leaf)
+
+
+def _mutations(cell):
+    """(what, mutated cell) pairs, each of which breaks one claim of the cell."""
+    out = []
+    bad = copy.deepcopy(cell)
+    bad["arcs"][0][4] = "1"  # m outside [lo, hi]
+    out.append(("m", bad))
+    bad = copy.deepcopy(cell)
+    bad["arcs"][0][5] = "1"  # Y of the wrong sign: K leaves [lo, hi]
+    out.append(("Y", bad))
+    bad = copy.deepcopy(cell)
+    bad["arcs"][0][1] = (bad["arcs"][0][1] + 1) % 3  # the arc claims another gripper
+    out.append(("component", bad))
+    bad = copy.deepcopy(cell)
+    bad["arcs"][1][3] = "3"  # an arc reaching the next bead: another c_j is nonzero there
+    out.append(("wide arc", bad))
+    bad = copy.deepcopy(cell)
+    bad["arcs"] = bad["arcs"][1:]  # one gripper without an arc
+    out.append(("dropped arc", bad))
+    bad = copy.deepcopy(cell)
+    bad["pieces"] = bad["pieces"][1:]  # a hole in the cover of the circle
+    out.append(("dropped piece", bad))
+    bad = copy.deepcopy(cell)
+    bad["pieces"].append([0, "-1/8", "1/8"])  # a piece over the peak of c_0
+    out.append(("piece on a peak", bad))
+    bad = copy.deepcopy(cell)
+    bad["extra"] = 1
+    out.append(("key", bad))
+    return out
+
+
+@pytest.mark.parametrize("index", range(8))
+def test_every_tampered_cell_is_rejected(necklace3, index):
+    system, ev = necklace3
+    cover, cell, leaf = _cell_and_leaf(system, ev.certificate)
+    what, bad = _mutations(cell)[index]
+    with pytest.raises(CertError):
+        check_separated_cell(cover, bad, 0, leaf)
+    assert what
+
+
+def test_a_cell_on_a_larger_leaf_is_rejected(necklace3):
+    system, ev = necklace3
+    cover, cell, leaf = _cell_and_leaf(system, ev.certificate)
+    wide = tuple((lo - 1, hi + 1) for lo, hi in leaf)  # the offsets blur: beads may meet
+    with pytest.raises(CertError):
+        check_separated_cell(cover, cell, 0, wide)
+
+
+def test_the_tree_and_the_envelope_are_checked(necklace3):
+    system, ev = necklace3
+    cert = ev.certificate
+    tree = list(cert["tree"])
+    tree[tree.index("c:0")] = "o:0"  # a leaf inside the free space claimed outside it
+    assert kernel(system, dict(cert, tree=tree)).status == "REJECTED"
+    assert kernel(system, dict(cert, tree=cert["tree"][:-1])).status == "REJECTED"
+    assert kernel(system, dict(cert, form="direction")).status == "REJECTED"
+    singular = [[1, 0, 0], [1, 0, 0], [1, 0, 1]]
+    assert kernel(system, dict(cert, transform=singular)).status == "REJECTED"
+    small = dict(cert, domain={"lo": cert["domain"]["lo"], "hi": ["6", "6", "6"]})
+    assert kernel(system, small).status == "REJECTED"  # the root must hold a whole turn per side
