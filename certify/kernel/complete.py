@@ -12,7 +12,7 @@ from fractions import Fraction
 from flint import fmpq
 
 from certify.kernel.balls import ENCLOSE, SMOOTH, Tape, bounds, env, nonzero
-from certify.kernel.boxes import CertError, box, evidence, integer, leaves, rational
+from certify.kernel.boxes import CertError, box, evidence, integer, leaves, rational, vector
 from certify.kernel.calculus import add, collapse, free_vars, mul, num, periodic, substitute
 from certify.kernel.domain import TWO_PI, check_domain
 from certify.kernel.navigation import log_gradient
@@ -78,7 +78,7 @@ def check_complete(cert: dict, spec) -> str:
     if cert["verdict"] == "REFUTED":
         return _check_stuck(cert, spec)
     ev = evidence(cert, {"probes", "kappa2", "domain", "tree"})
-    s, n, zs = spec.steering_coordinate(), len(spec.body), spec.branches()
+    n, ns, zs = len(spec.body), len(spec.steering), spec.branch_vectors()
     kappa2 = rational(ev["kappa2"], "kappa2")
     if kappa2 <= 0:
         raise CertError("complete", "kappa2 must be > 0")
@@ -91,12 +91,18 @@ def check_complete(cert: dict, spec) -> str:
                 raise CertError("complete", f"probes[{i}]: a branch probe on an interval S may leave S")
             z = zs[integer(raw["branch"], 0, len(zs) - 1, f"probes[{i}].branch")]
         elif isinstance(raw, dict) and set(raw) == {"s"}:
-            z = num(rational(raw["s"], f"probes[{i}].s"))
-            if not spec.in_steering((z[1],)):
-                raise CertError("complete", f"probes[{i}]: s = {z[1]} is not in S = [steering] bounds")
+            # a point of S: one rational (dim S = 1) or a list of dim S rationals
+            point = vector(raw["s"], ns, f"probes[{i}].s") if isinstance(raw["s"], list) or ns > 1 else (
+                rational(raw["s"], f"probes[{i}].s"),)
+            z = tuple(num(x) for x in point)
+            if not spec.in_steering(point):
+                raise CertError("complete", f"probes[{i}]: s = {list(point)} is not in S = [steering] bounds")
         else:
             raise CertError("format", f"probes[{i}]: expected {{\"branch\": i}} or {{\"s\": r}}")
-        vectors.append([collapse(substitute(cj, s, z)) for cj in spec.c])
+        row = list(spec.c)
+        for name, zi in zip(spec.steering, z):
+            row = [substitute(cj, name, zi) for cj in row]
+        vectors.append([collapse(cj) for cj in row])
     gram = []
     for j in range(n):
         for k in range(j, n):

@@ -30,6 +30,7 @@ from certify.kernel.calculus import (
     substitute,
 )
 from certify.kernel.contact_separated import Separated, check_separated_cell, covers_period, spans_cover, transform_map
+from certify.kernel.contact_vertical import check_vertical
 from certify.kernel.domain import TWO_PI, check_domain
 from certify.kernel.navigation import log_gradient
 
@@ -138,6 +139,8 @@ def check_smooth_cover(cert: dict, spec) -> str:
     (certify.kernel.contact_separated, any dim B); REFUTED "flat" or "endpoint" at one point b."""
     if cert["verdict"] == "REFUTED":
         reason = cert["evidence"].get("reason") if isinstance(cert["evidence"], dict) else None
+        if reason == "vertical":
+            return check_vertical(cert, spec)
         return _check_endpoint(cert, spec) if reason == "endpoint" else _check_flat(cert, spec)
     separated = isinstance(cert["evidence"], dict) and "form" in cert["evidence"]
     ev = evidence(cert, {"anchors", "transform", "domain", "tree", "cells"} | ({"form"} if separated else set()))

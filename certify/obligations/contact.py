@@ -29,6 +29,7 @@ from certify.obligations.contact_domain import body_root
 from certify.obligations.contact_endpoint import refute_endpoint
 from certify.obligations.contact_flat import flat_candidate, refute_flat
 from certify.obligations.contact_gramian import search_complete
+from certify.obligations.contact_vertical import refute_vertical
 from certify.obligations.declaration import Obligation, Prover, SearchContext
 from certify.system import TWO_PI_UP
 from certify.verdict import Evidence
@@ -47,6 +48,15 @@ def search_smooth_cover(system, ctx: SearchContext = SearchContext()) -> Evidenc
             return refuted
         return Evidence("interval", None, "on an interval S only the refutation at an end of S is implemented "
                         "(no maximiser of |pi| at an end of S with D_s pi != 0 was found)")
+    if len(system.steer_syms) >= 2:
+        try:
+            refuted = refute_vertical(system, Deadline.of(budget))
+        except BudgetExceeded as exc:
+            return Evidence("interval", None, f"dim S >= 2: no refutation found before the budget ran out: {exc}")
+        if refuted is not None:
+            return refuted
+        return Evidence("interval", None, "for dim S >= 2 only the refutation where dphi is parallel to a c_v that "
+                        "ignores a steering angle is implemented, and none was found (no cover certificate yet)")
     if len(system.steer_syms) != 1 or system.steering_space != "circle":
         return Evidence("interval", None, "smooth contact cover is implemented for one circular steering coordinate")
     steer = set(system.steer_syms)

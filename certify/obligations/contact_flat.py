@@ -86,7 +86,7 @@ def _cover_rest(enclose, c_fn, s0, radius, level, deadline: Deadline):
     return pieces
 
 
-def _kernel_accepts(system, evidence) -> bool:
+def kernel_accepts(system, evidence) -> bool:
     """Whether the trusted checker accepts the refutation (the engine keeps the first that it does)."""
     # imported on use: a candidate refutation is the only thing an engine shows the kernel
     from flint import ctx
@@ -172,7 +172,7 @@ def refute_flat(system, b_float, anchor, deadline: Deadline | None = None):
             continue
         candidate = {"reason": "flat", "point": [str(q) for q in b], "anchor": anchor, "s0": None, "order": order,
                      "radius": str(radius), "pieces": pieces}
-        if _kernel_accepts(system, candidate):
+        if kernel_accepts(system, candidate):
             cert = candidate
             break
     if cert is None:

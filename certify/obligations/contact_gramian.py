@@ -8,6 +8,7 @@ sum_i pi(z_i(b), b)^2 = dphi G dphi^T >= kappa2 |dphi|^2.
 
 from __future__ import annotations
 
+import itertools
 import math
 from fractions import Fraction
 
@@ -31,17 +32,30 @@ def probe_sets(system):
 
     On a circle: the branch hints, then m equally spaced headings.  On an interval S = [lo, hi]: m rational
     headings spread over [lo, hi] (branch hints z(b) could leave S, so they are not used there)."""
-    n = len(system.body_syms)
-    circle = system.steering_space == "circle"
-    if system.branches and circle:
-        yield [{"branch": i} for i in range(len(system.branches))], list(system.branches)
-    lo, hi = (Fraction(x) for x in system.steer_box[0])
+    n, k = len(system.body_syms), len(system.steer_syms)
+    circle = system.steering_space != "interval"
+    if system.branches and circle and k == 1:
+        yield [{"branch": i} for i in range(len(system.branches))], [(z,) for z in system.branches]
+    if k >= 2:  # a product grid of p points per steering coordinate (at most 64 probes)
+        for p in (2, 3, 4):
+            axes = [_heads(circle, system.steer_box[i], p) for i in range(k)]
+            if p ** k > 64:
+                break
+            points = [tuple(x) for x in itertools.product(*axes)]
+            yield ([{"s": [str(h) for h in pt]} for pt in points],
+                   [tuple(sympy.Rational(h.numerator, h.denominator) for h in pt) for pt in points])
+        return
     for m in (2 * n, 4 * n, 8 * n):
-        if circle:
-            heads = [dyadic(2 * math.pi * i / m, 2 ** 10) for i in range(m)]
-        else:
-            heads = sorted({lo + (hi - lo) * Fraction(i, m - 1) for i in range(m)}) if m > 1 else [lo]
-        yield [{"s": str(h)} for h in heads], [sympy.Rational(h.numerator, h.denominator) for h in heads]
+        heads = _heads(circle, system.steer_box[0], m)
+        yield [{"s": str(h)} for h in heads], [(sympy.Rational(h.numerator, h.denominator),) for h in heads]
+
+
+def _heads(circle: bool, interval, m: int) -> list[Fraction]:
+    """m headings equally spaced on a circle, or spread over the interval [lo, hi] (its ends included)."""
+    if circle:
+        return [dyadic(2 * math.pi * i / m, 2 ** 10) for i in range(m)]
+    lo, hi = (Fraction(x) for x in interval)
+    return sorted({lo + (hi - lo) * Fraction(i, m - 1) for i in range(m)}) if m > 1 else [lo]
 
 
 def search_complete(system, ctx: SearchContext = SearchContext()) -> Evidence:
@@ -50,10 +64,8 @@ def search_complete(system, ctx: SearchContext = SearchContext()) -> Evidence:
     Budget.seconds bounds the whole call (every probe set); Budget.max_boxes bounds each
     subdivision of B.  A budget that runs out leaves the claim undecided (claim None)."""
     budget, progress = ctx.budget, ctx.progress
-    if len(system.steer_syms) != 1:
-        return Evidence("interval", None, "contact.complete is implemented for one steering coordinate")
     deadline = Deadline.of(budget)
-    s, body, n = system.steer_syms[0], system.body_syms, len(system.body_syms)
+    body, n = system.body_syms, len(system.body_syms)
     reasons: list[str] = []
     sets = list(probe_sets(system))
     for pos, (probes, heads) in enumerate(sets):
@@ -63,7 +75,7 @@ def search_complete(system, ctx: SearchContext = SearchContext()) -> Evidence:
             reasons.append(("" if said else f"{deadline.ran_out()}; ") + f"the probe sets of {untried} headings "
                            "were not tried")
             break
-        vectors = [[as_sympy(cj).xreplace({s: z}) for cj in system.c] for z in heads]
+        vectors = [[as_sympy(cj).xreplace(dict(zip(system.steer_syms, z))) for cj in system.c] for z in heads]
         gram = [[sum(v[j] * v[k] for v in vectors) for k in range(n)] for j in range(n)]
         free = set().union(*[as_sympy(e).free_symbols for row in gram for e in row]) & set(body)
         kappa2 = _kappa2(system, gram, bool(free))

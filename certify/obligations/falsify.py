@@ -93,11 +93,13 @@ def falsify_contact_complete(system, ctx: SearchContext) -> Evidence:
     if pts is None or pts.shape[1] == 0:
         return _no_box() if system.body_box is None else Evidence("sampling", None, "no interior sample")
     ns = system.numeric
+    if len(system.steer_syms) != 1:
+        pts = pts[:, :1024]
     g = ns.g(pts)
     norm = np.sqrt(np.sum(g * g, axis=0))
     ok = np.isfinite(norm) & (norm > 0)
     pts, g, norm = pts[:, ok], g[:, ok], norm[ok]
-    _, best, _ = ns.contact_max(pts, g=g)
+    best = ns.contact_max(pts, g=g)[1] if len(system.steer_syms) == 1 else steering_grid_max(system, pts, g)
     ratio = best / norm
     i = int(np.argmin(ratio))
     detail = {"min_ratio": float(ratio[i]), "at": [float(x) for x in pts[:, i]]}
@@ -106,6 +108,22 @@ def falsify_contact_complete(system, ctx: SearchContext) -> Evidence:
                         "although grad phi != 0, not yet certified", detail=detail)
     return Evidence("sampling", None, f"sampling found no counterexample in {pts.shape[1]} points "
                     f"(smallest max_s |pi| / |g| = {ratio[i]:.3g})", detail=detail)
+
+
+def steering_grid_max(system, pts, g, per_axis: int = 16):
+    """max over a product grid of S (per_axis points a coordinate) of |g . c(s, b)| at each sample b (floats)."""
+    from certify.expr.numeric import run
+
+    prog = Program.from_sympy(list(system.c), tuple(system.steer_syms) + tuple(system.body_syms))
+    axes = [np.linspace(float(lo), float(hi), per_axis, endpoint=system.steering_space == "interval")
+            for lo, hi in system.steer_box]
+    grid = np.stack([a.ravel() for a in np.meshgrid(*axes, indexing="ij")])
+    best = np.zeros(pts.shape[1])
+    for q in range(grid.shape[1]):
+        c = run(prog, [np.full(pts.shape[1], x) for x in grid[:, q]] + list(pts))
+        pi = sum(gi * np.broadcast_to(ci, pts.shape[1]) for gi, ci in zip(g, c))
+        best = np.maximum(best, np.abs(pi))
+    return best
 
 
 def falsify_smooth_cover(system, ctx: SearchContext) -> Evidence:

@@ -114,3 +114,74 @@ def test_the_tree_and_the_envelope_are_checked(necklace3):
     assert kernel(system, dict(cert, transform=singular)).status == "REJECTED"
     small = dict(cert, domain={"lo": cert["domain"]["lo"], "hi": ["6", "6", "6"]})
     assert kernel(system, small).status == "REJECTED"  # the root must hold a whole turn per side
+
+
+# -- dim S = 2: the vertical refutation (gimbal lock) and the probe Gramian ----------------------
+
+ROOM3D = ROOT / "systems" / "failing" / "room3d.toml"
+
+
+@pytest.fixture(scope="module")
+def room3d():
+    system = load_system(ROOM3D)
+    return system, contact.search_smooth_cover(system)
+
+
+def test_yaw_pitch_heading_is_refuted_where_dphi_is_vertical(room3d):
+    system, ev = room3d
+    assert ev.claim == "REFUTED", ev.reason
+    cert = ev.certificate
+    assert cert["reason"] == "vertical" and cert["vertical"] == 2 and system.steer_coords[cert["yaw"]] == "yaw"
+    assert ev.witness is not None and ev.witness.kind == "vertical_gradient"
+    verdict = kernel(system, cert, "REFUTED")
+    assert verdict.status == "ACCEPTED", verdict.reason
+
+
+def _vertical_mutations(cert):
+    wide = {"lo": [str(Fraction(x) - 1) for x in cert["box"]["lo"]], "hi": [str(Fraction(x) + 1) for x in cert["box"]["hi"]]}
+    zero_y = [["0", "0"], ["0", "0"]]
+    return [
+        dict(cert, yaw=1),  # c_z = sin(pitch) depends on the pitch
+        dict(cert, vertical=0),  # c_x depends on the yaw
+        dict(cert, height=str(Fraction(cert["height"]) + Fraction(1, 4))),  # no zero of (N_x, N_y) in the box there
+        dict(cert, box=wide),  # K leaves a box this wide
+        dict(cert, Y=zero_y),  # K = m + (X - m) is not inside the interior
+        dict(cert, m=[str(Fraction(x) + 1) for x in cert["m"]]),  # m outside the box
+        dict(cert, height="100"),  # outside B
+    ]
+
+
+@pytest.mark.parametrize("index", range(7))
+def test_every_tampered_vertical_refutation_is_rejected(room3d, index):
+    system, ev = room3d
+    bad = _vertical_mutations(ev.certificate)[index]
+    assert kernel(system, bad, "REFUTED").status == "REJECTED"
+
+
+def test_the_vertical_refutation_needs_c_v_free_of_the_angle(room3d, tmp_path):
+    system, ev = room3d
+    text = ROOM3D.read_text().replace('"sin(pitch)"]', '"sin(pitch) + 0.1 * sin(yaw)"]')
+    spec = tmp_path / "room3d.toml"
+    spec.write_text(text)
+    other = load_system(spec)
+    assert kernel(other, ev.certificate, "REFUTED").status == "REJECTED"
+
+
+def test_complete_with_two_steering_coordinates_and_its_tampering(room3d):
+    system, _ = room3d
+    ev = contact.search_complete(system)
+    assert ev.claim == "PROVED", ev.reason
+    cert = ev.certificate
+    assert all(isinstance(p["s"], list) and len(p["s"]) == 2 for p in cert["probes"])
+    ok = check_certificate(certificates.envelope(system, "contact.complete", "PROVED", "interval", cert, ROOT),
+                           ROOM3D.read_bytes())
+    assert ok.status == "ACCEPTED", ok.reason
+
+    def status(evidence):
+        env = certificates.envelope(system, "contact.complete", "PROVED", "interval", evidence, ROOT)
+        return check_certificate(env, ROOM3D.read_bytes()).status
+
+    assert status(dict(cert, probes=cert["probes"][:1])) == "REJECTED"  # one heading spans one direction
+    assert status(dict(cert, probes=[{"s": "0"}] + cert["probes"][1:])) == "REJECTED"  # a point of S needs 2 angles
+    flat = [{"s": [p["s"][0], "0"]} for p in cert["probes"]]  # pitch 0 only: c_z = 0 at every probe
+    assert status(dict(cert, probes=flat)) == "REJECTED"
