@@ -284,7 +284,10 @@ class Plans:
                 z = z.reshape(-1, self.m, z.shape[-1])
             if self.periodic_s:
                 z = np.mod(z, TWO_PI)
-            value = np.stack([np.abs(self.contact(zi, B, g)) for zi in z])
+            # one evaluation for all K branches (the same float operations as K separate ones)
+            K, N = z.shape[0], B.shape[1]
+            flat = np.moveaxis(z, 0, -2).reshape(self.m, K * N) if self.m > 1 else z.reshape(1, K * N)
+            value = np.abs(self.contact(flat, np.tile(B, (1, K)), np.tile(g, (1, K)))).reshape(K, N)
             value = np.where(np.isfinite(value), value, -np.inf)
             return Branches(z=z, value=value, peak=np.max(value, axis=0))
         if self.m > 1:

@@ -49,7 +49,7 @@ _OPS = {
 }
 
 
-def run(program: Program, values: Sequence[np.ndarray]) -> list[np.ndarray]:
+def run(program: Program, values: Sequence[np.ndarray], readonly: bool = True) -> list[np.ndarray]:
     """Evaluate every output of `program` at the points given per input (broadcasting)."""
     regs: list = []
     with np.errstate(all="ignore"):
@@ -85,7 +85,9 @@ def run(program: Program, values: Sequence[np.ndarray]) -> list[np.ndarray]:
                 r = _OPS[op](regs[args[0]])
             regs.append(r)
     shape = np.broadcast_shapes(*[np.shape(v) for v in values]) if values else ()
-    return [np.broadcast_to(np.asarray(regs[o], dtype=float), shape) for o in program.outputs]
+    out = [np.asarray(regs[o], dtype=float) for o in program.outputs]
+    # read-only views; readonly=False (for callers that copy) passes an output that already has the shape as it is
+    return [r if r.shape == shape and not readonly else np.broadcast_to(r, shape) for r in out]
 
 
 class Compiled:
@@ -95,4 +97,4 @@ class Compiled:
         self.program = program
 
     def __call__(self, *values) -> np.ndarray:
-        return np.stack(run(self.program, values)) if self.program.outputs else np.zeros((0,))
+        return np.stack(run(self.program, values, readonly=False)) if self.program.outputs else np.zeros((0,))
