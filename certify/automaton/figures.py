@@ -57,7 +57,8 @@ TITLES = {"simulation-trajectories": "Trajectories of the body over phi's contou
           "simulation-modes": "Mode timeline: DRIVE, STEER and DONE over time",
           "simulation-phi": "phi along the runs",
           "simulation-projections": "Trajectories of the body projected on pairs of body coordinates",
-          "simulation-necklace": "Beads on the circle along the runs: start, end and destination"}
+          "simulation-necklace": "Beads on the circle along the runs: start, end and destination",
+          "simulation-body": "The body coordinate along the runs"}
 BEAD_COLORS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22")
 
 
@@ -261,6 +262,37 @@ def necklace_figure(system, runs, certified: bool, panels: int = 4):
     return fig
 
 
+def _over_time(runs, values, starts: bool = False):
+    """A figure with one curve values(traj) over t per recorded run (the starts as red dots if asked)."""
+    fig = _figure(7.2, 4.4)
+    ax = fig.add_subplot(1, 1, 1)
+    for traj in runs.trajectories:
+        if traj.shape[0] < 1:
+            continue
+        y = values(traj)
+        ax.plot(traj[:, 0], y, linewidth=0.9)
+        if starts:
+            ax.plot(traj[:1, 0], y[:1], "o", color="#d62728", markersize=3)
+    return fig, ax
+
+
+def body_time_figure(system, runs, certified: bool):
+    """dim B = 1: b(t) of the recorded runs (on a circle moved into the window, broken where it wraps), with d."""
+    fig, ax = _over_time(runs, lambda traj: _broken(system, _body_columns(runs, traj))[:, 0], starts=True)
+    d = float(wrap_into_window(system, float(system.destination[0]), 0))
+    ax.axhline(d, color="gold", linestyle="--", linewidth=1.2, label="destination d")
+    if system.body_space == "torus":
+        ax.axhline(d + 2 * np.pi, color="gold", linestyle="--", linewidth=1.2)  # the same point of the circle
+    ax.set_ylim(*body_window(system)[0])
+    ax.set_xlabel("t")
+    ax.set_ylabel(system.body_coords[0])
+    ax.legend(loc="upper right", fontsize=7)
+    ax.set_title(_title(system, f"{system.body_coords[0]} along {len(runs.trajectories)} runs (starts in red)",
+                        certified), fontsize=10)
+    _label(fig, certified)
+    return fig
+
+
 def modes_figure(system, runs, certified: bool):
     """One row per recorded run: the mode held over time."""
     fig = _figure(7.2, 0.35 * max(len(runs.trajectories), 4) + 1.4)
@@ -288,12 +320,7 @@ def modes_figure(system, runs, certified: bool):
 
 def phi_figure(system, runs, certified: bool):
     """phi(b(t)) of the recorded runs on a log scale, with the DONE threshold."""
-    fig = _figure(7.2, 4.4)
-    ax = fig.add_subplot(1, 1, 1)
-    for traj in runs.trajectories:
-        if traj.shape[0] < 1:
-            continue
-        ax.plot(traj[:, 0], np.exp(traj[:, -1]), linewidth=0.9)
+    fig, ax = _over_time(runs, lambda traj: np.exp(traj[:, -1]))
     ax.axhline(float(system.automaton.done_phi), color="#2ca02c", linestyle="--", linewidth=1, label="done_phi")
     ax.set_yscale("log")
     ax.set_xlabel("t")
@@ -305,8 +332,9 @@ def phi_figure(system, runs, certified: bool):
 
 
 def write_figures(system, runs, out: Path, certified: bool, critical_points=()) -> list[Path]:
-    """simulation-{trajectories,modes,phi}.{png,svg} under `out` (dim B = 2), simulation-projections for
-    dim B >= 3 and simulation-necklace for a torus of dim >= 3; returns the paths written."""
+    """simulation-{modes,phi}.{png,svg} under `out`, with simulation-trajectories (dim B = 2, the paper's
+    pictures), simulation-projections (dim B >= 3) or simulation-body (dim B = 1), and simulation-necklace
+    for a torus of dim B != 2; returns the paths written."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     paths = []
@@ -317,9 +345,12 @@ def write_figures(system, runs, out: Path, certified: bool, critical_points=()) 
     if n >= 3:
         paths += _save(projections_figure(system, runs, certified, critical_points), out, "simulation-projections",
                        _title(system, TITLES["simulation-projections"], certified))
-        if system.body_space == "torus":
-            paths += _save(necklace_figure(system, runs, certified), out, "simulation-necklace",
-                           _title(system, TITLES["simulation-necklace"], certified))
+    if n == 1:
+        paths += _save(body_time_figure(system, runs, certified), out, "simulation-body",
+                       _title(system, TITLES["simulation-body"], certified))
+    if n != 2 and system.body_space == "torus":
+        paths += _save(necklace_figure(system, runs, certified), out, "simulation-necklace",
+                       _title(system, TITLES["simulation-necklace"], certified))
     for stem, draw in (("simulation-modes", modes_figure), ("simulation-phi", phi_figure)):
         paths += _save(draw(system, runs, certified), out, stem, _title(system, TITLES[stem], certified))
     return paths

@@ -157,10 +157,10 @@ def _failures(system, results: list[Result], options, planar: bool) -> tuple[lis
             continue
         figure = ""
         if r.witness is not None:
-            mark = _body_mark(system, r) if planar or _sliced(system) else None
+            mark = _body_mark(system, r) if planar or _sliced(system) or _line(system) else None
             if mark is not None:
                 body_marks.append(mark)
-                figure = "phi" if planar else "phi-slices"
+                figure = "phi-slices" if _sliced(system) else "phi"
             else:
                 mark = _input_mark(r)
                 if mark is not None:
@@ -179,6 +179,11 @@ def _failures(system, results: list[Result], options, planar: bool) -> tuple[lis
 def _sliced(system) -> bool:
     """dim B >= 3 with a root box: phi is drawn on slices through d."""
     return len(system.body_syms) >= 3 and system.body_box is not None
+
+
+def _line(system) -> bool:
+    """dim B = 1 with a root box: phi is drawn as a curve."""
+    return len(system.body_syms) == 1 and system.body_box is not None
 
 
 def _figures(system, results: list[Result], options, out_dir: Path, body_marks, input_marks):
@@ -202,9 +207,11 @@ def _figures(system, results: list[Result], options, out_dir: Path, body_marks, 
         points, certified = F.critical_points(results)
         if _sliced(system):
             pictures.append(slices.phi_slices(system, points, certified, body_marks))
-            if system.body_space == "torus":
-                pictures.append(slices.bead_configurations(system, points, certified))
-        drawn = "phi is drawn on slices through d; " if len(system.body_syms) >= 3 else ""
+        elif len(system.body_syms) == 1:
+            pictures.append(slices.phi_line(system, points, certified, body_marks))
+        if system.body_space == "torus":
+            pictures.append(slices.bead_configurations(system, points, certified))
+        drawn = "phi is drawn on slices through d; " if _sliced(system) else "phi is drawn as a curve; "
         notes.append(f"The body has dimension {len(system.body_syms)}, not 2: {drawn}the planar pictures of phi, the "
                      "contact branches and the branch-and-bound boxes are not drawn.")
     pictures.append(figures.driving_map(system, input_marks, _driving_witnesses(system, options)))

@@ -180,3 +180,48 @@ def bead_configurations(system, points: list[CriticalPoint], certified: bool, li
                (f" {more} more are not drawn." if more > 0 else ""))
     title = "Beads on the circle: destination and critical points"
     return Picture("beads-circle", title, caption, _svg(fig, f"{system.name}-beads-circle", f"{system.name}: {title}"))
+
+
+def phi_line(system, points: list[CriticalPoint], certified: bool, marks=(), grid: int = 801) -> Picture:
+    """dim B = 1: phi over the body window, with the critical points and the witnesses of refuted claims."""
+    from certify.report.figures import _figure
+
+    (lo, hi), = body_window(system)
+    xs = np.linspace(lo, hi, grid)
+    pts = xs[None, :]
+    lp = system.numeric.log_phi(pts)
+    inside = np.all(system.numeric.parts(pts)["e"] >= 0, axis=0)
+    phi = np.where(inside, np.exp(lp), np.nan)
+    fig = _figure(6.4, 3.6)
+    ax = fig.add_subplot()
+    ax.plot(xs, phi, color="#1f77b4", linewidth=1.4, label="phi")
+    ax.fill_between(xs, 0, 1, where=~inside, color="#e0e0e0", step="mid", label="outside B")
+    for p in points:
+        if len(p.point) != 1:
+            continue
+        x = _wrap(system, p.point)[0]
+        marker, colour = _style(p.index, 1)
+        value = float(np.exp(system.numeric.log_phi(np.array([[x]]))[0]))
+        ax.plot([x], [value], marker=marker, markersize=9, color=colour, markeredgecolor="black", linestyle="none",
+                label=f"index {p.index}: {kind_name(p.index, 1)}", zorder=5)
+    for mark in marks:
+        x = _wrap(system, mark.point)[0]
+        ax.axvline(x, color=RED, linewidth=1.5, label=f"REFUTED witness: {mark.label}")
+    d = _wrap(system, system.destination)[0]
+    ax.plot([d], [0.0], marker="*", markersize=13, color="gold", markeredgecolor="black", linestyle="none",
+            label="destination d", zorder=6, clip_on=False)
+    ax.set_xlim(lo, hi)
+    ax.set_ylim(0.0, 1.02)
+    ax.set_xlabel(system.body_coords[0])
+    ax.set_ylabel("phi")
+    ax.set_title(f"phi = gamma / (gamma^k + beta)^(1/k), k = {system.k}", fontsize=10)
+    handles, labels = ax.get_legend_handles_labels()
+    keep = {label: h for h, label in zip(handles, labels)}
+    ax.legend(keep.values(), keep.keys(), loc="upper right", fontsize=7)
+    which = "certified by navigation.morse" if certified else "listed by navigation.morse, not certified"
+    crit = f"{len(points)} critical points ({which}) are marked with their Morse index." if points else \
+        "No critical points are marked: navigation.morse listed none in this run."
+    caption = (f"phi over B on {grid} points (floats, for orientation only); grey: outside B; star: the destination "
+               f"d. {crit}")
+    title = "Navigation function phi and its critical points"
+    return Picture("phi", title, caption, _svg(fig, f"{system.name}-phi", f"{system.name}: {title}"))

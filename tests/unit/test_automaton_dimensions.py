@@ -176,3 +176,16 @@ def test_vector_numeric_branches_point_along_the_gradient(room3d):
     c = np.stack([np.cos(yaw) * np.cos(pitch), np.sin(yaw) * np.cos(pitch), np.sin(pitch)])
     assert np.allclose(np.abs(np.sum(c * g, axis=0)), norm, rtol=1e-9)
     assert np.allclose(np.abs(c), np.abs(g / norm), atol=1e-5)
+
+
+def test_dim_b_1_runs_and_pictures(tmp_path):
+    """One bead on a circle with a wall: the runs reach d without crossing the wall; b(t) and the circle drawn."""
+    system = load_system(SPECS / "necklace" / "necklace1.toml")
+    starts = sample_starts(system, 8, 2)
+    runs = simulate(system, starts, Options(horizon=100.0, record=8))
+    assert np.all(runs.outcome == Outcome.REACHED)
+    for traj in runs.trajectories:
+        assert np.all(system.numeric.inside(traj[:, 3:-1].T))
+    names = sorted(p.name for p in write_figures(system, runs, tmp_path, True))
+    assert "simulation-body.svg" in names and "simulation-necklace.svg" in names
+    assert "simulation-projections.svg" not in names and "simulation-trajectories.svg" not in names

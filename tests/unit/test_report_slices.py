@@ -111,3 +111,10 @@ def test_a_refuted_witness_in_dim_3_is_located_on_the_slices(necklace3, tmp_path
     text = _render(necklace3, results, tmp_path)
     assert 'Located on the figure <a href="#fig-phi-slices">' in text
     assert "Red crosses: the 1 witness of refuted claims, projected on every slice." in text
+
+
+def test_report_for_dim_1_draws_phi_as_a_curve(tmp_path):
+    system = load_system(SPECS / "necklace" / "necklace1.toml")
+    text = _render(system, _morse([((0.0,), 0)]), tmp_path)
+    assert 'id="fig-phi"' in text and "phi over B on 801 points" in text
+    assert "1 critical points (certified by navigation.morse)" in text
