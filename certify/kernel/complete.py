@@ -14,6 +14,7 @@ from flint import fmpq
 from certify.kernel.balls import ENCLOSE, SMOOTH, Tape, bounds, env, nonzero
 from certify.kernel.boxes import CertError, box, evidence, integer, leaves, rational, vector
 from certify.kernel.calculus import add, collapse, free_vars, mul, num, periodic, substitute
+from certify.kernel.contact_separated import check_transform, transform_map
 from certify.kernel.domain import TWO_PI, check_domain
 from certify.kernel.navigation import log_gradient
 
@@ -77,7 +78,8 @@ def check_complete(cert: dict, spec) -> str:
     Each probe must be a point of S; on an interval S only constant probes {"s": r} with r in S are taken."""
     if cert["verdict"] == "REFUTED":
         return _check_stuck(cert, spec)
-    ev = evidence(cert, {"probes", "kappa2", "domain", "tree"})
+    moved = isinstance(cert["evidence"], dict) and "transform" in cert["evidence"]  # b = T y (a torus)
+    ev = evidence(cert, {"probes", "kappa2", "domain", "tree"} | ({"transform"} if moved else set()))
     n, ns, zs = len(spec.body), len(spec.steering), spec.branch_vectors()
     kappa2 = rational(ev["kappa2"], "kappa2")
     if kappa2 <= 0:
@@ -121,9 +123,17 @@ def check_complete(cert: dict, spec) -> str:
     check_domain(spec, root)
     if spec.periodic and not all(periodic(e, name) for e in gram for name in spec.body):
         raise CertError("domain", "a probe Gramian entry is not visibly 2*pi-periodic")
+    if moved:  # the entries and the Gramian are 2 pi-periodic: a leaf of y stands for the points T y of the torus
+        if ev["transform"] is None:
+            raise CertError("format", "transform: null is spelled by leaving the key out")
+        check_transform(spec, ev["transform"])
+        names, to_y = transform_map(spec, ev["transform"])
+        tape, levels = Tape([collapse(to_y(e)) for e in gram], names), Tape([collapse(to_y(e)) for e in spec.entries], names)
+    else:
+        names = spec.body
     rebuilt = leaves(ev["tree"], root, "o|p")
     for pos, (leaf, kind, idx) in enumerate(rebuilt):
-        values = env(spec.body, leaf)
+        values = env(names, leaf)
         if kind == "o" and not (idx < len(spec.entries) and levels.run(values, ENCLOSE, (idx,))[0] < 0):
             raise CertError("tree", f"leaf {pos} (o:{idx}): e_{idx} is not certified < 0")
         if kind == "p" and not _definite(tape.run(values), n):

@@ -14,7 +14,7 @@ from fractions import Fraction
 from flint import fmpq
 
 from certify.kernel.balls import ENCLOSE, SMOOTH, Tape, bounds, box_value, env, lower_abs, make, nonzero, to_fmpq
-from certify.kernel.boxes import CertError, box, evidence, integer, is_int, keys, leaves, rational, vector
+from certify.kernel.boxes import CertError, box, evidence, integer, keys, leaves, rational, vector
 from certify.kernel.calculus import (
     add,
     call,
@@ -29,7 +29,14 @@ from certify.kernel.calculus import (
     sub,
     substitute,
 )
-from certify.kernel.contact_separated import Separated, check_separated_cell, covers_period, spans_cover, transform_map
+from certify.kernel.contact_separated import (
+    Separated,
+    check_separated_cell,
+    check_transform,
+    covers_period,
+    spans_cover,
+    transform_map,
+)
 from certify.kernel.contact_vertical import check_vertical
 from certify.kernel.domain import TWO_PI, check_domain
 from certify.kernel.navigation import log_gradient
@@ -118,22 +125,6 @@ def _check_cell(cover: _Cover, raw, q: int, leaf) -> None:
         raise CertError("cover", f"cell {q}: the branches and pieces do not cover the circle for every b of the cell")
 
 
-def _det(rows) -> Fraction:
-    """The exact determinant of a square integer matrix (Gaussian elimination over the rationals)."""
-    a, det = [[Fraction(x) for x in r] for r in rows], Fraction(1)
-    for col in range(len(a)):
-        pivot = next((r for r in range(col, len(a)) if a[r][col] != 0), None)
-        if pivot is None:
-            return Fraction(0)
-        if pivot != col:
-            a[col], a[pivot], det = a[pivot], a[col], -det
-        det *= a[col][col]
-        for r in range(col + 1, len(a)):
-            f = a[r][col] / a[col][col]
-            a[r] = [x - f * y for x, y in zip(a[r], a[col])]
-    return det
-
-
 def check_smooth_cover(cert: dict, spec) -> str:
     """PROVED: every cell on its leaf of the (alpha, y) tree, or of the y tree in the "separated" form
     (certify.kernel.contact_separated, any dim B); REFUTED "flat" or "endpoint" at one point b."""
@@ -153,12 +144,7 @@ def check_smooth_cover(cert: dict, spec) -> str:
     anchors, transform = ev["anchors"], ev["transform"]
     if not isinstance(anchors, list) or not 1 <= len(anchors) <= 16:
         raise CertError("format", "anchors: expected a list of 1 to 16 anchors")
-    if transform is not None:
-        if not (isinstance(transform, list) and len(transform) == n and all(
-                isinstance(r, list) and len(r) == n and all(is_int(x) for x in r) for r in transform)):
-            raise CertError("format", f"transform: expected a {n}x{n} integer matrix")
-        if not spec.periodic or abs(_det(transform)) != 1:
-            raise CertError("domain", "a transform b = T y needs a torus and an integer T with det = +-1")
+    check_transform(spec, transform)
     s = spec.steering_coordinate()
     if not all(periodic(cj, s) for cj in spec.c):
         raise CertError("domain", f"c is not visibly 2*pi-periodic in the heading {s}: the cover of one turn proves nothing")

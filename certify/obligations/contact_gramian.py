@@ -16,6 +16,7 @@ import numpy as np
 import sympy
 
 from certify.engines.certificate_numbers import SAFETY, dyadic, rational_strings
+from certify.engines.contact_separated import torus_transform_n
 from certify.engines.interval import arith as A
 from certify.engines.interval.backend import IntervalFunction
 from certify.engines.subdivision import BudgetExceeded, Deadline, subdivide
@@ -24,6 +25,7 @@ from certify.expr.program import Program, as_sympy
 from certify.obligations.contact_domain import body_root, interior_samples
 from certify.obligations.contact_stuck import refute_stuck
 from certify.obligations.declaration import SearchContext
+from certify.system import TWO_PI_UP
 from certify.verdict import Evidence
 
 
@@ -96,10 +98,20 @@ def search_complete(system, ctx: SearchContext = SearchContext()) -> Evidence:
             return Evidence("interval", "PROVED", f"the probe Gramian of {len(probes)} headings is >= "
                             f"{float(kappa2):.4g} I for every b (c does not depend on b), so some heading has "
                             "pi != 0 wherever dphi != 0", certificate=cert, detail=detail)
-        root = body_root(system)
+        root, T, ys, split, bmap = body_root(system), None, body, list(range(n)), {}
         if root is None:
             return Evidence("interval", None, "B is not known to be bounded: declare [body] bounds")
-        levels = IntervalFunction(list(system.obstacles), body)
+        if n >= 3 and "branch" in probes[0]:  # branch probes on a torus: the Gramian sees differences only
+            T = torus_transform_n(system)
+        if T is not None:
+            ys = tuple(sympy.Symbol(f"y{i}_", real=True) for i in range(n))
+            bmap = {b: sum(T[i][j] * ys[j] for j in range(n)) for i, b in enumerate(body)}
+            moved = [as_sympy(e).xreplace(bmap) for e in entries]
+            fn = IntervalFunction(moved, ys)
+            free_y = set().union(*[e.free_symbols for e in moved])
+            split = [j for j, y in enumerate(ys) if y in free_y] or [0]
+            root = ([0.0] * n, [float(TWO_PI_UP)] * n)
+        levels = IntervalFunction([as_sympy(e).xreplace(bmap) for e in system.obstacles], ys)
 
         def classify(lo, hi, fn=fn, levels=levels):
             elo, ehi = levels(lo[None, :], hi[None, :])
@@ -110,7 +122,7 @@ def search_complete(system, ctx: SearchContext = SearchContext()) -> Evidence:
             return "p" if definite(glo[0], ghi[0], n) else None
 
         try:
-            tree, nodes = subdivide(root[0], root[1], classify, list(range(n)), budget, progress, deadline)
+            tree, nodes = subdivide(root[0], root[1], classify, split, budget, progress, deadline)
         except BudgetExceeded as exc:
             reasons.append(f"{len(probes)} probes, over the box holding B: {exc}")
             continue
@@ -118,6 +130,8 @@ def search_complete(system, ctx: SearchContext = SearchContext()) -> Evidence:
         detail |= {"leaves": leaves, "boxes": nodes, "seconds": round(deadline.elapsed(), 3)}
         cert = {"probes": probes, "kappa2": str(kappa2),
                 "domain": {"lo": rational_strings(root[0]), "hi": rational_strings(root[1])}, "tree": tree}
+        if T is not None:
+            cert["transform"] = T
         return Evidence("interval", "PROVED", f"the probe Gramian of {len(probes)} headings is >= "
                         f"{float(kappa2):.4g} I on B ({leaves} leaves), so some heading has pi != 0 wherever "
                         "dphi != 0", certificate=cert, detail=detail)

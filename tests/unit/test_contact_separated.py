@@ -185,3 +185,23 @@ def test_complete_with_two_steering_coordinates_and_its_tampering(room3d):
     assert status(dict(cert, probes=[{"s": "0"}] + cert["probes"][1:])) == "REJECTED"  # a point of S needs 2 angles
     flat = [{"s": [p["s"][0], "0"]} for p in cert["probes"]]  # pitch 0 only: c_z = 0 at every probe
     assert status(dict(cert, probes=flat)) == "REJECTED"
+
+
+def test_complete_on_the_necklace_uses_the_difference_coordinates():
+    system = load_system(NECKLACE3)
+    ev = contact.search_complete(system)
+    assert ev.claim == "PROVED", ev.reason
+    cert = ev.certificate
+    assert cert["transform"] == [[1, 0, 0], [1, 1, 0], [1, 0, 1]] and cert["probes"][0] == {"branch": 0}
+
+    def status(evidence):
+        env = certificates.envelope(system, "contact.complete", "PROVED", "interval", evidence, ROOT)
+        return check_certificate(env, NECKLACE3.read_bytes()).status
+
+    assert status(cert) == "ACCEPTED"
+    assert status(dict(cert, transform=[[2, 0, 0], [1, 1, 0], [1, 0, 1]])) == "REJECTED"  # det 2: half the torus
+    assert status(dict(cert, transform=None)) == "REJECTED"
+    assert status({k: v for k, v in cert.items() if k != "transform"}) == "REJECTED"  # the y tree read as b
+    tree = list(cert["tree"])
+    tree[tree.index("p")] = "o:0"
+    assert status(dict(cert, tree=tree)) == "REJECTED"
