@@ -23,7 +23,7 @@ from certify.expr.numeric import run
 from certify.expr.program import Program, as_sympy
 
 
-def covers_circle(groups: dict, shifts: dict) -> bool:
+def covers_circle(groups: dict, shifts: dict, margin: float = 1e-9) -> bool:
     """Float mirror of the kernel's cover test: the spans of each anchor a (groups[a]), merged and shifted by
     the interval shifts[a] = (lo, hi) of z_a - z_primary, keeping what holds for every shift, cover the circle."""
     items = []
@@ -35,14 +35,14 @@ def covers_circle(groups: dict, shifts: dict) -> bool:
                 merged[-1] = (merged[-1][0], max(merged[-1][1], hi))
             else:
                 merged.append((lo, hi))
-        items += [(ohi + lo + 1e-9, olo + hi - 1e-9) for lo, hi in merged]
+        items += [(ohi + lo + margin, olo + hi - margin) for lo, hi in merged]
     items = [(l, r) for l, r in items if l <= r]
     if not items:
         return False
     start = min(l for l, _ in items)
     ext = [(l + k * 2 * math.pi + 1e-9 * abs(k), r + k * 2 * math.pi - 1e-9 * abs(k))
            for l, r in items for k in range(-2, 3)]
-    cur, target = start, start + 2 * math.pi + 1e-9
+    cur, target = start, start + 2 * math.pi + margin
     while cur < target:
         best = max((r for l, r in ext if l <= cur), default=None)
         if best is None or best <= cur:

@@ -121,7 +121,8 @@ class SeparatedSearch:
                 pieces[r] += found
         for r, i in enumerate(idx):
             if self._covers(arcs[r], pieces[r], lo[i:i + 1], hi[i:i + 1]):
-                self.cells.append({"primary": 0, "arcs": arcs[r], "pieces": pieces[r]})
+                kept = self._prune(arcs[r], pieces[r], lo[i:i + 1], hi[i:i + 1])
+                self.cells.append({"primary": 0, "arcs": arcs[r], "pieces": kept})
                 self.levels.append(min(best[r].values()))
                 tags[i] = f"c:{len(self.cells) - 1}"
         return tags
@@ -224,9 +225,19 @@ class SeparatedSearch:
             todo = nxt
         return out
 
-    def _covers(self, arcs, pieces, y_lo, y_hi):
+    def _prune(self, arcs, pieces, y_lo, y_hi):
+        """The pieces without those the cover does not need (each neighbour of a gap grows across it),
+        dropped shortest first while the rest still covers with room (fewer pieces for the kernel)."""
+        kept = list(pieces)
+        for piece in sorted(pieces, key=lambda p: float(Fraction(p[2]) - Fraction(p[1]))):
+            trial = [p for p in kept if p is not piece]
+            if self._covers(arcs, trial, y_lo, y_hi, margin=1e-6):
+                kept = trial
+        return kept
+
+    def _covers(self, arcs, pieces, y_lo, y_hi, margin: float = 1e-9):
         olo, ohi = self.m.offsets(y_lo, y_hi)
         groups: dict = {}
         for a, lo, hi in [(x[0], x[2], x[3]) for x in arcs] + pieces:
             groups.setdefault(a, []).append((float(Fraction(lo)), float(Fraction(hi))))
-        return covers_circle(groups, {a: (olo[0, a], ohi[0, a]) for a in groups})
+        return covers_circle(groups, {a: (olo[0, a], ohi[0, a]) for a in groups}, margin)
