@@ -185,7 +185,8 @@ def _broken(system, values: np.ndarray) -> np.ndarray:
 
 def projections_figure(system, runs, certified: bool, critical_points=()):
     """dim B >= 3: the recorded body trajectories projected on pairs (b_i, b_j), with d and the certified
-    critical points projected alike (a projection, not a slice: phi depends on every coordinate)."""
+    critical points projected alike (a projection, not a slice: phi depends on every coordinate), and in a
+    sphere world the shadows of its balls."""
     n = len(system.body_syms)
     pairs = body_pairs(n)
     cols = min(3, len(pairs))
@@ -197,6 +198,7 @@ def projections_figure(system, runs, certified: bool, critical_points=()):
             for p, index in critical_points if len(p) == n]
     for k, (i, j) in enumerate(pairs):
         ax = fig.add_subplot(rows, cols, k + 1)
+        _ball_shadows(ax, system, i, j)
         for traj in runs.trajectories:
             if traj.shape[0] < 1:
                 continue
@@ -222,6 +224,24 @@ def projections_figure(system, runs, certified: bool, critical_points=()):
                                 "(starts in red)", certified), fontsize=10)
     _label(fig, certified)
     return fig
+
+
+def _ball_shadows(ax, system, i: int, j: int) -> None:
+    """A sphere world: the shadows on the (b_i, b_j) plane of the balls (grey discs, dilated by the robot's
+    radius) and of the workspace ball (its outline): a point whose projection is outside a shadow is clear."""
+    world = getattr(system.spec, "sphere_world", None)
+    if world is None:
+        return
+    from matplotlib.patches import Circle
+
+    grow = float(world.robot_radius)
+    ws = world.workspace
+    ax.add_patch(Circle((float(ws.center[i]), float(ws.center[j])), float(ws.radius) - grow, fill=False,
+                        edgecolor="black", linewidth=1.0))
+    for k, disk in enumerate(world.disks):
+        ax.add_patch(Circle((float(disk.center[i]), float(disk.center[j])), float(disk.radius) + grow,
+                            facecolor="#bdbdbd", edgecolor="#616161", linewidth=0.8, alpha=0.6,
+                            label="shadow of an obstacle ball" if (k == 0 and (i, j) == (0, 1)) else None))
 
 
 def necklace_figure(system, runs, certified: bool, panels: int = 4):
