@@ -189,3 +189,18 @@ def test_dim_b_1_runs_and_pictures(tmp_path):
     names = sorted(p.name for p in write_figures(system, runs, tmp_path, True))
     assert "simulation-body.svg" in names and "simulation-necklace.svg" in names
     assert "simulation-projections.svg" not in names and "simulation-trajectories.svg" not in names
+
+
+def test_certify_simulate_with_vector_steering(cli, tmp_path):
+    """`certify simulate --force` on dim S = 2, dim B = 3: the summary names both steering coordinates and the
+    pictures for dim B = 3 are written (the simulator runs; no certificates, so UNCERTIFIED)."""
+    import json
+
+    out = tmp_path / "pictures"
+    run = cli("simulate", ROOM3D, "--force", "--runs", "4", "--horizon", "200", "--json", "--proofs",
+              tmp_path / "proofs", "--out", out)
+    assert run.exit_code == 0, run.stderr
+    summary = json.loads(run.stdout)
+    assert summary["coords"][:2] == ["yaw", "pitch"] and summary["successes"] == 4
+    assert summary["label"] == "UNCERTIFIED"
+    assert (out / "simulation-projections.svg").is_file() and not (out / "simulation-necklace.svg").exists()
