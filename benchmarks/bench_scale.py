@@ -3,7 +3,7 @@
 For each M (default 1, 2, 4, 8, 12, 16, 24) a seeded layout of M non-overlapping disks in a
 workspace disk of radius 10 (radii in [0.5, 0.9], gaps >= 0.5, the destination (8, 0)
 clear of every disk) is written as a spec; k is chosen as `certify tune` would: the
-smallest k of 2, 3, 4, 6, 8, 12 for which navigation.morse is PROVED (kernel-checked).  Then
+smallest k of 2, 3, 4, 6, 8, 12, 16, 24 for which navigation.morse is PROVED (kernel-checked).  Then
 every obligation runs once, each timed in process CPU seconds, with the kernel's re-checks
 timed apart (the pipeline's `check_certificate` wrapped).  Printed per M: k, the CPU seconds
 of tune, of the full run and of navigation.morse, the morse and boundary leaves, the kernel's
@@ -29,7 +29,7 @@ sys.path.insert(0, str(ROOT))
 
 from tests.generated_specs import TEMPLATE  # noqa: E402
 
-KS = (2, 3, 4, 6, 8, 12)
+KS = (2, 3, 4, 6, 8, 12, 16, 24)
 R, DEST = 10.0, (8.0, 0.0)
 
 
@@ -78,15 +78,19 @@ class KernelClock:
         self.pipeline.check_certificate = self.inner
 
 
-def choose_k(folder: Path, m: int, seed: int, options) -> tuple[int | None, float]:
+def choose_k(folder: Path, m: int, seed: int, options) -> tuple[int | None, float, str]:
+    """The smallest k of KS with navigation.morse PROVED, the CPU seconds of the search, what each k gave."""
     from certify.tune import sweep
 
-    start = time.process_time()
+    start, seen = time.process_time(), []
     for k in KS:
         (point,) = sweep(str(write_spec(folder, m, seed, k)), [k], options)
+        seen.append(f"k={k} {point.result.verdict.value}")
         if point.result.verdict.value == "PROVED":
-            return k, time.process_time() - start
-    return None, time.process_time() - start
+            return k, time.process_time() - start, ", ".join(seen)
+        if point.result.verdict.value == "UNKNOWN":
+            seen[-1] += f" ({point.result.detail[:160]})"
+    return None, time.process_time() - start, ", ".join(seen)
 
 
 def measure(m: int, seed: int, args) -> dict:
@@ -97,8 +101,8 @@ def measure(m: int, seed: int, args) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         opts = pipeline.RunOptions(samples=args.samples, seed=seed, seconds=args.seconds, max_boxes=args.max_boxes)
-        k, tune_cpu = choose_k(folder, m, seed, opts)
-        row = {"M": m, "k": k, "tune": tune_cpu}
+        k, tune_cpu, tried = choose_k(folder, m, seed, opts)
+        row = {"M": m, "k": k, "tune": tune_cpu, "tried": tried}
         if k is None:
             return row
         spec = write_spec(folder, m, seed, k)
@@ -154,7 +158,7 @@ def main() -> int:
         row = measure(m, args.seed, args)
         rows.append(row)
         if row["k"] is None:
-            print(f"{m:3d}   -  {row['tune']:7.1f}  navigation.morse not PROVED for any k in {KS}")
+            print(f"{m:3d}   -  {row['tune']:7.1f}  navigation.morse not PROVED for any k in {KS}: {row['tried']}")
             continue
         print(f"{m:3d} {row['k']:3d} {row['tune']:7.1f} {row['run']:7.1f} {row['morse']:8.1f} {row['leaves']!s:>7} "
               f"{row['boundary_leaves']!s:>10} {row['kernel_run']:10.0%} {row['kernel_morse']:12.0%}  "
