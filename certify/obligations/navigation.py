@@ -333,9 +333,9 @@ def _morse_verdict(system, state: MorseSearch, search: Search) -> Evidence:
         z = zeros[q]
         mid = tuple(0.5 * (a + b) for a, b in zip(z.lo, z.hi))
         phi = detail["critical_points"][q]["phi"]
-        cert = {"domain": domain, "tree": [], "zeros": [_zero_json(z)], "reason": "spurious_minimum"}
-        if chi is not None:
-            cert["euler_characteristic"] = chi
+        # the kernel reads euler_characteristic in every form (null when the spec leaves chi unknown)
+        cert = {"domain": domain, "tree": [], "zeros": [_zero_json(z)], "reason": "spurious_minimum",
+                "euler_characteristic": chi}
         where = ""
         if system.component:
             path = interior_path(state.comps, _maps(system), system.destination, np.array(z.lo), np.array(z.hi))
