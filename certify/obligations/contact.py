@@ -64,8 +64,6 @@ def search_smooth_cover(system, ctx: SearchContext = SearchContext()) -> Evidenc
         return Evidence("interval", None, "the obstacles depend on the steering coordinate "
                         "(structure.decoupled_obstacles fails), so B is not a set of body points")
     deadline = Deadline.of(budget)
-    if len(system.body_syms) != 2:
-        return search_separated(system, budget, progress, deadline)
     flat = None
     try:
         flat = flat_candidate(system, deadline=deadline)
@@ -79,6 +77,8 @@ def search_smooth_cover(system, ctx: SearchContext = SearchContext()) -> Evidenc
         where = ", ".join(f"{x:.4f}" for x in flat[0])
         return Evidence("interval", None, f"the maximiser of |pi(., b)| is flat at the sample b = ({where}) "
                         "(pi D_s^2 pi ~ 0 there), so no cover exists to certify, but the refutation was not certified")
+    if len(system.body_syms) != 2:
+        return search_separated(system, budget, progress, deadline)
     model = CoverModel(system)
     search = CoverSearch(model, deadline)
     dims = [0] + model.relevant

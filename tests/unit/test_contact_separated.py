@@ -205,3 +205,13 @@ def test_complete_on_the_necklace_uses_the_difference_coordinates():
     tree = list(cert["tree"])
     tree[tree.index("p")] = "o:0"
     assert status(dict(cert, tree=tree)) == "REJECTED"
+
+
+def test_a_flat_gripper_on_the_three_bead_necklace_is_refuted(tmp_path):
+    """xi = bump((x / eps)^2) is flat at 0: the maximiser at a bead has D_r^2 pi = 0 (held out of the design)."""
+    spec = tmp_path / "necklace3_flat.toml"
+    spec.write_text(NECKLACE3.read_text().replace('xi = "bump(x / eps)"', 'xi = "bump((x / eps)^2)"'))
+    system = load_system(spec)
+    ev = contact.search_smooth_cover(system)
+    assert ev.claim == "REFUTED" and ev.certificate["reason"] == "flat" and ev.certificate["order"] == 4
+    assert kernel(system, ev.certificate, "REFUTED").status == "ACCEPTED"
