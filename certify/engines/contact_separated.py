@@ -82,7 +82,7 @@ class SeparatedSearch:
     """Classification of y boxes into cells of the separated cover certificate ("c:i"), "o:j" or None,
     batched over the boxes of a chunk."""
 
-    GRID = 256
+    GRID = 128
 
     def __init__(self, model: SeparatedModel, deadline: Deadline | None = None):
         self.m = model
