@@ -10,6 +10,9 @@ pi(s, b) = dphi(b) c(s, b) (10), C_phi(b) = argmax over s of |pi(s, b)| (11).
   towards a branch z = z_mu(b) of C_phi(b).
 - DONE (4.1.1): u0 = 0 and s' = -nest_gain sin(s - n) / 2.
 
+With m steering coordinates the plans act coordinate by coordinate (s_i' = u1_i, the DRIVE
+input u1_i(v) of `[plans.drive] u1`, STEER and DONE s_i' = -gain sin(s_i - z_i) / 2 saturated to
+the i-th interval of U1), and the branches z(b) are points of S.
 With b fixed, STEER and DONE are the scalar flow w' = sat(-(gain / 2) sin w), w = s - target,
 the input saturated to U1 as the automaton applies it; its exact solution (`rotate`) is
 tan(w(t) / 2) = tan(w(0) / 2) exp(-gain t / 2) off the saturated band and a fall at the

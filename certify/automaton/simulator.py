@@ -6,7 +6,9 @@ DIST(s - n) <= nest_tol before the horizon.  DRIVE is integrated by vectorised
 Dormand-Prince steps with guards located by bisection inside the step (the state after
 a switch lies on the far side of the guard, so hysteresis is never bypassed); STEER
 and DONE keep b fixed and use the exact flow of s' = -gain sin(s - target) / 2 saturated
-to U1 (the input the automaton applies), their guards located by bisection along that flow.  Every accepted DRIVE step checks that b
+to U1 (the input the automaton applies; with m steering coordinates s_i' = sat_i(-gain
+sin(s_i - target_i) / 2), each coordinate on its own exact scalar flow, all for the same
+time), their guards located by bisection along that flow.  Every accepted DRIVE step checks that b
 stays in the free space and that phi did not rise.  Floats prove nothing: a simulation
 is evidence about behaviour, never a certificate.
 """
