@@ -50,8 +50,8 @@ def test_shipped_specs_round_trip_and_the_kernel_reads_the_same_spec(path):
     text = to_toml(doc)
     assert tomllib.loads(text) == doc
     original, written = read_spec(path.read_bytes()), read_spec(text.encode())
-    assert (original.name, original.k, original.destination, original.u0, original.u1, original.chi) == \
-        (written.name, written.k, written.destination, written.u0, written.u1, written.chi)
+    assert (original.name, original.k, original.destination, original.u0, original.u1_box, original.chi) == \
+        (written.name, written.k, written.destination, written.u0, written.u1_box, written.chi)
     assert original.entries == written.entries and original.c == written.c and original.delta == written.delta
 
 
