@@ -190,7 +190,7 @@ def simulate(system: System, runs: int | None = None, seed: int | None = None, *
     except click.ClickException as exc:
         raise ValueError(exc.message) from None
     summary, paths = simulate_cli._simulate(run, starts, plans, seed, horizon, message is None, statuses,
-                                            figures, figures is not None)
+                                            figures, figures is not None, proofs=proofs)
     summary["figures"] = [p.as_posix() for p in paths]
     return summary
 

@@ -1,9 +1,11 @@
 """`certify simulate`: Monte Carlo runs of the switching automaton, only on certified systems.
 
-Refuses (exit 1, one message) unless each of the fourteen obligations has an accepted,
+Refuses (exit 1, one message) unless each obligation of the registry has an accepted,
 fresh certificate with the claim PROVED (certify.kernel.check_file on
 proofs/<system>/<id>.json); --force simulates anyway and labels every output
-UNCERTIFIED.  Exit codes: 0 success_rate >= 0.99, 1 below that bar or refused,
+UNCERTIFIED.  The runs that start outside E are compared with the certified N and T of automaton.progress:
+one beyond them is a failure of that certificate (exit 1).  Exit codes: 0 success_rate >= 0.99, 1 below that
+bar, refused, or a certificate failure,
 2 usage or spec error, 4 internal error.
 """
 
@@ -27,7 +29,8 @@ class Refusal(click.ClickException):
 
 @click.command("simulate", epilog="""\b
 Exit codes: 0 at least 99% of the runs reached (n, d) before the horizon;
-1 fewer did, or the simulation was refused (a certificate missing, stale or
+1 fewer did, a run from outside E exceeded the certified N switches or time T
+of automaton.progress (a failure of that certificate), or the simulation was refused (a certificate missing, stale or
 not PROVED: re-run `certify run <spec>`); 2 usage or spec error; 4 internal error.""")
 @click.argument("spec", type=click.Path(dir_okay=False))
 @click.option("--runs", type=click.IntRange(min=1, max=10_000_000), default=None,
@@ -67,7 +70,7 @@ def simulate(spec, runs, seed, horizon, as_json, force, proofs, out, figures):
         bar.step(f"{system.name}: compiling the plans, drawing {runs} starts", 0)
         starts, plans = _prepare(system, runs, seed)
     summary, paths = _guard(lambda: _simulate(system, starts, plans, seed, horizon, certified, statuses, out,
-                                              figures, not as_json))
+                                              figures, not as_json, proofs))
     summary["figures"] = [p.as_posix() for p in paths]
     if as_json:
         click.echo(json.dumps(summary, indent=2))
@@ -90,7 +93,8 @@ def _prepare(system, runs, seed):
         raise UsageFailure(str(exc)) from None
 
 
-def _simulate(system, starts, plans, seed, horizon, certified, statuses, out, figures, show_progress=True):
+def _simulate(system, starts, plans, seed, horizon, certified, statuses, out, figures, show_progress=True,
+              proofs="proofs"):
     from certify.automaton import Options
     from certify.automaton import simulate as run_automaton
     from certify.automaton.figures import write_figures
@@ -103,11 +107,30 @@ def _simulate(system, starts, plans, seed, horizon, certified, statuses, out, fi
         result = run_automaton(system, starts, Options(horizon=horizon), progress=bar, plans=plans)
     uncertified = [{"obligation": s.obligation, "reason": s.reason} for s in statuses if not s.accepted]
     summary = summarize(system, result, seed, horizon, certified, uncertified)
+    if certified:
+        _compare_progress(system, result, summary, horizon, proofs)
     paths = []
     if figures:
         folder = Path(out) if out else Path("reports") / system.name
         paths = write_figures(system, result, folder, certified, certified_critical_points(statuses))
+        if "progress" in summary:
+            from certify.automaton.progress import load_bounds
+            from certify.report.progress_figure import write_progress_figure
+
+            paths += write_progress_figure(system, result, load_bounds(Path(proofs), system.name), folder, certified)
     return summary, paths
+
+
+def _compare_progress(system, result, summary: dict, horizon: float, proofs) -> None:
+    """The certified N and T of automaton.progress against the runs; a run beyond them fails the certificate."""
+    from certify.automaton.progress import compare, load_bounds
+
+    bounds = load_bounds(Path(proofs), system.name)
+    if bounds is None:
+        return
+    summary["progress"] = compare(system, result, bounds, horizon)
+    if summary["progress"]["violations"]:
+        summary["exit_code"] = 1
 
 
 def _print_summary(s: dict) -> None:
@@ -124,5 +147,13 @@ def _print_summary(s: dict) -> None:
         click.echo(f"  failure run {f['run']}: {f['reason']} (start {start})")
     if len(s["failures"]) > 10:
         click.echo(f"  ... and {len(s['failures']) - 10} more failures (see --json)")
+    p = s.get("progress")
+    if p:
+        click.echo(f"  certified bound (automaton.progress): N = {p['N']} switches, T = {p['T']:.4g}; worst of "
+                   f"{p['reached_outside_E']} runs from outside E: {p['max_switches']} switches, time "
+                   f"{p['max_time']:.4g}")
+        for v in p["violations"][:10]:
+            click.echo(f"  CERTIFICATE FAILURE: run {v['run']} took {v['switches']} switches and time {v['time']:.4g}, "
+                       "beyond the certified N or T")
     for p in s.get("figures", []):
         click.echo(f"  wrote {p}")

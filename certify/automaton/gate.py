@@ -1,4 +1,4 @@
-"""The certification gate: simulate only systems whose fourteen obligations the kernel accepted as PROVED.
+"""The certification gate: simulate only systems whose obligations (all of the registry) the kernel accepted as PROVED.
 
 A certificate counts when proofs/<system>/<id>.json exists, names this system and
 obligation, was made for these very spec bytes (spec_sha256 and spec_path), and

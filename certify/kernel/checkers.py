@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from certify.kernel import brockett, complete, contact, exact, navigation, plans, sos
+from certify.kernel import brockett, complete, contact, exact, navigation, plans, progress, sos
 
 Checker = Callable[[dict, object], str]
 
@@ -29,6 +29,7 @@ CHECKERS: dict[tuple[str, str], Checker] = {
     ("plan.done.decrease", "exact"): plans.check_done_decrease,
     ("plan.done.decrease", "sos"): sos.check_plan,
     ("brockett.obstruction", "interval"): brockett.check_obstruction,
+    ("automaton.progress", "interval"): progress.check_progress,
     ("sos.nonnegative", "sos"): sos.check_adhoc,  # ad hoc claims of `certify sos`: no spec
     ("sos.lower_bound", "sos"): sos.check_adhoc,
 }

@@ -1,6 +1,7 @@
 """Obligation families, one module each, every one declaring its obligations (`DECLARATIONS`).
 
-`registry.OBLIGATIONS` collects the fourteen declarations in the paper's order; `registry.IDS` their ids.
+`registry.OBLIGATIONS` collects the declarations (the paper's fourteen hypotheses in its order, then the closed
+loop); `registry.IDS` their ids.
 """
 
 from certify.obligations.declaration import Obligation, Prover, SearchContext

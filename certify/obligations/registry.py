@@ -1,4 +1,5 @@
-"""The fourteen obligations of OBLIGATIONS.md, collected from their family modules in the paper's order.
+"""The obligations of OBLIGATIONS.md, collected from their family modules: the paper's fourteen hypotheses in its
+order, then the closed loop (automaton.progress).
 
 Each family module declares its obligations (`DECLARATIONS`, see certify.obligations.declaration); nothing
 about an obligation is written here.  The kernel's table (certify.kernel.checkers.CHECKERS) holds the same
@@ -7,10 +8,10 @@ about an obligation is written here.  The kernel's table (certify.kernel.checker
 
 from __future__ import annotations
 
-from certify.obligations import brockett, contact, inputs, navigation, plans, structure
+from certify.obligations import brockett, contact, inputs, navigation, plans, progress, structure
 from certify.obligations.declaration import Obligation
 
-FAMILIES = (structure, inputs, navigation, contact, plans, brockett)
+FAMILIES = (structure, inputs, navigation, contact, plans, brockett, progress)
 
 OBLIGATIONS: dict[str, Obligation] = {o.id: o for family in FAMILIES for o in family.DECLARATIONS}
 

@@ -25,11 +25,12 @@ def test_the_registry_and_the_kernel_table_hold_the_same_pairs():
     assert declared == kernel, (sorted(declared - kernel), sorted(kernel - declared))
 
 
-def test_the_fourteen_ids_in_the_papers_order():
+def test_the_ids_in_the_papers_order_then_the_closed_loop():
     assert IDS == ("structure.decoupled_obstacles", "inputs.decoupled", "inputs.full_steering_range",
                    "inputs.full_driving_range", "navigation.destination", "navigation.boundary",
                    "navigation.morse", "contact.complete", "contact.smooth_cover", "plan.drive.realizes",
-                   "plan.drive.decrease", "plan.steer.decrease", "plan.done.decrease", "brockett.obstruction")
+                   "plan.drive.decrease", "plan.steer.decrease", "plan.done.decrease", "brockett.obstruction",
+                   "automaton.progress")
     assert len(set(IDS)) == len(IDS)
 
 

@@ -33,6 +33,9 @@ QUICK_MUTATIONS = 60  # per kind in the default suite (each one a full kernel re
 FLOOR = 6  # classified mutations of every certificate, however large
 EMPTY_EVIDENCE = {"structure.decoupled_obstacles", "inputs.decoupled", "inputs.full_steering_range",
                   "navigation.destination"}
+# one re-check of a closed-loop certificate takes tens of seconds: tests/conformance/test_progress.py tampers with
+# a small one in targeted ways (r raised, L lowered, a leaf dropped, ...) instead of the random harness
+SEPARATE = ("automaton.progress",)
 RATIONAL = re.compile(r"-?(0|[1-9][0-9]*)(/[1-9][0-9]*)?")
 
 
@@ -44,7 +47,8 @@ def _certificates():
                 spec_path = json.loads(path.read_bytes()).get("spec_path")
             except ValueError:
                 spec_path = None
-            if isinstance(spec_path, str):  # ad hoc sums-of-squares claims have no spec to mutate against
+            if isinstance(spec_path, str) and not path.name.startswith(SEPARATE):
+                # ad hoc sums-of-squares claims have no spec to mutate against
                 found.append((root, path))
     return found
 

@@ -162,7 +162,7 @@ def test_a_certified_system_simulates_as_the_cli_does(unicycle, cli, tmp_path, m
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["unicycle", "beads"])
 def test_every_obligation_gives_the_cli_json(name, cli, tmp_path, monkeypatch):
-    """All fourteen, with box budgets (not time) deciding, as the CLI's own full reproducibility test runs them."""
+    """Every obligation, with box budgets (not time) deciding, as the CLI's own full reproducibility test runs them."""
     spec = ROOT / "systems" / f"{name}.toml"
     for side in ("cli", "api"):
         (tmp_path / side).mkdir()

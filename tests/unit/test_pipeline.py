@@ -19,7 +19,7 @@ def unicycle():
     return load_system(ROOT / "systems" / "unicycle.toml")
 
 
-def test_json_lists_all_fourteen_ids(unicycle, tmp_path):
+def test_json_lists_every_id(unicycle, tmp_path):
     # the shape of the JSON, not the proofs: a small box budget (UNKNOWN is as good as PROVED here)
     opts = pipeline.RunOptions(samples=256, proofs=tmp_path / "proofs", seconds=3600.0, max_boxes=2000)
     results = pipeline.run_system(unicycle, opts)

@@ -1,4 +1,4 @@
-"""The pytest plugin: 14 items per spec under systems/, failing exactly when an obligation is not PROVED."""
+"""The pytest plugin: one item per obligation (len(IDS)) per spec under systems/, failing exactly when an obligation is not PROVED."""
 
 from __future__ import annotations
 
@@ -45,13 +45,13 @@ def _engines_loaded(tmp_path_factory):
 GAMMA_BAD = {"k = 4": 'k = 4\ngamma = "(x - 3.5)^2 + y^2 - 1"', 'name = "unicycle"': 'name = "gamma_bad"'}
 
 
-def test_each_spec_under_systems_yields_fourteen_items(pytester):
+def test_each_spec_under_systems_yields_one_item_per_obligation(pytester):
     _spec(pytester, "unicycle", _unicycle())
     _spec(pytester, "beads", (ROOT / "systems" / "beads.toml").read_text(), "systems/paper")
     _spec(pytester, "ignored", _unicycle(), "elsewhere")
     result = pytester.runpytest("--collect-only", "-q", *FAST)
     lines = [l for l in result.outlines if "::" in l]
-    assert len(lines) == 28
+    assert len(lines) == 2 * len(IDS)
     for oid in IDS:
         assert f"systems/unicycle.toml::{oid}" in lines
         assert f"systems/paper/beads.toml::{oid}" in lines
@@ -138,7 +138,7 @@ def test_a_deeper_systems_folder_is_collected_when_named(pytester):
     (pytester.path / "tests" / "test_something.py").write_text("def test_one():\n    pass\n")
     for arg in ("tests/fixtures/systems", "tests/fixtures/systems/x.toml"):
         result = pytester.runpytest("--collect-only", "-q", arg, *FAST)
-        assert sum("x.toml::" in l for l in result.outlines) == 14
+        assert sum("x.toml::" in l for l in result.outlines) == len(IDS)
     # Naming a folder of Python tests above it does not reach in.
     result = pytester.runpytest("--collect-only", "-q", "tests", *FAST)
     assert "x.toml" not in result.stdout.str() and "test_something.py::test_one" in result.stdout.str()
@@ -149,14 +149,14 @@ def test_a_spec_or_a_folder_of_specs_named_on_the_command_line_is_collected(pyte
     _spec(pytester, "lab", _unicycle(), "specs")
     result = pytester.runpytest("--collect-only", "-q", arg, *FAST)
     lines = [l for l in result.outlines if "lab.toml::" in l]
-    assert len(lines) == (1 if "::" in arg else 14), result.outlines
+    assert len(lines) == (1 if "::" in arg else len(IDS)), result.outlines
 
 
 def test_a_toml_file_named_anywhere_is_collected(pytester):
     _spec(pytester, "lab", _unicycle(), "tests/fixtures")
     (pytester.path / "tests" / "test_something.py").write_text("def test_one():\n    pass\n")
     result = pytester.runpytest("--collect-only", "-q", "tests/fixtures/lab.toml", *FAST)
-    assert sum("lab.toml::" in l for l in result.outlines) == 14
+    assert sum("lab.toml::" in l for l in result.outlines) == len(IDS)
 
 
 def test_the_spec_folders_are_an_ini_option(pytester):
@@ -164,7 +164,7 @@ def test_the_spec_folders_are_an_ini_option(pytester):
     _spec(pytester, "other", _unicycle(), "systems")
     pytester.makeini("[pytest]\ncertify_specs =\n    specs\n")
     result = pytester.runpytest("--collect-only", "-q", *FAST)
-    assert sum("specs/lab/lab.toml::" in l for l in result.outlines) == 14
+    assert sum("specs/lab/lab.toml::" in l for l in result.outlines) == len(IDS)
     assert not any("other.toml" in l for l in result.outlines)  # the default folder is replaced, not added to
 
 

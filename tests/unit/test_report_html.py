@@ -55,7 +55,7 @@ def pages(paper):
 
 
 @pytest.mark.parametrize("name", PAPER)
-def test_report_lists_all_fourteen_obligations_and_three_figures(paper, pages, name):
+def test_report_lists_every_obligation_and_three_figures(paper, pages, name):
     text = pages[name][0]
     table = re.search(r'<table id="obligations-table">.*?</table>', text, re.S).group(0)
     for oid in IDS:

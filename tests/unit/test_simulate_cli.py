@@ -67,7 +67,7 @@ def test_refuses_without_certificates(cli, workspace):
     run = _simulate(cli, workspace)
     assert run.exit_code == 1 and run.exception is None
     assert run.stdout == ""
-    assert "simulate refused: unicycle: 14 of 14 obligations" in run.stderr
+    assert f"simulate refused: unicycle: {len(IDS)} of {len(IDS)} obligations" in run.stderr
     assert "navigation.morse (missing" in run.stderr and "--force" in run.stderr
     assert run.stderr.count("\n") == 1  # one message
 
@@ -88,7 +88,7 @@ def test_a_refuted_obligation_refuses(cli, workspace, fake_kernel):
     _write_certificates(workspace, "unicycle", claim={"contact.complete": "REFUTED"})
     run = _simulate(cli, workspace)
     assert run.exit_code == 1
-    assert "1 of 14" in run.stderr and "contact.complete (the kernel accepted the claim REFUTED" in run.stderr
+    assert f"1 of {len(IDS)}" in run.stderr and "contact.complete (the kernel accepted the claim REFUTED" in run.stderr
 
 
 def test_a_stale_certificate_refuses(cli, workspace, fake_kernel):
@@ -103,7 +103,7 @@ def test_an_edited_spec_makes_certificates_stale(cli, workspace, fake_kernel):
     spec = workspace / "systems" / "unicycle.toml"
     spec.write_text(spec.read_text().replace("steer_gain = 4.0", "steer_gain = 3.0"))
     run = _simulate(cli, workspace)
-    assert run.exit_code == 1 and "14 of 14" in run.stderr and "stale" in run.stderr
+    assert run.exit_code == 1 and f"{len(IDS)} of {len(IDS)}" in run.stderr and "stale" in run.stderr
 
 
 def test_certificates_for_another_system_do_not_count(workspace, fake_kernel):
@@ -157,7 +157,7 @@ def test_force_runs_and_labels_everything_uncertified(cli, workspace):
     assert run.exit_code == 0, run.stderr
     summary = json.loads(run.stdout)
     assert summary["certified"] is False and summary["label"] == "UNCERTIFIED"
-    assert len(summary["uncertified_obligations"]) == 14
+    assert len(summary["uncertified_obligations"]) == len(IDS)
     assert "UNCERTIFIED" in run.stderr
     svgs = sorted(out.glob("simulation-*.svg"))
     assert len(svgs) == 3 and all("UNCERTIFIED" in p.read_text() for p in svgs)

@@ -1,0 +1,315 @@
+"""automaton.progress: the closed loop as configured reaches its goal within N switches and time T (a search).
+
+The search (untrusted) proposes the certificate that certify.kernel.progress checks: E from the critical points of
+the navigation.morse search (every one but d, each a Krawczyk box grown by eta), a bisection tree over B whose
+leaves lie outside B, inside E, inside {phi <= done_phi} or carry a probe heading with |f| > 0 (f = N . c), the phi
+bands with their DRIVE rates r_i and alignment drifts L_i, the STEER entry radius w_enter, the STEER and DONE time
+bounds, and N, T.  It measures every leaf with the kernel's own rigorous evaluator, so what it proposes is what the
+kernel re-derives; the kernel still re-checks all of it from the spec.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+
+from certify.engines.interval.bnb import Budget
+from certify.obligations.declaration import Obligation, Prover, SearchContext
+from certify.verdict import Evidence
+
+PROBES = 128          # probe headings j 2 pi / PROBES (rational approximations)
+BANDS = 64            # phi bands: geometric in phi from done_phi to 1/2, then in 1 - phi
+THETA = Fraction(1, 100)  # the excluded neighbourhood of the antipode of a STEER or DONE target
+ETA_SHARE = 16        # eta = (largest side of the root box) / ETA_SHARE
+MAX_SIDE_SHARE = 8    # drive leaves are at most (root side) / MAX_SIDE_SHARE wide (tighter drifts)
+REFINE_SHARE = 4096   # ... and split while TIGHT fails, down to this share
+REFINE_BOXES = 2500   # no new refinement round past this many boxes (a count: the same work on every machine)
+REFINE_ROUNDS = 6     # rounds of splitting the leaves that set the bands' worst rate or slope
+TIGHT = Fraction(1, 2)  # a drive leaf's lower bound of |f(probe, .)| against its value at the centre
+
+
+def _unknown(reason: str, detail: dict | None = None) -> Evidence:
+    return Evidence("interval", None, reason, detail=detail or {})
+
+
+def _down(x: Fraction, digits: int = 8) -> Fraction:
+    """x rounded down to `digits` significant decimal digits (x > 0)."""
+    e = math.floor(math.log10(float(x))) - digits + 1
+    scale = Fraction(10) ** -e
+    return Fraction(math.floor(x * scale)) / scale
+
+
+def _up(x: Fraction, digits: int = 8) -> Fraction:
+    if x == 0:
+        return Fraction(0)
+    e = math.floor(math.log10(float(x))) - digits + 1
+    scale = Fraction(10) ** -e
+    return Fraction(math.ceil(x * scale)) / scale
+
+
+def _band_edges(done_phi: Fraction) -> list[Fraction]:
+    """Geometric in phi from done_phi to 1/2, then geometric in 1 - phi up to 1 - 1e-6, then 1."""
+    half = BANDS // 2
+    points = [float(done_phi) ** (1 - i / half) * 0.5 ** (i / half) for i in range(half + 1)]
+    points += [1 - 0.5 ** (1 - i / half) * 1e-6 ** (i / half) for i in range(1, half + 1)]
+    edges = [done_phi]
+    for x in points[1:]:
+        q = Fraction(x).limit_denominator(10 ** 9)
+        if q > edges[-1] and q < 1:
+            edges.append(q)
+    return edges + [Fraction(1)]
+
+
+def _precondition(system) -> str | None:
+    if len(system.steer_syms) != 1:
+        return f"not implemented for dim S >= 2 ({system.name} has dim S = {len(system.steer_syms)})"
+    if system.steering_space != "circle":
+        return "not implemented for an interval of headings (the STEER bound needs a circle)"
+    return None
+
+
+class _Node:
+    """A box of the tree: a leaf with its tag (and, for "d", the kernel's numbers), or bisected (tag = coordinate)."""
+
+    __slots__ = ("box", "tag", "values", "kids")
+
+    def __init__(self, box):
+        self.box, self.tag, self.values, self.kids = box, None, None, ()
+
+
+class _Tree:
+    """Depth-first bisection over B with the kernel's leaf evaluator, then rounds of targeted refinement."""
+
+    def __init__(self, system, spec, tool, grown, powers, budget: Budget, t0: float, root):
+        from certify.automaton.plans import TWO_PI, Plans
+
+        self.spec, self.tool, self.grown, self.powers = spec, tool, grown, powers
+        self.budget, self.t0, self.nodes = budget, t0, 0
+        self.plans = Plans.from_system(system)
+        self.probes = [Fraction(round(j * TWO_PI / PROBES * 2 ** 20), 2 ** 20) for j in range(PROBES)]
+        self.grid = np.array([float(p) for p in self.probes])
+        self.root, self.side = _Node(root), max(hi - lo for lo, hi in root)
+
+    def _probe(self, leaf) -> int:
+        """The probe heading with the greatest |pi_log| = |f| / |gamma beta| at the leaf's centre (floats; the
+        centre may lie outside B, where g = grad log |gamma^k / beta| still points along N)."""
+        centre = np.array([[float(lo + hi) / 2] for lo, hi in leaf])
+        out = self.plans.body_program(*centre, np.zeros(1))
+        m, n = len(self.spec.entries), len(self.spec.body)
+        de = out[m:m + m * n].reshape(m, n, 1)
+        with np.errstate(all="ignore"):
+            g = self.spec.k * out[m + m * n + 1:] / out[m + m * n] - np.sum(de / out[:m][:, None, :], axis=0)
+            values = np.abs(self.plans.contact_grid(self.grid[None, :], centre, g))[0]
+        return int(np.argmax(np.where(np.isfinite(values), values, -1.0)))
+
+    def _tag(self, node: _Node, width_ok: bool, fine: bool):
+        from certify.kernel.balls import SMOOTH, DomainError, env
+        from certify.kernel.boxes import CertError
+        from certify.kernel.domain import inside_translate
+
+        spec, tool, leaf = self.spec, self.tool, node.box
+        try:
+            levels = tool.levels.run(env(spec.body, leaf))
+        except DomainError:
+            return None
+        for j in range(len(spec.entries)):
+            if levels[j] < 0:
+                return f"o:{j}"
+        for i, g in enumerate(self.grown):
+            if inside_translate(leaf, g, spec.periodic):
+                return f"e:{i}"
+        try:
+            levels = tool.levels.run(env(spec.body, leaf), SMOOTH)
+            if tool.phik(leaf, levels)[1] <= self.powers[0]:
+                return "g"
+            if not width_ok:
+                return None
+            idx = self._probe(leaf)
+            values = tool.drive(leaf, self.probes[idx], levels)
+            if not fine and not values[5] >= TIGHT * values[6]:
+                return None
+        except (CertError, DomainError):
+            return None
+        node.values = values
+        return f"d:{idx}"
+
+    def _split(self, node: _Node) -> None:
+        leaf = node.box
+        d = max(range(len(leaf)), key=lambda i: leaf[i][1] - leaf[i][0])
+        lo, hi = leaf[d]
+        mid = (lo + hi) / 2
+        node.tag, node.values = d, None
+        node.kids = (_Node(leaf[:d] + ((lo, mid),) + leaf[d + 1:]), _Node(leaf[:d] + ((mid, hi),) + leaf[d + 1:]))
+
+    def grow(self, nodes: list) -> str | None:
+        """Classify the nodes, bisecting every one that takes no tag."""
+        stack = list(nodes)
+        while stack:
+            node = stack.pop()
+            self.nodes += 1
+            if self.nodes > self.budget.max_boxes:
+                return f"box budget ({self.budget.max_boxes}) exhausted"
+            if time.process_time() - self.t0 > self.budget.seconds:
+                return f"time cap ({self.budget.seconds:.0f} s) reached"
+            width = max(hi - lo for lo, hi in node.box)
+            tag = self._tag(node, width <= self.side / MAX_SIDE_SHARE, width <= self.side / REFINE_SHARE)
+            if tag is not None:
+                node.tag = tag
+                continue
+            if width < self.side / 2 ** 30:
+                return "a leaf became too small: |f| > 0 not certified near " + ", ".join(
+                    f"{float(lo + hi) / 2:.4g}" for lo, hi in node.box)
+            self._split(node)
+            stack += list(node.kids)
+        return None
+
+    def leaves(self) -> list[_Node]:
+        out, stack = [], [self.root]
+        while stack:
+            node = stack.pop()
+            if node.kids:
+                stack += [node.kids[1], node.kids[0]]
+            else:
+                out.append(node)
+        return out
+
+    def serialise(self) -> list:
+        out, stack = [], [self.root]
+        while stack:
+            node = stack.pop()
+            out.append(node.tag)
+            if node.kids:
+                stack += [node.kids[1], node.kids[0]]
+        return out
+
+    def bands(self, edges, powers):
+        """Per band: (rate, drift, slope) from the drive leaves meeting it, or None for an empty band."""
+        drive = [node.values for node in self.leaves() if node.values is not None]
+        out = []
+        for i in range(len(edges) - 1):
+            meet = [v for v in drive if v[3] <= powers[i + 1] and v[4] >= powers[i]]
+            out.append((min(v[0] for v in meet), max(v[1] for v in meet), max(v[1] / v[0] for v in meet))
+                       if meet else None)
+        return out
+
+    def refine(self, edges, powers, gap: Fraction, steer: float) -> str | None:
+        """Split the drive leaves that set a band's rate or slope where that band weighs in N or T."""
+        for _ in range(REFINE_ROUNDS):
+            if self.nodes >= REFINE_BOXES:
+                return None
+            stats = self.bands(edges, powers)
+            cost = [0.0 if b is None else float((hi - lo) * (b[2] / gap + steer * b[2] / gap + 1 / b[0]))
+                    for lo, hi, b in zip(edges, edges[1:], stats)]
+            total = sum(cost)
+            marked = []
+            for node in self.leaves():
+                v = node.values
+                if v is None or max(hi - lo for lo, hi in node.box) < self.side / 2 ** 20:
+                    continue
+                for i, b in enumerate(stats):
+                    if b is not None and cost[i] > total / 50 and v[3] <= powers[i + 1] and v[4] >= powers[i] and (
+                            v[1] / v[0] >= b[2] / 4 or v[0] <= 4 * b[0]):
+                        marked.append(node)
+                        break
+            if not marked:
+                return None
+            for node in marked:
+                self._split(node)
+            stopped = self.grow([kid for node in marked for kid in node.kids])
+            if stopped:
+                return stopped
+        return None
+
+
+def search_progress(system, ctx: SearchContext = SearchContext()) -> Evidence:
+    """automaton.progress: N and T for the configured automaton, from the morse zeros and a tree over B."""
+    from flint import ctx as flint_ctx
+
+    from certify.kernel import PRECISION
+    from certify.kernel.boxes import CertError
+    from certify.kernel.progress import Leaves, progress_bounds, rotation_bound, thresholds
+    from certify.kernel.spec import read_spec
+    from certify.obligations.navigation import search_morse
+
+    why = _precondition(system)
+    if why:
+        return _unknown(why)
+    budget, t0 = ctx.budget or Budget(), time.process_time()
+    morse = search_morse(system, ctx)
+    if morse.claim == "REFUTED":
+        return _unknown(f"phi has a spurious minimum ({morse.reason}): the automaton can get stuck there, so no "
+                        "bound on switches or time holds")
+    if morse.claim != "PROVED":
+        return _unknown(f"navigation.morse is not proved ({morse.reason}): E needs the certified critical points")
+    spec = read_spec(Path(system.spec_path).read_bytes())
+    with flint_ctx.workprec(PRECISION):
+        try:
+            return _search(system, spec, morse.certificate, budget, t0, Leaves, progress_bounds, rotation_bound,
+                           thresholds)
+        except CertError as err:
+            return _unknown(f"the closed loop is not bounded: {err}")
+
+
+def _search(system, spec, morse, budget, t0, Leaves, progress_bounds, rotation_bound, thresholds) -> Evidence:
+    from certify.kernel.boxes import box
+    from certify.kernel.calculus import call, num
+
+    th = thresholds(spec)
+    n = len(spec.body)
+    zeros = [z for z in morse["zeros"] if z["index"] != 0]
+    root = box(morse["domain"], n, "domain")
+    side = max(hi - lo for lo, hi in root)
+    eta = Fraction(1, 2 ** math.ceil(math.log2(ETA_SHARE / side)))
+    grown = [tuple((Fraction(lo) - eta, Fraction(hi) + eta) for lo, hi in zip(z["box"]["lo"], z["box"]["hi"]))
+             for z in zeros]
+    edges = _band_edges(th["done_phi"])
+    powers = [e ** spec.k for e in edges]
+    tool = Leaves(spec, th["align_leave"])
+    gap = th["align_enter"] - th["align_leave"]
+    tree = _Tree(system, spec, tool, grown, powers, budget, t0, root)
+    stopped = tree.grow([tree.root]) or tree.refine(edges, powers, gap, 10.0)
+    detail = {"boxes": tree.nodes, "leaves": len(tree.leaves()), "eta": float(eta)}
+    if stopped:
+        return _unknown(f"no certificate: {stopped}", detail)
+    stats = tree.bands(edges, powers)
+    rates = [Fraction(1) if b is None else _down(b[0]) for b in stats]
+    drifts = [Fraction(0) if b is None else _up(b[1]) for b in stats]
+    slopes = [Fraction(0) if b is None else _up(b[2]) for b in stats]
+    curvature = max((node.values[2] for node in tree.leaves() if node.values is not None), default=Fraction(0))
+    w_enter = _down(Fraction(math.sqrt(2 * float(1 - th["align_enter"]) / max(float(curvature), 1e-300))), 6)
+    w_enter = min(w_enter, Fraction(1, 2))
+    while curvature * w_enter ** 2 > 2 * (1 - th["align_enter"]):
+        w_enter = w_enter * 99 / 100
+    cap = min(-spec.u1[0], spec.u1[1])
+    steer = _up(rotation_bound(spec.gain("steer_gain"), cap, THETA, call("tan", num(w_enter / 2))))
+    tol = th["nest_tol"]
+    done = _up(rotation_bound(spec.gain("nest_gain"), cap, THETA, call("sqrt", num(tol / (1 - tol)))))
+    m, big_n, big_t = progress_bounds(edges, rates, slopes, gap, steer, done)
+    big_t = _up(big_t)
+    cert = {"domain": morse["domain"], "tree": tree.serialise(), "probes": [str(p) for p in tree.probes],
+            "zeros": zeros, "eta": str(eta), "pieces": 1, "bands": [str(e) for e in edges],
+            "rates": [str(r) for r in rates], "drifts": [str(d) for d in drifts], "slopes": [str(x) for x in slopes],
+            "w_enter": str(w_enter),
+            "theta": str(THETA), "steer_time": str(steer), "done_time": str(done), "N": big_n, "T": str(big_t)}
+    r, ell = min(rates), max(drifts)
+    detail.update({"N": big_n, "T": float(big_t), "r": float(r), "L": float(ell), "theta": float(THETA),
+                   "w_enter": float(w_enter), "steer_time": float(steer), "done_time": float(done),
+                   "drive_phases": m, "critical_points_excluded": len(zeros)})
+    return Evidence("interval", "PROVED",
+                    f"at most N = {big_n} switches and time T = {float(big_t):.4g} from every start outside E "
+                    f"(eta = {float(eta):.3g} about {len(zeros)} critical point(s)); r = {float(r):.3g}, "
+                    f"L = {float(ell):.3g}; excluded: STEER/DONE starts within theta = {float(THETA)} of the "
+                    "antipode of the target", certificate=cert, detail=detail)
+
+
+DECLARATIONS = (
+    Obligation("automaton.progress", "Progress",
+               "from every start with b outside certified neighbourhoods E of the critical points other than d, "
+               "the automaton as configured reaches its goal or enters E within N switches and time T", "Q",
+               places=(("automaton", None), ("plans", None), ("navigation", None)),
+               provers=(Prover("interval", "certify.obligations.progress:search_progress"),)),
+)

@@ -1,0 +1,185 @@
+"""automaton.progress: the closed-loop certificate, its kernel rules, and the claims it must never make.
+
+A small sphere world (one disk, so E holds one saddle) gives a certificate that re-checks in about a second; each
+tamper names the kernel rule that must reject it: a band rate raised, a drift or slope lowered, a leaf dropped, N or
+T lowered, w_enter widened, a STEER time shortened, eta or a zero's box moved, a minimum put into E.
+"""
+
+from __future__ import annotations
+
+import copy
+from fractions import Fraction
+from pathlib import Path
+
+import pytest
+
+import certify.obligations.progress as progress
+from certify.api import load_spec
+from certify.certificates import envelope
+from certify.kernel import check_certificate
+from certify.kernel.progress import outward, progress_bounds
+
+ROOT = Path(__file__).resolve().parents[2]
+ONE_DISK = """
+[system]
+name = "one_disk"
+
+[steering]
+coords = ["s"]
+space = "circle"
+
+[body]
+coords = ["x", "y"]
+space = "plane"
+
+[body.sphere_world]
+workspace = { center = [0.0, 0.0], radius = 2.0 }
+robot_radius = 0.0
+disks = [{ center = [-0.6, 0.0], radius = 0.4 }]
+
+[inputs]
+u0 = [-1.0, 1.0]
+u1 = [-1.0, 1.0]
+
+[dynamics]
+c = ["cos(s)", "sin(s)"]
+delta = "u0"
+
+[task]
+destination = [1.0, 0.0]
+nest = [0.0]
+
+[navigation]
+k = 3
+
+[plans]
+steer_gain = 4.0
+nest_gain = 4.0
+
+[plans.drive]
+u0 = "v"
+u1 = "0"
+
+[automaton]
+align_enter = 0.99
+align_leave = 0.9
+done_phi = 1e-2
+"""
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory):
+    """(certificate, spec bytes) of the one-disk world, searched with a coarse tree (no refinement rounds)."""
+    folder = tmp_path_factory.mktemp("progress")
+    spec = folder / "one_disk.toml"
+    spec.write_text(ONE_DISK)
+    system = load_spec(spec)
+    saved = progress.REFINE_ROUNDS, progress.MAX_SIDE_SHARE
+    progress.REFINE_ROUNDS, progress.MAX_SIDE_SHARE = 0, 4
+    try:
+        ev = progress.search_progress(system)
+    finally:
+        progress.REFINE_ROUNDS, progress.MAX_SIDE_SHARE = saved
+    assert ev.claim == "PROVED", ev.reason
+    cert = envelope(system, "automaton.progress", "PROVED", "interval", ev.certificate, folder)
+    return cert, spec.read_bytes(), ev
+
+
+def _verdict(cert, spec):
+    return check_certificate(cert, spec)
+
+
+def test_the_small_certificate_is_accepted_with_finite_bounds(small):
+    cert, spec, ev = small
+    verdict = _verdict(cert, spec)
+    assert verdict.status == "ACCEPTED", verdict.reason
+    assert "N = " in verdict.reason and "eta" in verdict.reason
+    facts = ev.detail
+    assert facts["N"] == cert["evidence"]["N"] and facts["critical_points_excluded"] == 1
+    assert all(key in facts for key in ("N", "T", "eta", "r", "L"))
+    assert 0 < facts["r"] and facts["L"] < float("inf") and facts["T"] < float("inf")
+
+
+TAMPERS = {
+    "rate raised": ("progress", lambda ev: ev["rates"].__setitem__(_i(ev, "rates"), str(2 * Fraction(ev["rates"][_i(ev, "rates")])))),
+    "drift lowered": ("progress", lambda ev: ev["drifts"].__setitem__(_i(ev, "drifts"), str(Fraction(ev["drifts"][_i(ev, "drifts")]) / 2))),
+    "slope lowered": ("progress", lambda ev: ev["slopes"].__setitem__(_i(ev, "slopes"), str(Fraction(ev["slopes"][_i(ev, "slopes")]) / 2))),
+    "leaf dropped": ("tree", lambda ev: ev["tree"].pop()),
+    "N lowered": ("progress", lambda ev: ev.__setitem__("N", ev["N"] - 1)),
+    "T lowered": ("progress", lambda ev: ev.__setitem__("T", str(Fraction(ev["T"]) * 99 / 100))),
+    "w_enter widened": ("progress", lambda ev: ev.__setitem__("w_enter", str(min(Fraction(ev["w_enter"]) * 4, Fraction(99, 100))))),
+    "steer time shortened": ("progress", lambda ev: ev.__setitem__("steer_time", str(Fraction(ev["steer_time"]) / 2))),
+    "done time shortened": ("progress", lambda ev: ev.__setitem__("done_time", str(Fraction(ev["done_time"]) / 2))),
+    "eta shrunk": ("tree", lambda ev: ev.__setitem__("eta", str(Fraction(ev["eta"]) / 8))),
+    "E box moved": ("krawczyk", lambda ev: ev["zeros"][0].__setitem__("box", {
+        side: [str(Fraction(x) + Fraction(1, 2)) for x in ev["zeros"][0]["box"][side]] for side in ("lo", "hi")})),
+    "band edge moved": ("progress", lambda ev: ev["bands"].__setitem__(0, str(Fraction(ev["bands"][0]) * 2))),
+}
+
+
+def _i(ev, key):
+    values = [Fraction(x) for x in ev[key]]
+    return values.index(min(values) if key == "rates" else max(values))
+
+
+@pytest.mark.parametrize("name", sorted(TAMPERS))
+def test_a_tampered_progress_certificate_is_rejected(small, name):
+    cert, spec, _ = small
+    rule, change = TAMPERS[name]
+    bad = copy.deepcopy(cert)
+    change(bad["evidence"])
+    verdict = _verdict(bad, spec)
+    assert verdict.status == "REJECTED", (name, verdict.reason)
+    assert verdict.reason.startswith(f"{rule}:") or f"{rule}:" in verdict.reason, (name, verdict.reason)
+
+
+def test_a_minimum_in_E_is_rejected(small):
+    """E may hold saddles and maxima only: with d's own zero listed the kernel refuses (the robot could stop there)."""
+    cert, spec, _ = small
+    bad = copy.deepcopy(cert)
+    zero = bad["evidence"]["zeros"][0]
+    zero["index"] = 0
+    verdict = _verdict(bad, spec)
+    assert verdict.status == "REJECTED"
+
+
+def test_the_count_follows_the_bands():
+    """progress_bounds: m = sum floor(w rho / gap) + (bands - 1), N = 2 m + 2, T = sum w / r + (m + 1) Ts + Td."""
+    edges = [Fraction(1, 100), Fraction(1, 2), Fraction(1)]
+    m, n, t = progress_bounds(edges, [Fraction(1, 10), Fraction(1, 20)], [Fraction(3), Fraction(5)], Fraction(1, 10),
+                              Fraction(2), Fraction(3))
+    assert m == int(Fraction(49, 100) * 3 / Fraction(1, 10)) + int(Fraction(1, 2) * 5 / Fraction(1, 10)) + 1
+    assert n == 2 * m + 2
+    assert t == Fraction(49, 100) * 10 + Fraction(1, 2) * 20 + (m + 1) * 2 + 3
+
+
+def test_outward_rounding_is_directed():
+    x = Fraction(1, 3)
+    assert outward(x, False) <= x <= outward(x, True)
+    assert outward(-x, False) <= -x <= outward(-x, True)
+    assert outward(x, True) - outward(x, False) < Fraction(1, 2 ** 60)
+
+
+def test_a_spurious_minimum_is_never_proved():
+    system = load_spec(ROOT / "systems" / "failing" / "beads_spurious_minimum.toml")
+    ev = progress.search_progress(system)
+    assert ev.claim is None and "spurious minimum" in ev.reason and "stuck" in ev.reason
+
+
+def test_dim_S_two_is_unknown_not_implemented():
+    class TwoHeadings:
+        name, steer_syms, steering_space = "two", ("a", "b"), "circle"
+
+    assert progress._precondition(TwoHeadings()) == "not implemented for dim S >= 2 (two has dim S = 2)"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["unicycle", "beads", "torus_interior_maximum"])
+def test_the_committed_progress_certificates_are_accepted(name):
+    import json
+
+    path = ROOT / "proofs" / name / "automaton.progress.json"
+    cert = json.loads(path.read_bytes())
+    verdict = check_certificate(cert, (ROOT / cert["spec_path"]).read_bytes())
+    assert verdict.status == "ACCEPTED", verdict.reason
+    assert cert["evidence"]["N"] > 0
