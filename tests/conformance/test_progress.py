@@ -183,3 +183,18 @@ def test_the_committed_progress_certificates_are_accepted(name):
     verdict = check_certificate(cert, (ROOT / cert["spec_path"]).read_bytes())
     assert verdict.status == "ACCEPTED", verdict.reason
     assert cert["evidence"]["N"] > 0
+
+
+def test_a_thin_hysteresis_gives_a_larger_N_never_a_smaller_one(small, tmp_path):
+    """align_leave closer to align_enter: each DRIVE phase may be shorter, so the certified N can only grow."""
+    _, _, wide = small
+    spec = tmp_path / "one_disk.toml"
+    spec.write_text(ONE_DISK.replace("align_leave = 0.9", "align_leave = 0.98"))
+    saved = progress.REFINE_ROUNDS, progress.MAX_SIDE_SHARE
+    progress.REFINE_ROUNDS, progress.MAX_SIDE_SHARE = 0, 4
+    try:
+        thin = progress.search_progress(load_spec(spec))
+    finally:
+        progress.REFINE_ROUNDS, progress.MAX_SIDE_SHARE = saved
+    assert thin.claim == "PROVED", thin.reason
+    assert thin.detail["N"] > 4 * wide.detail["N"]
