@@ -2,7 +2,7 @@
 
 Run:  python benchmarks/bench_end_to_end.py [--samples 20000] [--repeat 1]
 
-Per system: wall time of load + run_system (all fourteen obligations; every certificate
+Per system: wall time of load + run_system (every obligation of the registry; every certificate
 already passes the kernel inside the pipeline) plus an independent kernel re-check of
 every certificate written, and, measured in the same run, the baseline: the sampling
 pass alone (every falsifier at the same budget).  Printed: seconds, verdict counts, the
