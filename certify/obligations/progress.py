@@ -230,6 +230,7 @@ def search_progress(system, ctx: SearchContext = SearchContext()) -> Evidence:
     from flint import ctx as flint_ctx
 
     from certify.kernel import PRECISION
+    from certify.kernel.balls import DomainError
     from certify.kernel.boxes import CertError
     from certify.kernel.progress import Leaves, progress_bounds, rotation_bound, thresholds
     from certify.kernel.spec import read_spec
@@ -250,7 +251,7 @@ def search_progress(system, ctx: SearchContext = SearchContext()) -> Evidence:
         try:
             return _search(system, spec, morse.certificate, budget, t0, Leaves, progress_bounds, rotation_bound,
                            thresholds)
-        except CertError as err:
+        except (CertError, DomainError) as err:
             return _unknown(f"the closed loop is not bounded: {err}")
 
 
