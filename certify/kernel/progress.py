@@ -9,7 +9,8 @@ a(s, b) = |f(s, b)| / P(b), P(b) = max_s |f(s, b)|.  A "d:i" leaf has P >= |f(s_
   D = gamma beta ("log") or k W^(1+1/k) ("phi"), every quantity bounded over the leaf and B (each e_j >= 0).
 - Drift: |d/dt a| <= (|f_s| |u1(v)| + 2 sum_i |f_bi| |c_i| |v|) / P_lo (s over S; P is a max over s, Lipschitz),
   |v| <= gain p_hi / (1 + p_hi) with p_hi >= |p| over S and the leaf (slow where pi is small, near saddles).
-- STEER (b fixed) steers to z_mu(b) in C_phi(b), a maximiser z of |f(., b)| (paper 4.1.2): f_s(z) = 0, so a(z + w) >= 1 - K w^2 / 2, K = max |f_ss| / P_lo:
+- STEER (b fixed) steers to z_mu(b) in C_phi(b), a maximiser z of |f(., b)| (paper 4.1.2): f_s(z) = 0, so
+  a(z + w) >= 1 - K w^2 / 2, K = max |f_ss| / P_lo:
   a >= align_enter once |w| <= w_enter.  w' = sat(-(gain/2) sin w) takes at most
   (2 / gain) log(1 / (tan(theta / 2) tan(w1 / 2))) + pi / cap from |w0| <= pi - theta to |w1|; DONE likewise.
 - Count: the phi bands [l_i, l_i+1] (l_0 = done_phi, the last 1, width w_i) have rates r_i, drifts L_i and slopes
