@@ -27,7 +27,7 @@ def test_junit_counts_and_outcomes(tmp_path):
     system = load_system(ROOT / "systems" / "unicycle.toml")
     path = write_junit(tmp_path / "sub" / "certify.xml", [(system, _results())])
     root = ET.parse(path).getroot()
-    assert root.tag == "testsuites" and root.get("tests") == "14"
+    assert root.tag == "testsuites" and root.get("tests") == str(len(IDS))
     assert root.get("failures") == "2" and root.get("skipped") == "1"
     (suite,) = root.findall("testsuite")
     assert suite.get("name") == "unicycle"
