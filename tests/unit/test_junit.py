@@ -60,5 +60,5 @@ def test_junit_all_proved_has_no_failures():
     system = load_system(ROOT / "systems" / "beads.toml")
     results = [Result(oid, Verdict.PROVED, "interval", "ok", 0.0) for oid in IDS]
     root = ET.fromstring(to_xml([(system, results), (system, results)]))
-    assert root.get("tests") == "28" and root.get("failures") == "0"
+    assert root.get("tests") == str(2 * len(IDS)) and root.get("failures") == "0"
     assert not root.findall(".//failure")
