@@ -27,7 +27,7 @@ def test_junit_counts_and_outcomes(tmp_path):
     system = load_system(ROOT / "systems" / "unicycle.toml")
     path = write_junit(tmp_path / "sub" / "certify.xml", [(system, _results())])
     root = ET.parse(path).getroot()
-    assert root.tag == "testsuites" and root.get("tests") == "14"
+    assert root.tag == "testsuites" and root.get("tests") == str(len(IDS))
     assert root.get("failures") == "2" and root.get("skipped") == "1"
     (suite,) = root.findall("testsuite")
     assert suite.get("name") == "unicycle"
@@ -60,5 +60,5 @@ def test_junit_all_proved_has_no_failures():
     system = load_system(ROOT / "systems" / "beads.toml")
     results = [Result(oid, Verdict.PROVED, "interval", "ok", 0.0) for oid in IDS]
     root = ET.fromstring(to_xml([(system, results), (system, results)]))
-    assert root.get("tests") == "28" and root.get("failures") == "0"
+    assert root.get("tests") == str(2 * len(IDS)) and root.get("failures") == "0"
     assert not root.findall(".//failure")
