@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 
 import certify
+from certify.obligations import IDS
 from tests.conftest import in_project
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -137,7 +138,7 @@ def test_simulate_refuses_an_uncertified_system_with_the_cli_message(unicycle, c
     with pytest.raises(RuntimeError) as info:
         certify.simulate(unicycle, runs=5, seed=0)
     assert str(info.value) == line.removeprefix("certify: ")
-    assert "simulate refused: unicycle: 14 of 14 obligations" in str(info.value)
+    assert f"simulate refused: unicycle: {len(IDS)} of {len(IDS)} obligations" in str(info.value)
 
 
 def test_forced_simulation_is_the_cli_s_labelled_uncertified(unicycle, cli, tmp_path, monkeypatch):
