@@ -304,6 +304,8 @@ def read_spec(data: bytes) -> KernelSpec:
         world = _sphere_world(body_t["sphere_world"], n)
         entries = sphere_entries(world, body)
         computed = sphere_chi(world)
+        if computed is not None and n == 1 and component is not None:
+            computed = 1  # in R^1 the free space is M + 1 intervals; the component of d is one of them
         if chi is not None and chi != computed:
             raise SpecError(f"[navigation] euler_characteristic = {chi!r:.20} differs from chi(B) = {computed} "
                             "of the sphere world")

@@ -195,8 +195,11 @@ def _validate(path: str, text: str, sha: str, raw: dict) -> Spec:
     elif not body["obstacles"]:
         raise err("body", "obstacles", "needs at least one entry")
     if sphere is not None:
-        # a ball in R^n with M disjoint ball-shaped holes: chi = 1 + (-1)^(n-1) M (1 - M in the plane)
+        # a ball in R^n with M disjoint ball-shaped holes: chi = 1 + (-1)^(n-1) M (1 - M in the plane); that free
+        # space is connected for n >= 2, while in R^1 it is M + 1 intervals and the component of d is one (chi 1)
         computed = 1 + (-1) ** (len(body["coords"]) - 1) * len(sphere.disks)
+        if len(body["coords"]) == 1 and body.get("component") == "destination":
+            computed = 1
         declared = values["navigation"]["euler_characteristic"]
         if declared is not None and declared != computed:
             raise err("navigation", "euler_characteristic", f"differs from chi(B) = {computed} of the sphere world "

@@ -193,3 +193,20 @@ def test_the_key_is_checked_by_the_loader_and_the_kernel(tmp_path):
     assert "Traceback" not in run.stderr and not (tmp_path / "proofs").exists()
     with pytest.raises(SpecError, match="component"):
         read_spec(bad.encode())
+
+
+def test_a_segment_with_a_hole_has_chi_1_on_the_component_of_d():
+    """In R^1 a sphere world with M holes is M + 1 intervals (chi = M + 1); with `[body] component` B is the one
+    holding d, chi(B) = 1, in the loader and in the kernel alike, and the certified Morse count agrees."""
+    path = SPECS / "segment_component.toml"
+    data = path.read_bytes()
+    assert read_spec(data).chi == 1
+    system = load_system(path)
+    assert system.spec.values["navigation"]["euler_characteristic"] == 1
+    cert, data, evidence = _certificate("segment_component", "navigation.morse", search_morse)
+    assert evidence.claim == "PROVED", evidence.reason
+    verdict = check_certificate(cert, data)
+    assert (verdict.status, verdict.verdict) == ("ACCEPTED", "PROVED"), verdict
+    assert "WARNING" not in verdict.reason
+    without = data.replace(b'component = "destination"\n', b"")
+    assert read_spec(without).chi == 2
