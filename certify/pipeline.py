@@ -34,11 +34,16 @@ class RunOptions:
     box_progress: Callable | None = None
 
 
-def _context(options, cpu_start: float) -> SearchContext:
+def _cap(options, oid: str) -> float:
+    """The obligation's CPU-time safety cap: --seconds times its declared cpu_share."""
+    return options.seconds * OBLIGATIONS[oid].cpu_share
+
+
+def _context(options, cpu_start: float, cap: float | None = None) -> SearchContext:
     """The context of the next search: the box budget, and what is left of the obligation's CPU-time cap."""
     from certify.engines.interval.bnb import Budget
 
-    left = max(options.seconds - (time.process_time() - cpu_start), 0.0)
+    left = max((options.seconds if cap is None else cap) - (time.process_time() - cpu_start), 0.0)
     return SearchContext(budget=Budget(max_boxes=options.max_boxes, seconds=left), progress=options.box_progress,
                          seed=options.seed, samples=options.samples)
 
@@ -61,7 +66,7 @@ def _run_one(system, oid: str, options: RunOptions, start: float) -> Result:
     declared, cpu_start = OBLIGATIONS[oid], time.process_time()
     tried: list[Evidence] = []
     if declared.falsifier is not None:
-        falsifier, ctx = resolve(declared.falsifier), _context(options, cpu_start)
+        falsifier, ctx = resolve(declared.falsifier), _context(options, cpu_start, _cap(options, oid))
         ev = _safe(lambda: falsifier(system, ctx), "sampling")
         if ev.claim == "REFUTED":  # a sampled witness counts only as a certificate the kernel accepts
             decided = _decide(system, oid, [ev], options, start, cpu_start)
@@ -70,7 +75,7 @@ def _run_one(system, oid: str, options: RunOptions, start: float) -> Result:
             ev = Evidence(ev.method, None, decided.detail, detail=ev.detail)
         tried.append(ev)
     for prover in declared.provers:
-        search, ctx = resolve(prover.search), _context(options, cpu_start)
+        search, ctx = resolve(prover.search), _context(options, cpu_start, _cap(options, oid))
         # every method runs: the JSON and the report list each one that proved the claim
         ev = _safe(lambda search=search, ctx=ctx: search(system, ctx), prover.search.partition(":")[2])
         if ev.certificate is not None and ev.method != prover.method:
@@ -96,7 +101,7 @@ def _decide(system, oid, tried: list[Evidence], options, start, cpu_start: float
     accepted = None
     for ev in tried:
         if ev.claim in ("PROVED", "REFUTED") and ev.certificate is not None:
-            cpu_left = None if cpu_start is None else options.seconds - (time.process_time() - cpu_start)
+            cpu_left = None if cpu_start is None else _cap(options, oid) - (time.process_time() - cpu_start)
             status, verdict, why, path = _kernel(system, oid, ev, options, cpu_left)
             if status == "ACCEPTED":
                 if verdict == "PROVED":
@@ -142,7 +147,7 @@ def _kernel(system, oid, ev: Evidence, options, cpu_left: float | None = None
     path = certificates.certificate_path(options.proofs, system.name, oid)
     verdict = check_certificate(cert, Path(system.spec_path).read_bytes(), cpu_seconds=cpu_left)
     if verdict.status == "OUT_OF_TIME":
-        return verdict.status, None, (f"the CPU-time safety cap of {options.seconds:g} s ran out during the kernel "
+        return verdict.status, None, (f"the CPU-time safety cap of {_cap(options, oid):g} s ran out during the kernel "
                                       "re-check (a limit of this machine, not a property of the spec: raise "
                                       "--seconds)"), None
     if verdict.status != "ACCEPTED":

@@ -94,3 +94,16 @@ def in_project(folder: Path, *specs: Path) -> Path | list[Path]:
     (folder / "systems").mkdir(parents=True, exist_ok=True)
     copies = [Path(shutil.copy(spec, folder / "systems" / Path(spec).name)) for spec in specs]
     return copies[0] if len(copies) == 1 else copies
+
+
+def coarse_progress(system):
+    """automaton.progress searched with a coarse tree (no refinement rounds, drive leaves up to a quarter of the
+    root): a certificate that re-checks in seconds."""
+    import certify.obligations.progress as progress
+
+    saved = progress.REFINE_ROUNDS, progress.MAX_SIDE_SHARE
+    progress.REFINE_ROUNDS, progress.MAX_SIDE_SHARE = 0, 4
+    try:
+        return progress.search_progress(system)
+    finally:
+        progress.REFINE_ROUNDS, progress.MAX_SIDE_SHARE = saved

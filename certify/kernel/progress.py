@@ -24,6 +24,11 @@ E is the union of the boxes of the listed zeros (Krawczyk re-checked: one critic
 never a minimum) grown by eta.  The claim: from every (s, b), b in B outside E, the automaton reaches DONE's goal
 or enters E after at most N switches and within time T, unless a STEER or DONE phase starts with s within theta
 of the antipode of its target.
+
+With `[body] component = "destination"` the tree may also hold "c" leaves (other components of the free space):
+certify.kernel.component checks that no other leaf meets one and that d lies in a leaf other than "o:j" and "c",
+so the union of the remaining leaves' free points is a union of components holding B, and every bound above is
+re-derived on all of it (a claim over B, exactly as in navigation).  Without the key a "c" leaf is rejected.
 """
 
 from __future__ import annotations
@@ -47,6 +52,7 @@ from certify.kernel.balls import (
 from certify.kernel.boxes import CertError, box, evidence, integer, leaves, rational
 from certify.kernel.calculus import add, call, derivative, div, mul, num, power
 from certify.kernel.complete import steering_range
+from certify.kernel.component import check_component
 from certify.kernel.domain import check_domain, inside_translate, point_in_box
 from certify.kernel.exact import decoupled, saturation_keeps_sign
 from certify.kernel.navigation import _read_zero, check_zero, log_gradient, navigation_field
@@ -89,10 +95,11 @@ def outward(x: Fraction, up: bool) -> Fraction:
     """x rounded to BITS significant bits, up or down (a rigorous upper or lower bound of x)."""
     if x == 0:
         return x
-    shift = x.numerator.bit_length() - x.denominator.bit_length() - BITS
-    scaled = x / (Fraction(2) ** shift)
-    whole = -((-scaled.numerator) // scaled.denominator) if up else scaled.numerator // scaled.denominator
-    return Fraction(whole) * Fraction(2) ** shift
+    p, q = x.numerator, x.denominator
+    shift = p.bit_length() - q.bit_length() - BITS
+    p, q = (p, q << shift) if shift >= 0 else (p << -shift, q)  # x / 2^shift = p / q, in integers
+    whole = -((-p) // q) if up else p // q
+    return Fraction(whole << shift) if shift >= 0 else Fraction(whole, 1 << -shift)
 
 
 def _frac(v: fmpq, up: bool) -> Fraction:
@@ -173,14 +180,15 @@ class Leaves:
         value = self.root.run(env(("w",), ((w, w),)))[0]
         return _hi(value) if up else _lo(value)
 
-    def drive(self, leaf, probe: Fraction, levels=None) -> tuple[Fraction, ...]:
+    def drive(self, leaf, probe: Fraction, levels=None, phik=None) -> tuple[Fraction, ...]:
         """(rate, drift, K, phi^k lower, phi^k upper, P_lo, |f(probe, centre)| upper) on a "d" leaf, probe s = probe.
 
         Away from the boundary (every e_j within a factor 2 on the leaf) f is taken as pi_log = g . c (well
-        conditioned), pi = h f with h = phi (1 - phi^k) / k = gamma beta / (k W^(1 + 1/k)); else f = N . c."""
+        conditioned), pi = h f with h = phi (1 - phi^k) / k = gamma beta / (k W^(1 + 1/k)); else f = N . c.
+        levels and phik, when given, are this leaf's SMOOTH levels and phik(leaf, levels)."""
         if levels is None:
             levels = self.levels.run(env(self.spec.body, leaf), SMOOTH)
-        lower, upper, (beta_lo, beta_hi, g_lo, g_hi) = self.phik(leaf, levels)
+        lower, upper, (beta_lo, beta_hi, g_lo, g_hi) = self.phik(leaf, levels) if phik is None else phik
         if not g_lo > 0:
             raise CertError("tree", "gamma is not certified > 0 on a drive leaf")
         # the log form where every e_j varies by less than half its size on the leaf (away from the boundary)
@@ -246,7 +254,8 @@ def _numbers(ev, key: str, count: int) -> list[Fraction]:
 
 def check_progress(cert: dict, spec) -> str:
     """automaton.progress PROVED: the tree over B ("o:j" outside, "e:i" inside E_i, "g" phi <= done_phi, "d:i"
-    a drive leaf with probe i), the band rates and drifts dominated, w_enter, the STEER/DONE times, N and T."""
+    a drive leaf with probe i, "c" another component with `[body] component`), the band rates and drifts
+    dominated, w_enter, the STEER/DONE times, N and T."""
     ev = evidence(cert, PROVED_KEYS)
     spec.steering_coordinate()
     if spec.steering_bounds is not None:
@@ -283,7 +292,8 @@ def check_progress(cert: dict, spec) -> str:
         raise CertError("progress", "every band rate must be > 0, every drift and slope >= 0")
     root = box(ev["domain"], n, "domain")
     check_domain(spec, root)
-    rebuilt, tool = leaves(ev["tree"], root, "oed|g"), Leaves(spec, th["align_leave"])
+    rebuilt = leaves(ev["tree"], root, "oed|g" + ("c" if spec.component else ""))
+    tool = Leaves(spec, th["align_leave"])
     powers = [e ** spec.k for e in edges]
     curvature = Fraction(0)
     for pos, (leaf, kind, idx) in enumerate(rebuilt):
@@ -294,6 +304,8 @@ def check_progress(cert: dict, spec) -> str:
             elif kind == "e":
                 if not (idx < len(grown) and inside_translate(leaf, grown[idx], spec.periodic)):
                     raise CertError("tree", f"not inside E_{idx} (zeros[{idx}].box grown by eta)")
+            elif kind == "c":
+                continue  # another component of the free space: check_component below
             elif kind == "g":
                 if not tool.phik(leaf)[1] <= powers[0]:
                     raise CertError("tree", "phi <= done_phi is not certified")
@@ -311,6 +323,8 @@ def check_progress(cert: dict, spec) -> str:
             raise CertError(err.rule, f"leaf {pos} ({kind}{'' if idx is None else f':{idx}'}): {err}") from None
         except DomainError as err:
             raise CertError("tree", f"leaf {pos}: domain error: {err}") from None
+    if spec.component:
+        check_component(spec, [(leaf, kind) for leaf, kind, _ in rebuilt], root)
     w_enter, theta = rational(ev["w_enter"], "w_enter"), rational(ev["theta"], "theta")
     if not (0 < w_enter < 1 and 0 < theta < 1 and curvature * w_enter ** 2 <= 2 * (1 - th["align_enter"])):
         raise CertError("progress", f"w_enter = {w_enter} fails 1 - K w^2 / 2 >= align_enter with the re-derived "

@@ -42,7 +42,9 @@ class Obligation:
 
     places: the (table, key) of the spec the claim is about, most specific first (a key of None: the table);
     falsifier: a sampling search for a counterexample ("module:function") or None;
-    provers: the searches tried in order, each with the method its certificates are checked under.
+    provers: the searches tried in order, each with the method its certificates are checked under;
+    cpu_share: the obligation's CPU-time safety cap is `--seconds` times this (a search whose work is bounded by
+    counts and costs more than most can have a generous cap, so a slow machine does not turn it UNKNOWN).
     """
 
     id: str
@@ -53,6 +55,7 @@ class Obligation:
     provers: tuple[Prover, ...]
     falsifier: str | None = None
     notes: tuple[str, ...] = field(default=())
+    cpu_share: float = 1.0
 
     @property
     def methods(self) -> tuple[str, ...]:

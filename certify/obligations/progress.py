@@ -6,6 +6,11 @@ leaves lie outside B, inside E, inside {phi <= done_phi} or carry a probe headin
 bands with their DRIVE rates r_i and alignment drifts L_i, the STEER entry radius w_enter, the STEER and DONE time
 bounds, and N, T.  It measures every leaf with the kernel's own rigorous evaluator, so what it proposes is what the
 kernel re-derives; the kernel still re-checks all of it from the spec.
+
+With `[body] component = "destination"` the tree follows the coarse tree of certify.engines.interval.component
+(the same bisection rule over the same root box): a box inside the coarse leaves of another component is a "c"
+leaf, a box inside B's coarse leaves is tagged as above, and any other box may only be "o:j" (else it is split),
+so no leaf of B meets a "c" leaf and the spurious critical points of the other components need no tag.
 """
 
 from __future__ import annotations
@@ -30,6 +35,8 @@ REFINE_SHARE = 4096   # ... and split while TIGHT fails, down to this share
 REFINE_BOXES = 2500   # no new refinement round past this many boxes (a count: the same work on every machine)
 REFINE_ROUNDS = 6     # rounds of splitting the leaves that set the bands' worst rate or slope
 TIGHT = Fraction(1, 2)  # a drive leaf's lower bound of |f(probe, .)| against its value at the centre
+MAX_NODES = 20_000    # boxes the tree may visit (a count: the same work on every machine; unicycle needs ~5500)
+CPU_SHARE = 5.0       # the CPU-time safety cap is --seconds times this: MAX_NODES bounds the work, not the clock
 
 
 def _unknown(reason: str, detail: dict | None = None) -> Evidence:
@@ -75,19 +82,20 @@ def _precondition(system) -> str | None:
 class _Node:
     """A box of the tree: a leaf with its tag (and, for "d", the kernel's numbers), or bisected (tag = coordinate)."""
 
-    __slots__ = ("box", "tag", "values", "kids")
+    __slots__ = ("box", "tag", "values", "kids", "coarse")
 
-    def __init__(self, box):
+    def __init__(self, box, coarse: int = 0):
         self.box, self.tag, self.values, self.kids = box, None, None, ()
+        self.coarse = coarse  # the coarse component node equal to or holding this box (-1: none, a mixed box)
 
 
 class _Tree:
     """Depth-first bisection over B with the kernel's leaf evaluator, then rounds of targeted refinement."""
 
-    def __init__(self, system, spec, tool, grown, powers, budget: Budget, t0: float, root):
+    def __init__(self, system, spec, tool, grown, powers, budget: Budget, t0: float, root, comps=None):
         from certify.automaton.plans import TWO_PI, Plans
 
-        self.spec, self.tool, self.grown, self.powers = spec, tool, grown, powers
+        self.spec, self.tool, self.grown, self.powers, self.comps = spec, tool, grown, powers, comps
         self.budget, self.t0, self.nodes = budget, t0, 0
         self.plans = Plans.from_system(system)
         self.probes = [Fraction(round(j * TWO_PI / PROBES * 2 ** 20), 2 ** 20) for j in range(PROBES)]
@@ -106,12 +114,24 @@ class _Tree:
             values = np.abs(self.plans.contact_grid(self.grid[None, :], centre, g))[0]
         return int(np.argmax(np.where(np.isfinite(values), values, -1.0)))
 
+    def _class(self, node: _Node) -> int:
+        """1 when the box lies in B's coarse leaves (or there is no component key), 2 in another component's, 0
+        in coarse leaves outside the free space, -1 when it holds coarse leaves of several classes."""
+        if self.comps is None:
+            return 1
+        if node.coarse < 0:
+            return -1
+        return {1: 0, 2: 1, 4: 2}.get(int(self.comps.mask[node.coarse]), -1)  # mask: bit c for class c
+
     def _tag(self, node: _Node, width_ok: bool, fine: bool):
         from certify.kernel.balls import SMOOTH, DomainError, env
         from certify.kernel.boxes import CertError
         from certify.kernel.domain import inside_translate
 
         spec, tool, leaf = self.spec, self.tool, node.box
+        cls = self._class(node)
+        if cls == 2:
+            return "c"
         try:
             levels = tool.levels.run(env(spec.body, leaf))
         except DomainError:
@@ -119,17 +139,20 @@ class _Tree:
         for j in range(len(spec.entries)):
             if levels[j] < 0:
                 return f"o:{j}"
+        if cls != 1:
+            return None  # a leaf of B here might meet a "c" leaf
         for i, g in enumerate(self.grown):
             if inside_translate(leaf, g, spec.periodic):
                 return f"e:{i}"
         try:
             levels = tool.levels.run(env(spec.body, leaf), SMOOTH)
-            if tool.phik(leaf, levels)[1] <= self.powers[0]:
+            phik = tool.phik(leaf, levels)
+            if phik[1] <= self.powers[0]:
                 return "g"
             if not width_ok:
                 return None
             idx = self._probe(leaf)
-            values = tool.drive(leaf, self.probes[idx], levels)
+            values = tool.drive(leaf, self.probes[idx], levels, phik)
             if not fine and not values[5] >= TIGHT * values[6]:
                 return None
         except (CertError, DomainError):
@@ -137,13 +160,33 @@ class _Tree:
         node.values = values
         return f"d:{idx}"
 
+    def _corner(self, node: _Node) -> str:
+        """A note when two or more e_j may vanish on the leaf: at such a corner of B beta and grad beta vanish, so
+        N = 0 there and no positive DRIVE rate holds up to phi = 1 (the band form cannot bound the time)."""
+        from certify.kernel.balls import DomainError, bounds, env
+
+        try:
+            levels = self.tool.levels.run(env(self.spec.body, node.box))
+        except DomainError:
+            return ""
+        near = [j for j in range(len(self.spec.entries)) if bounds(levels[j])[0] <= 0 <= bounds(levels[j])[1]]
+        if len(near) < 2:
+            return ""
+        return (f" (a corner of B: e_{near[0]} = e_{near[1]} = 0 may hold there, where beta and grad beta vanish, so "
+                "N = 0 and DRIVE does not move b; no rate r > 0 holds in the band next to phi = 1)")
+
     def _split(self, node: _Node) -> None:
         leaf = node.box
         d = max(range(len(leaf)), key=lambda i: leaf[i][1] - leaf[i][0])
         lo, hi = leaf[d]
         mid = (lo + hi) / 2
         node.tag, node.values = d, None
-        node.kids = (_Node(leaf[:d] + ((lo, mid),) + leaf[d + 1:]), _Node(leaf[:d] + ((mid, hi),) + leaf[d + 1:]))
+        kids = (node.coarse, node.coarse)
+        if self.comps is not None and node.coarse >= 0 and self.comps.split_dim[node.coarse] >= 0:
+            c = node.coarse
+            kids = (int(self.comps.left[c]), int(self.comps.right[c])) if self.comps.split_dim[c] == d else (-1, -1)
+        node.kids = (_Node(leaf[:d] + ((lo, mid),) + leaf[d + 1:], kids[0]),
+                     _Node(leaf[:d] + ((mid, hi),) + leaf[d + 1:], kids[1]))
 
     def grow(self, nodes: list) -> str | None:
         """Classify the nodes, bisecting every one that takes no tag."""
@@ -151,8 +194,8 @@ class _Tree:
         while stack:
             node = stack.pop()
             self.nodes += 1
-            if self.nodes > self.budget.max_boxes:
-                return f"box budget ({self.budget.max_boxes}) exhausted"
+            if self.nodes > min(self.budget.max_boxes, MAX_NODES):
+                return f"box budget ({min(self.budget.max_boxes, MAX_NODES)}) exhausted"
             if time.process_time() - self.t0 > self.budget.seconds:
                 return f"time cap ({self.budget.seconds:.0f} s) reached"
             width = max(hi - lo for lo, hi in node.box)
@@ -162,7 +205,7 @@ class _Tree:
                 continue
             if width < self.side / 2 ** 30:
                 return "a leaf became too small: |f| > 0 not certified near " + ", ".join(
-                    f"{float(lo + hi) / 2:.4g}" for lo, hi in node.box)
+                    f"{float(lo + hi) / 2:.4g}" for lo, hi in node.box) + self._corner(node)
             self._split(node)
             stack += list(node.kids)
         return None
@@ -271,7 +314,17 @@ def _search(system, spec, morse, budget, t0, Leaves, progress_bounds, rotation_b
     powers = [e ** spec.k for e in edges]
     tool = Leaves(spec, th["align_leave"])
     gap = th["align_enter"] - th["align_leave"]
-    tree = _Tree(system, spec, tool, grown, powers, budget, t0, root)
+    comps = None
+    if system.component:
+        from certify.engines.interval.component import component_width, components
+        from certify.obligations.navigation import _NO_COMPONENT, _maps
+
+        lo, hi = np.array([float(a) for a, _ in root]), np.array([float(b) for _, b in root])
+        comps = components(_maps(system), lo, hi, tuple(system.body_periodic), system.destination,
+                           component_width(lo, hi), budget)
+        if comps is None:
+            return _unknown(_NO_COMPONENT)
+    tree = _Tree(system, spec, tool, grown, powers, budget, t0, root, comps)
     stopped = tree.grow([tree.root]) or tree.refine(edges, powers, gap, 10.0)
     detail = {"boxes": tree.nodes, "leaves": len(tree.leaves()), "eta": float(eta)}
     if stopped:
@@ -312,5 +365,6 @@ DECLARATIONS = (
                "from every start with b outside certified neighbourhoods E of the critical points other than d, "
                "the automaton as configured reaches its goal or enters E within N switches and time T", "Q",
                places=(("automaton", None), ("plans", None), ("navigation", None)),
-               provers=(Prover("interval", "certify.obligations.progress:search_progress"),)),
+               provers=(Prover("interval", "certify.obligations.progress:search_progress"),),
+               cpu_share=CPU_SHARE),
 )

@@ -18,6 +18,7 @@ from certify.api import load_spec
 from certify.certificates import envelope
 from certify.kernel import check_certificate
 from certify.kernel.progress import outward, progress_bounds
+from tests.conftest import coarse_progress
 
 ROOT = Path(__file__).resolve().parents[2]
 ONE_DISK = """
@@ -74,12 +75,7 @@ def small(tmp_path_factory):
     spec = folder / "one_disk.toml"
     spec.write_text(ONE_DISK)
     system = load_spec(spec)
-    saved = progress.REFINE_ROUNDS, progress.MAX_SIDE_SHARE
-    progress.REFINE_ROUNDS, progress.MAX_SIDE_SHARE = 0, 4
-    try:
-        ev = progress.search_progress(system)
-    finally:
-        progress.REFINE_ROUNDS, progress.MAX_SIDE_SHARE = saved
+    ev = coarse_progress(system)
     assert ev.claim == "PROVED", ev.reason
     cert = envelope(system, "automaton.progress", "PROVED", "interval", ev.certificate, folder)
     return cert, spec.read_bytes(), ev
@@ -190,11 +186,23 @@ def test_a_thin_hysteresis_gives_a_larger_N_never_a_smaller_one(small, tmp_path)
     _, _, wide = small
     spec = tmp_path / "one_disk.toml"
     spec.write_text(ONE_DISK.replace("align_leave = 0.9", "align_leave = 0.98"))
-    saved = progress.REFINE_ROUNDS, progress.MAX_SIDE_SHARE
-    progress.REFINE_ROUNDS, progress.MAX_SIDE_SHARE = 0, 4
-    try:
-        thin = progress.search_progress(load_spec(spec))
-    finally:
-        progress.REFINE_ROUNDS, progress.MAX_SIDE_SHARE = saved
+    thin = coarse_progress(load_spec(spec))
     assert thin.claim == "PROVED", thin.reason
     assert thin.detail["N"] > 4 * wide.detail["N"]
+
+
+def test_outward_agrees_with_its_definition():
+    """outward(x) is floor or ceil of x / 2^shift, times 2^shift, shift = bits(num) - bits(den) - BITS."""
+    import random
+
+    from certify.kernel.progress import BITS
+
+    rng = random.Random(7)
+    for _ in range(2000):
+        x = Fraction(rng.randint(-10 ** 40, 10 ** 40), rng.randint(1, 10 ** rng.randint(1, 60)))
+        if x == 0:
+            continue
+        shift = x.numerator.bit_length() - x.denominator.bit_length() - BITS
+        scaled = x / Fraction(2) ** shift
+        assert outward(x, False) == (scaled.numerator // scaled.denominator) * Fraction(2) ** shift
+        assert outward(x, True) == -((-scaled.numerator) // scaled.denominator) * Fraction(2) ** shift

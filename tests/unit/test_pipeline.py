@@ -87,3 +87,13 @@ def test_the_cpu_cap_bounds_the_kernel_re_check_too(unicycle, tmp_path):
     spec = Path(unicycle.spec_path).read_bytes()
     assert check_certificate(cert, spec, cpu_seconds=0.0).status == "OUT_OF_TIME"
     assert check_certificate(cert, spec).status == "ACCEPTED"  # `certify check` has no cap
+
+
+def test_the_cpu_cap_is_seconds_times_the_obligations_share():
+    """automaton.progress (its work bounded by counts) has a generous cap; every other obligation has --seconds."""
+    from certify.obligations.progress import CPU_SHARE
+    from certify.pipeline import RunOptions, _cap
+
+    options = RunOptions(seconds=10.0)
+    assert _cap(options, "automaton.progress") == 10.0 * CPU_SHARE > 10.0
+    assert _cap(options, "navigation.morse") == 10.0
