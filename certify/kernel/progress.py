@@ -180,12 +180,13 @@ class Leaves:
         value = self.root.run(env(("w",), ((w, w),)))[0]
         return _hi(value) if up else _lo(value)
 
-    def drive(self, leaf, probe: Fraction, levels=None, phik=None) -> tuple[Fraction, ...]:
+    def drive(self, leaf, probe: Fraction, levels=None, phik=None, tight=None) -> tuple[Fraction, ...]:
         """(rate, drift, K, phi^k lower, phi^k upper, P_lo, |f(probe, centre)| upper) on a "d" leaf, probe s = probe.
 
         Away from the boundary (every e_j within a factor 2 on the leaf) f is taken as pi_log = g . c (well
         conditioned), pi = h f with h = phi (1 - phi^k) / k = gamma beta / (k W^(1 + 1/k)); else f = N . c.
-        levels and phik, when given, are this leaf's SMOOTH levels and phik(leaf, levels)."""
+        levels and phik, when given, are this leaf's SMOOTH levels and phik(leaf, levels); with `tight` (a search's
+        shortcut, never the kernel's) CertError as soon as P_lo < tight |f(probe, centre)|."""
         if levels is None:
             levels = self.levels.run(env(self.spec.body, leaf), SMOOTH)
         lower, upper, (beta_lo, beta_hi, g_lo, g_hi) = self.phik(leaf, levels) if phik is None else phik
@@ -199,6 +200,8 @@ class Leaves:
         p_lo, at_centre = self.contact_bound(leaf, probe, normal, dn, field)
         if not p_lo > 0:
             raise CertError("tree", "|f(probe, b)| is not certified > 0 on a drive leaf")
+        if tight is not None and p_lo < tight * at_centre:
+            raise CertError("tree", "P_lo below tight |f(probe, centre)|")
         h = self.headings.run(env(self.names, (self.s_range,) + tuple(leaf)), SMOOTH)
         c, c_s, c_ss = h[:n], h[n:2 * n], h[2 * n:3 * n]
         f_s, f_ss, f_hi = dot(normal, c_s), dot(normal, c_ss), _abs_hi(dot(normal, c))

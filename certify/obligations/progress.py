@@ -152,9 +152,7 @@ class _Tree:
             if not width_ok:
                 return None
             idx = self._probe(leaf)
-            values = tool.drive(leaf, self.probes[idx], levels, phik)
-            if not fine and not values[5] >= TIGHT * values[6]:
-                return None
+            values = tool.drive(leaf, self.probes[idx], levels, phik, None if fine else TIGHT)
         except (CertError, DomainError):
             return None
         node.values = values
@@ -162,7 +160,7 @@ class _Tree:
 
     def _corner(self, node: _Node) -> str:
         """A note when two or more e_j may vanish on the leaf: at such a corner of B beta and grad beta vanish, so
-        N = 0 there and no positive DRIVE rate holds up to phi = 1 (the band form cannot bound the time)."""
+        N = 0 there, |f| > 0 fails on every leaf that meets it and no band rate r > 0 holds up to phi = 1."""
         from certify.kernel.balls import DomainError, bounds, env
 
         try:
@@ -173,7 +171,8 @@ class _Tree:
         if len(near) < 2:
             return ""
         return (f" (a corner of B: e_{near[0]} = e_{near[1]} = 0 may hold there, where beta and grad beta vanish, so "
-                "N = 0 and DRIVE does not move b; no rate r > 0 holds in the band next to phi = 1)")
+                "N = 0: no rate r > 0 holds in the band next to phi = 1, and near the corner the alignment turns on "
+                "the scale of the distance to it, so the switches from nearby starts are not bounded)")
 
     def _split(self, node: _Node) -> None:
         leaf = node.box
