@@ -52,6 +52,9 @@ class IsolatedZero:
         return tuple(float(v) for v in self.m)
 
 
+# a Newton limit with some entry e_j this small is taken for a zero of N on the boundary of B (a corner)
+BOUNDARY_TOL = 1e-6
+
 # a tag is given only when its sign holds with this relative margin: the kernel's own
 # enclosures (exact rationals, arb at the transcendental functions, its own expression
 # forms) may differ from these by rounding-level amounts, never more than this
@@ -160,7 +163,8 @@ class MorseSearch:
 
     Leaf tags: "o:j" (e_j < 0 on the box), "x:i" (N_i excludes 0), "z:q" (the box lies
     inside the q-th certified zero box).  Boxes that stay undecided once they are small
-    trigger a zero search (Newton, then Krawczyk) from their centres.
+    trigger a zero search (Newton, then Krawczyk) from their centres; Newton limits on the
+    boundary of B (corners, where N vanishes too) are set aside as `corners`.
     """
 
     def __init__(self, maps: CriticalMaps, domain_lo, domain_hi, periodic: tuple[bool, ...],
@@ -175,6 +179,9 @@ class MorseSearch:
         self.scale = scale
         self.zeros: list[IsolatedZero] = []
         self.failed: list[tuple[float, ...]] = []
+        self.corners: list[tuple[float, ...]] = []  # zeros of N on the boundary of B (Newton's limits), set aside
+        self._known_key: tuple[int, int, int] | None = None
+        self._known_pts = np.zeros((0, maps.n))
         self.seam_conflicts: list[tuple[float, ...]] = []
         self._z_lo = np.zeros((0, maps.n))
         self._z_hi = np.zeros((0, maps.n))
@@ -245,10 +252,13 @@ class MorseSearch:
         self._z_hi = np.vstack([self._z_hi, np.array(z.hi)[None]])
 
     def _known(self, p: np.ndarray, tol: float) -> bool:
-        pts = [z.centre for z in self.zeros] + list(self.failed)
-        if not pts:
+        key = (len(self.zeros), len(self.failed), len(self.corners))
+        if self._known_key != key:  # the lists only grow: rebuild the array when one did
+            pts = [z.centre for z in self.zeros] + list(self.failed) + list(self.corners)
+            self._known_pts, self._known_key = np.asarray(pts, dtype=float).reshape(-1, self.maps.n), key
+        if not self._known_pts.shape[0]:
             return False
-        d = np.abs(np.asarray(pts) - p[None, :])
+        d = np.abs(self._known_pts - p[None, :])
         for i, per in enumerate(self.periodic):
             if per:
                 d[:, i] = np.minimum(d[:, i] % TWO_PI, TWO_PI - d[:, i] % TWO_PI)
@@ -275,6 +285,16 @@ class MorseSearch:
         if self.admit is not None:
             inside &= self.admit(P)
         P, conv = P[inside], conv[inside]
+        # N = k beta grad(gamma) - gamma grad(beta) vanishes wherever two entries do (beta and grad(beta) are 0 at a
+        # corner of B): Newton crawls to such points, which are no zeros in int B; they are set aside, not kept as
+        # failed candidates (whose neighbourhoods stay undecided), and the "g:q" leaves cover the corners
+        with np.errstate(all="ignore"):
+            e = np.stack(run_float(self.maps._float_obstacles, list(P.T)), axis=1) if P.shape[0] else np.zeros((0, 1))
+        corner = np.min(e, axis=1) <= BOUNDARY_TOL if self.maps.M else np.zeros(P.shape[0], dtype=bool)
+        for p in P[corner]:
+            if not self._known(p, 1e-3 * self.scale):
+                self.corners.append(tuple(p.tolist()))
+        P, conv = P[~corner], conv[~corner]
         order = np.argsort(~conv, kind="stable")  # converged points first: they certify
         for p, exact in zip(P[order], conv[order]):
             tol = (1e-7 if exact else 1e-3) * self.scale
@@ -413,7 +433,9 @@ def _candidates(maps: CriticalMaps, lo, hi, may_vanish) -> list[np.ndarray]:
 
 def slope_tags(maps: CriticalMaps, lo, hi, e_lo, e_hi, g_lo, g_hi) -> np.ndarray:
     """Tags "g:q" (certify/kernel/slopes.py): gamma > 0, and g . v < 0 on the box's points inside B, each e_j that
-    may vanish growing along v.  UNDECIDED where no candidate direction works (e_lo, e_hi: (b, M))."""
+    may vanish growing along v.  The candidates first (_candidates), then, on the boxes they leave, every direction
+    of the grid (a corner where three entries vanish needs one that neither gives).  UNDECIDED where no direction
+    works (e_lo, e_hi: (b, M))."""
     M, n = maps.M, maps.n
     tags = np.full(lo.shape[0], UNDECIDED, dtype=object)
     gpos = clearly_positive(g_lo, g_hi) & np.all(e_hi > TAG_MARGIN * np.maximum(np.abs(e_lo), np.abs(e_hi)), axis=1)
@@ -454,8 +476,64 @@ def slope_tags(maps: CriticalMaps, lo, hi, e_lo, e_hi, g_lo, g_hi) -> np.ndarray
         codes = _direction_code(v)
         for q in np.flatnonzero(ok):
             found[q] = f"g:{int(codes[q])}"
+    rest = np.flatnonzero(found == UNDECIDED)
+    if rest.size:
+        codes = _grid_directions(maps, d_lo[rest], d_hi[rest], e_l[rest], e_h[rest], gl[rest], gh[rest], pos[rest])
+        for q, code in zip(rest.tolist(), codes.tolist()):
+            if code >= 0:
+                found[q] = f"g:{code}"
     tags[gpos] = found
     return tags
+
+
+def _grid(n: int) -> np.ndarray:
+    """Every integer direction in {-RADIUS..RADIUS}^n but 0 (rows), the shortest (sum of |v_i|) first."""
+    axes = np.arange(-RADIUS, RADIUS + 1)
+    V = np.stack(np.meshgrid(*([axes] * n), indexing="ij"), axis=-1).reshape(-1, n)
+    V = V[np.any(V != 0, axis=1)]
+    return V[np.argsort(np.sum(np.abs(V), axis=1), kind="stable")]
+
+
+_GRIDS: dict[int, np.ndarray] = {}
+GRID_ROWS = 256  # boxes per chunk of the exhaustive direction search (memory: rows x (2 RADIUS + 1)^n floats)
+
+
+def _grid_directions(maps: CriticalMaps, d_lo, d_hi, e_l, e_h, gl, gh, pos) -> np.ndarray:
+    """The code of the first grid direction v for which the "g:q" test holds on each box (-1 where none does): the
+    same test as slope_tags, over all (2 RADIUS + 1)^n - 1 directions at once (a box left by the candidates)."""
+    M, n = maps.M, maps.n
+    V = _GRIDS.setdefault(n, _grid(n))
+    Vp, Vn = np.maximum(V, 0).T.astype(float), np.minimum(V, 0).T.astype(float)
+    codes = _direction_code(V)
+    out = np.full(d_lo.shape[0], -1, dtype=int)
+    for s in range(0, d_lo.shape[0], GRID_ROWS):
+        rows = slice(s, s + GRID_ROWS)
+
+        def along(c, rows=rows):  # enclosures of sum_i v_i D_i (column c), (b, K)
+            cl = d_lo[rows][:, [i * (M + 1) + c for i in range(n)]]
+            ch = d_hi[rows][:, [i * (M + 1) + c for i in range(n)]]
+            with np.errstate(all="ignore"):
+                a_lo, a_hi = cl @ Vp + ch @ Vn, ch @ Vp + cl @ Vn
+            bad = ~(np.isfinite(a_lo) & np.isfinite(a_hi))
+            return A.down(np.where(bad, -np.inf, a_lo)), A.up(np.where(bad, np.inf, a_hi))
+
+        a_lo, a_hi = along(0)
+        g_lo, g_hi = gl[rows][:, None], gh[rows][:, None]
+        total = _upper_ratio(maps.k * a_lo, maps.k * a_hi, g_lo, g_hi)
+        scale = np.abs(total)
+        for j in range(M):
+            a_lo, a_hi = along(1 + j)
+            el, eh = e_l[rows, j][:, None], e_h[rows, j][:, None]
+            with np.errstate(all="ignore"):
+                term = np.where(pos[rows, j][:, None], _upper_ratio(-a_hi, -a_lo, el, eh),
+                                np.where(clearly_positive(a_lo, a_hi), A.up(-a_lo / eh), np.inf))
+            total = total + term
+            scale = scale + np.abs(term)
+        with np.errstate(all="ignore"):
+            ok = np.isfinite(total) & (total < -TAG_MARGIN * scale)
+        first = np.argmax(ok, axis=1)
+        out[rows] = np.where(np.any(ok, axis=1), codes[first], -1)
+    return out
 
 
 def float_zeros(maps: CriticalMaps, lo, hi, periodic, per_axis: int | None = None) -> list[tuple[float, ...]]:
