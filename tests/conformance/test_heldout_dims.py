@@ -4,8 +4,8 @@ n-bead necklaces (B the component of d) and 3-D ball worlds that the engine was 
 must list exactly the critical points that multi-start scipy root finding on g finds (same points, modulo 2 pi,
 inside the certified boxes, and the same Morse indices); a REFUTED verdict's minimum must be one of them, of
 index 0 (necklace3_whole: the whole free space, whose other cyclic order holds minima of its own).  The
-certificates are re-checked by the kernel.  Slow: each case runs the interval search.  The 4-bead necklace is
-not here: its navigation.morse search does not finish within a 4,000,000-box budget yet (benchmarks/bench_dims.py).
+certificates are re-checked by the kernel.  Slow: each case runs the interval search (necklace4, the 4-bead
+necklace of benchmarks/bench_dims.py, the slowest: minutes).
 """
 
 from __future__ import annotations
@@ -41,6 +41,8 @@ CASES = {
                        ind.Necklace([1.0, 3.0, 5.0], 3, rho=0.6)),
     "necklace3_whole": (lambda: necklace(3, [0.3, 2.2, 4.0], k=2, component=False, name="heldout"),
                         ind.Necklace([0.3, 2.2, 4.0], 2, component=False)),
+    "necklace4": (lambda: necklace(4, [0, P / 2, P, 3 * P / 2], k=2, name="heldout"),
+                  ind.Necklace([0, P / 2, P, 3 * P / 2], 2)),
     "balls3d_one": (lambda: ball_world(3, [((1.0, 0.5, 0.0), 1.0)], [-3.0, 0.0, 0.0], k=3, name="heldout"),
                     ind.BallWorld([-3.0, 0.0, 0.0], 3, [((1.0, 0.5, 0.0), 1.0)], 5.0)),
     "balls3d_three_k2": (lambda: ball_world(3, BALLS3, [3.5, 0.0, 0.0], k=2, name="heldout"),
