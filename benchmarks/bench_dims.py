@@ -7,7 +7,7 @@ machine) of the engine search, its leaves and boxes, the verdict; with --kernel 
 re-check of the certificate.  dim B = 2: systems/beads.toml; 3: systems/necklace3.toml (B the component of d);
 4: a 4-bead necklace (d = (0, pi/2, pi, 3 pi/2), B the component of d); 3-D: three balls in a ball of radius 5.
 No assertion: figures, not tests.  Measured on the 2-core machine (engine CPU-s, leaves): necklace4
-navigation.boundary PROVED 16.6 s, 22,298 leaves; navigation.morse PROVED 52.5 s, 294,702 leaves (200,119 "x",
+navigation.morse PROVED 52.5 s, 294,702 leaves (200,119 "x",
 56,913 "o", 30,620 "c", 6,901 "g", 149 "z"; zeros d, index 0, and the rotation of d by pi, index 1; the coarse
 component tree included).
 """

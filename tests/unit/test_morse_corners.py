@@ -55,7 +55,7 @@ def test_corner_box_gets_a_slope_leaf_the_kernel_accepts(tmp_path):
     lo, hi = CORNER[None] + np.array([[-r, 0.0, r, 2 * r]]), CORNER[None] + np.array([[0.0, r, 2 * r, 3 * r]])
     e_lo, e_hi = maps.main(lo, hi)
     M, n = maps.M, maps.n
-    tag = slope_tags(maps, lo, hi, e_lo[:, :M], e_hi[:, :M], e_lo[:, M + n], e_hi[:, M + n])[0]
+    tag = slope_tags(maps, lo, hi, e_lo[:, :M], e_hi[:, :M], e_lo[:, M + n], e_hi[:, M + n], grid=True)[0]
     assert tag.startswith("g:")
     spec = read_spec(path.read_bytes())
     leaf = tuple((Fraction(float(a)), Fraction(float(b))) for a, b in zip(lo[0], hi[0]))

@@ -328,7 +328,7 @@ class MorseSearch:
         near = und & ~np.all(clearly_positive(e_lo[:, :M], e_hi[:, :M]), axis=1)  # boxes that may meet the boundary
         if np.any(near):
             tags[near] = slope_tags(maps, lo[near], hi[near], e_lo[near, :M], e_hi[near, :M], e_lo[near, M + n],
-                                    e_hi[near, M + n])
+                                    e_hi[near, M + n], grid=True)
         und = tags == UNDECIDED
         if not np.any(und):
             return tags
@@ -431,11 +431,11 @@ def _candidates(maps: CriticalMaps, lo, hi, may_vanish) -> list[np.ndarray]:
     return out
 
 
-def slope_tags(maps: CriticalMaps, lo, hi, e_lo, e_hi, g_lo, g_hi) -> np.ndarray:
+def slope_tags(maps: CriticalMaps, lo, hi, e_lo, e_hi, g_lo, g_hi, grid: bool = False) -> np.ndarray:
     """Tags "g:q" (certify/kernel/slopes.py): gamma > 0, and g . v < 0 on the box's points inside B, each e_j that
-    may vanish growing along v.  The candidates first (_candidates), then, on the boxes they leave, every direction
-    of the grid (a corner where three entries vanish needs one that neither gives).  UNDECIDED where no direction
-    works (e_lo, e_hi: (b, M))."""
+    may vanish growing along v.  The candidates first (_candidates), then with grid=True, on the boxes they leave,
+    every direction of the grid (a corner where three entries vanish needs one that neither gives).  UNDECIDED
+    where no direction works (e_lo, e_hi: (b, M))."""
     M, n = maps.M, maps.n
     tags = np.full(lo.shape[0], UNDECIDED, dtype=object)
     gpos = clearly_positive(g_lo, g_hi) & np.all(e_hi > TAG_MARGIN * np.maximum(np.abs(e_lo), np.abs(e_hi)), axis=1)
@@ -476,7 +476,7 @@ def slope_tags(maps: CriticalMaps, lo, hi, e_lo, e_hi, g_lo, g_hi) -> np.ndarray
         codes = _direction_code(v)
         for q in np.flatnonzero(ok):
             found[q] = f"g:{int(codes[q])}"
-    rest = np.flatnonzero(found == UNDECIDED)
+    rest = np.flatnonzero(found == UNDECIDED) if grid else np.zeros(0, dtype=int)
     if rest.size:
         codes = _grid_directions(maps, d_lo[rest], d_hi[rest], e_l[rest], e_h[rest], gl[rest], gh[rest], pos[rest])
         for q, code in zip(rest.tolist(), codes.tolist()):
