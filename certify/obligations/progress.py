@@ -306,7 +306,7 @@ def _search(system, spec, morse, budget, t0, Leaves, progress_bounds, rotation_b
     zeros = [z for z in morse["zeros"] if z["index"] != 0]
     root = box(morse["domain"], n, "domain")
     side = max(hi - lo for lo, hi in root)
-    eta = Fraction(1, 2 ** math.ceil(math.log2(ETA_SHARE / side)))
+    eta = Fraction(2) ** -math.ceil(math.log2(ETA_SHARE / side))  # a power of 2, below 1 or not (large workspaces)
     grown = [tuple((Fraction(lo) - eta, Fraction(hi) + eta) for lo, hi in zip(z["box"]["lo"], z["box"]["hi"]))
              for z in zeros]
     edges = _band_edges(th["done_phi"])
