@@ -66,7 +66,7 @@ class SeparatedModel:
             self.fns.append(IntervalFunction(rows + d1 + d2, (self.sigma,) + self.ys))
             self.values.append(IntervalFunction(rows, (self.sigma,) + self.ys))
             free |= set().union(*[r.free_symbols for r in rows])
-        free |= set().union(*[sympy.sympify(za - zp).free_symbols for za in self.z for zp in self.z])
+        free |= set().union(*[(za - zp).free_symbols for za in self.z for zp in self.z])  # sympy expressions already
         self.relevant = [j for j, y in enumerate(self.ys) if y in free]
         self.levels = IntervalFunction([as_sympy(e).xreplace(bmap) for e in system.obstacles], self.ys)
         self.offsets = IntervalFunction([za - self.z[0] for za in self.z], self.ys)
