@@ -116,25 +116,27 @@ class KernelSpec:
         texts = table.get("branches", []) if isinstance(table, dict) else None
         ns = len(self.steering)
         if not isinstance(texts, list):
-            raise CertError("contact", "[contact] branches is not a list")
-        out = []
+            raise CertError("contact", f"[contact] branches = {_shown(texts)} is not a list")
+        out: list[tuple[Node, ...]] = []
         for z in texts:
             parts = [z] if isinstance(z, str) and ns == 1 else z
             if not isinstance(parts, list) or len(parts) != ns or not all(isinstance(t, str) for t in parts):
-                raise CertError("contact", f"[contact] branches: an entry is not {ns} expression(s), one per steering "
-                                "coordinate")
+                raise CertError("contact", f"[contact] branches[{len(out)}] = {_shown(z)} is not {ns} expression(s), "
+                                "one per steering coordinate")
             out.append(tuple(self.parse(t, self.body, "[contact] branches") for t in parts))
         return tuple(out)
 
     def drive_inputs(self) -> tuple[Node, tuple[Node, ...]]:
         """[plans.drive]: u0(v) and the steering inputs u1_i(v), one per steering coordinate (a string when
         dim S = 1, a list of dim S strings otherwise; a one-element list also when dim S = 1)."""
-        drive = self.plans().get("drive")
-        u1 = drive.get("u1") if isinstance(drive, dict) else None
-        parts = [u1] if isinstance(u1, str) and len(self.steering) == 1 else u1
-        if (not isinstance(drive, dict) or not isinstance(drive.get("u0"), str) or not isinstance(parts, list)
-                or len(parts) != len(self.steering) or not all(isinstance(t, str) for t in parts)):
-            raise CertError("plans", "[plans.drive] u0 must be an expression in v and u1 one per steering coordinate")
+        drive, ns = self.plans().get("drive"), len(self.steering)
+        if not isinstance(drive, dict) or not isinstance(drive.get("u0"), str):
+            raise CertError("plans", "[plans.drive] u0 must be an expression in v")
+        u1 = drive.get("u1")
+        parts = [u1] if isinstance(u1, str) and ns == 1 else u1
+        if not isinstance(parts, list) or len(parts) != ns or not all(isinstance(t, str) for t in parts):
+            raise CertError("plans", f"[plans.drive] u1 = {_shown(u1)} is not {ns} expression(s) in v, one per "
+                            "steering coordinate")
         return (self.parse(drive["u0"], {"v"}, "[plans.drive] u0"),
                 tuple(self.parse(t, {"v"}, "[plans.drive] u1") for t in parts))
 
@@ -144,15 +146,26 @@ def steering_inputs(ns: int) -> tuple[str, ...]:
     return ("u1",) if ns == 1 else tuple(f"u1_{i + 1}" for i in range(ns))
 
 
+def _shown(value) -> str:
+    """A spec value as written (numbers exact, e.g. 1/2), cut at 60 characters."""
+    def show(v):
+        return "[" + ", ".join(show(x) for x in v) + "]" if isinstance(v, list) else repr(v) if isinstance(v, str) \
+            else str(v)
+    text = show(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
 def _input_box(value, ns: int) -> tuple[tuple[Fraction, Fraction], ...]:
-    """[inputs] u1: [lo, hi] when dim S = 1, or one [lo, hi] per steering coordinate."""
-    if isinstance(value, list) and value and all(isinstance(v, list) for v in value):
+    """[inputs] u1: [lo, hi] when dim S = 1, or one [lo, hi] per steering coordinate (a list holding any list);
+    lo < hi in each."""
+    if isinstance(value, list) and value and any(isinstance(v, list) for v in value):
         if len(value) != ns:
-            raise SpecError(f"[inputs] u1: expected one [lo, hi] per steering coordinate ({ns})")
-        return tuple(_interval(v, f"[inputs] u1[{i}]") for i, v in enumerate(value))
+            raise SpecError(f"[inputs] u1 = {_shown(value)}: expected one [lo, hi] per steering coordinate ({ns}), "
+                            f"got {len(value)}")
+        return tuple(_interval(v, f"[inputs] u1[{i}]", strict=True) for i, v in enumerate(value))
     if ns != 1:
-        raise SpecError(f"[inputs] u1: expected [[lo, hi], ...], one per steering coordinate ({ns})")
-    return (_interval(value, "[inputs] u1"),)
+        raise SpecError(f"[inputs] u1 = {_shown(value)}: expected [[lo, hi], ...], one per steering coordinate ({ns})")
+    return (_interval(value, "[inputs] u1", strict=True),)
 
 
 def _table(doc: dict, name: str, required: bool = True) -> dict:
@@ -165,12 +178,13 @@ def _table(doc: dict, name: str, required: bool = True) -> dict:
 def _number(value, where: str) -> Fraction:
     if type(value) is int or isinstance(value, Fraction):
         return Fraction(value)
-    raise SpecError(f"{where}: expected a number, got {value!r:.40}")
+    raise SpecError(f"{where} = {_shown(value)}: expected a number")
 
 
 def _numbers(value, where: str, n: int | None = None) -> tuple[Fraction, ...]:
     if not isinstance(value, list) or (n is not None and len(value) != n):
-        raise SpecError(f"{where}: expected a list of {n if n is not None else ''} numbers".replace("  ", " "))
+        raise SpecError(f"{where} = {_shown(value)}: expected a list of {n if n is not None else ''} numbers"
+                        .replace("  ", " "))
     return tuple(_number(v, f"{where}[{i}]") for i, v in enumerate(value))
 
 
@@ -182,10 +196,10 @@ def _names(value, where: str) -> tuple[str, ...]:
     return tuple(value)
 
 
-def _interval(value, where: str) -> tuple[Fraction, Fraction]:
+def _interval(value, where: str, strict: bool = False) -> tuple[Fraction, Fraction]:
     lo, hi = _numbers(value, where, 2)
-    if lo > hi:
-        raise SpecError(f"{where}: empty interval [{lo}, {hi}]")
+    if lo > hi or (strict and lo == hi):
+        raise SpecError(f"{where} = [{lo}, {hi}]: {'empty interval' if lo > hi else 'needs lo < hi'}")
     return lo, hi
 
 
@@ -196,10 +210,27 @@ def _expr(text, where: str, variables, constants, functions) -> Node:
         raise SpecError(f"{where}: {err}") from None
 
 
+class _NonFinite(str):
+    """A nan or inf in the TOML text; read_spec refuses the spec naming its key, so none escapes the reader."""
+
+
+def _refuse_non_finite(value, where: str, depth: int = 0) -> None:
+    """Refuse the first nan/inf, named as `[table] key[i]` (`[body] sphere_world.workspace.radius`)."""
+    if isinstance(value, _NonFinite):
+        raise SpecError(f"{where} = {str(value)[:40]}: non-finite number")
+    if isinstance(value, dict):
+        for key, item in value.items():
+            _refuse_non_finite(item, f"[{key}]" if depth == 0 else f"{where} {key}" if depth == 1 else f"{where}.{key}",
+                               depth + 1)
+    elif isinstance(value, list):
+        for i, item in enumerate(value):
+            _refuse_non_finite(item, f"{where}[{i}]", depth + 1)
+
+
 _EXPONENT = re.compile(r"[eE]([+-]?[0-9_]+)$")
 
 
-def _float(text: str) -> Fraction:
+def _float(text: str) -> Fraction | str:
     # Fraction("1e-99999999") builds 10^99999999: bound the exponent and the length before converting
     exponent = _EXPONENT.search(text)
     if len(text) > 400 or (exponent and abs(int(exponent.group(1).replace("_", ""))) > 400):
@@ -207,7 +238,7 @@ def _float(text: str) -> Fraction:
     try:
         return Fraction(text.replace("_", ""))
     except ValueError:
-        raise SpecError(f"non-finite number {text!r}") from None
+        return _NonFinite(text)  # refused by read_spec with the key that holds it
 
 
 def _sum(terms) -> Node:
@@ -230,12 +261,15 @@ def _sphere_world(table: dict, n: int) -> SphereWorld:
     for i, disk in enumerate(table.get("disks", [])):
         if not isinstance(disk, dict):
             raise SpecError(f"[body.sphere_world] disks[{i}]: expected {{center, radius}}")
-        disks.append((_numbers(disk.get("center"), f"disks[{i}].center", n), _number(disk.get("radius"), f"disks[{i}].radius")))
-    rho = _number(table.get("robot_radius", 0), "robot_radius")
-    world = SphereWorld(_numbers(ws.get("center"), "workspace.center", n), _number(ws.get("radius"), "workspace.radius"),
+        disks.append((_numbers(disk.get("center"), f"[body.sphere_world] disks[{i}].center", n),
+                      _number(disk.get("radius"), f"[body.sphere_world] disks[{i}].radius")))
+    rho = _number(table.get("robot_radius", 0), "[body.sphere_world] robot_radius")
+    world = SphereWorld(_numbers(ws.get("center"), "[body.sphere_world] workspace.center", n),
+                        _number(ws.get("radius"), "[body.sphere_world] workspace.radius"),
                         tuple(disks), rho)
     if world.radius - rho <= 0 or rho < 0 or any(r + rho <= 0 for _, r in disks):
-        raise SpecError("[body.sphere_world]: radii must stay positive after the robot radius")
+        raise SpecError(f"[body.sphere_world]: radii (workspace {world.radius}, disks {[str(r) for _, r in disks]}, "
+                        f"robot_radius {rho}) must stay positive after the robot radius")
     return world
 
 
@@ -269,6 +303,7 @@ def read_spec(data: bytes) -> KernelSpec:
         doc = tomllib.loads(data.decode("utf-8"), parse_float=_float)
     except (UnicodeDecodeError, tomllib.TOMLDecodeError) as err:
         raise SpecError(f"not a TOML file: {err}") from None
+    _refuse_non_finite(doc, "")
     name = _table(doc, "system").get("name")
     if not isinstance(name, str) or not re.fullmatch(r"[a-z0-9_-]+", name):
         raise SpecError("[system] name: expected [a-z0-9_-]+")
@@ -293,8 +328,10 @@ def read_spec(data: bytes) -> KernelSpec:
     steering_space = "interval" if steering_space == "interval" else "circle"
     if steering_bounds is not None:
         if not isinstance(steering_bounds, list) or len(steering_bounds) != len(steering):
-            raise SpecError("[steering] bounds: expected one [lo, hi] per steering coordinate")
-        steering_bounds = tuple(_interval(b, f"[steering] bounds[{i}]") for i, b in enumerate(steering_bounds))
+            raise SpecError(f"[steering] bounds = {_shown(steering_bounds)}: expected one [lo, hi] per steering "
+                            f"coordinate ({len(steering)})")
+        steering_bounds = tuple(_interval(b, f"[steering] bounds[{i}]", strict=True)
+                                for i, b in enumerate(steering_bounds))
     n, q = len(body), set(steering) | set(body)
     destination = _numbers(task.get("destination"), "[task] destination", n)
     world, chi = None, nav.get("euler_characteristic")

@@ -96,7 +96,7 @@ def load_spec(path: str | Path) -> Spec:
 def _validate(path: str, text: str, sha: str, raw: dict) -> Spec:
     def err(table, key, message, value=None):
         shown = f"[{table}] {key}" if key else f"[{table}]"
-        return SpecError(path, shown, message, value, locate(text, table, key.split("[")[0] if key else None))
+        return SpecError(path, shown, message, value, locate(text, table, re.split(r"[\[.]", key)[0] if key else None))
 
     known = set(TABLES) | set(FREE_TABLES) | {"body.sphere_world"}
     flat: dict[str, Any] = {}
@@ -154,15 +154,16 @@ def _validate(path: str, text: str, sha: str, raw: dict) -> Spec:
         if steer["bounds"] is None:
             raise err("steering", "bounds", "an interval steering space needs bounds = [[lo, hi], ...]")
         if len(steer["bounds"]) != len(steer["coords"]):
-            raise err("steering", "bounds", f"needs one [lo, hi] per coordinate ({len(steer['coords'])})",
-                      len(steer["bounds"]))
+            raise err("steering", "bounds", f"needs one [lo, hi] per steering coordinate ({len(steer['coords'])}), "
+                      f"got {len(steer['bounds'])}", [[float(lo), float(hi)] for lo, hi in steer["bounds"]])
     elif steer["bounds"] is not None:
         raise err("steering", "bounds", "bounds apply to an interval steering space only")
     if body["bounds"] is not None:
         if body["space"] != "plane":
             raise err("body", "bounds", "bounds apply to a plane body space only")
         if len(body["bounds"]) != len(body["coords"]):
-            raise err("body", "bounds", f"needs one [lo, hi] per coordinate ({len(body['coords'])})")
+            raise err("body", "bounds", f"needs one [lo, hi] per body coordinate ({len(body['coords'])}), "
+                      f"got {len(body['bounds'])}", [[float(lo), float(hi)] for lo, hi in body["bounds"]])
 
     constants = _free_table(flat.get("constants", {}), "constants", taken, err)
     functions = _free_table(flat.get("functions", {}), "functions", taken | set(constants), err)
@@ -272,13 +273,17 @@ def _sphere_world(table: dict, body: dict, err) -> SphereWorld:
     def disk(value, key) -> Disk:
         if not isinstance(value, dict) or set(value) != {"center", "radius"}:
             raise err(t, key, "expected { center = [..], radius = r }", value)
+        center = value["center"]
+        if not isinstance(center, list) or len(center) != n:
+            raise err(t, f"{key}.center", f"needs {n} numbers, one per body coordinate", center)
         try:
-            center = tuple(exact(v) for v in value["center"]) if isinstance(value["center"], list) else None
+            center = tuple(exact(v) for v in center)
+        except FieldError as exc:
+            raise err(t, f"{key}.center", str(exc), value["center"]) from None
+        try:
             radius = number(0, lo_open=True)(value["radius"])
         except FieldError as exc:
-            raise err(t, key, str(exc), value) from None
-        if center is None or len(center) != n:
-            raise err(t, key, f"center needs {n} numbers", value.get("center"))
+            raise err(t, f"{key}.radius", str(exc), value["radius"]) from None
         return Disk(center, radius)
 
     if "workspace" not in table:

@@ -105,26 +105,48 @@ def interval(value) -> tuple[Fraction, Fraction]:
     return lo, hi
 
 
+def _entry(value, i: int) -> tuple[Fraction, Fraction]:
+    """Entry i of a list of intervals: two finite numbers lo < hi (the message names the entry and its value)."""
+    if not isinstance(value, list) or len(value) != 2 or any(isinstance(v, (list, dict)) for v in value):
+        raise FieldError(f"entry {i} = {_shown(value)}: expected [lo, hi] (two numbers)")
+    try:
+        lo, hi = exact(value[0]), exact(value[1])
+    except FieldError as exc:
+        raise FieldError(f"entry {i} = {_shown(value)}: {exc}") from None
+    if lo > hi:
+        raise FieldError(f"empty interval: lo={value[0]} > hi={value[1]} (entry {i})")
+    if lo == hi:
+        raise FieldError(f"entry {i} = {_shown(value)} needs lo < hi")
+    return lo, hi
+
+
+def _shown(value) -> str:
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
 def intervals(value) -> tuple[tuple[Fraction, Fraction], ...]:
-    if not isinstance(value, list) or not value:
-        raise FieldError("expected a list of [lo, hi] pairs")
-    out = tuple(interval(v) for v in value)
-    for lo, hi in out:
-        if lo == hi:
-            raise FieldError("every bound [lo, hi] needs lo < hi")
-    return out
+    if not isinstance(value, list) or not value or not all(isinstance(v, list) for v in value):
+        raise FieldError("expected a list of [lo, hi] pairs, one per coordinate")
+    if len(value) > 8:
+        raise FieldError("at most 8 coordinates are supported")
+    return tuple(_entry(v, i) for i, v in enumerate(value))
 
 
 def input_box(value) -> tuple:
-    """`[lo, hi]` (one steering coordinate) or `[[lo, hi], ...]` (one interval per steering coordinate).
+    """`[lo, hi]` (one steering coordinate) or `[[lo, hi], ...]` (one interval per steering coordinate), lo < hi.
 
     A flat pair stays a pair (lo, hi); a list of pairs becomes a tuple of pairs (the loader checks its length).
+    A list holding any list is the second form, so `[[lo, hi], "x"]` is refused as entry 1, not read as a pair.
     """
-    if isinstance(value, list) and value and all(isinstance(v, list) for v in value):
+    if isinstance(value, list) and value and any(isinstance(v, list) for v in value):
         if len(value) > 8:
             raise FieldError("at most 8 steering coordinates are supported")
-        return tuple(interval(v) for v in value)
-    return interval(value)
+        return tuple(_entry(v, i) for i, v in enumerate(value))
+    lo, hi = interval(value)
+    if lo == hi:
+        raise FieldError("needs lo < hi (U1 is an interval around 0, not a point)")
+    return lo, hi
 
 
 def expressions(value) -> str | tuple[str, ...]:

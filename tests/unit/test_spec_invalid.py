@@ -118,7 +118,7 @@ CASES: dict[str, tuple[str, str, str | None]] = {
     "steering_torus_with_bounds": ("[steering] bounds", "bounds apply to an interval steering space only", None),
     "branches_wrong_length": ("[contact] branches", "branches[0] needs 2 expressions", "=['0']"),
     "branches_flat_two_coords": ("[contact] branches", "branches[0] needs a list of expressions", "='0'"),
-    "ball_center_wrong_length": ("[body.sphere_world] disks[0]", "center needs 3 numbers", "=[2.0, 0.0]"),
+    "ball_center_wrong_length": ("[body.sphere_world] disks[0].center", "needs 3 numbers", "=[2.0, 0.0]"),
     # files
     "invalid_toml": ("", "not valid TOML: Invalid value", None),
     "duplicate_key": ("", "not valid TOML: Cannot overwrite a value", None),

@@ -127,7 +127,7 @@ def test_balls_in_r3_and_r4():
     s4 = _system(four)
     assert s4.euler_characteristic == 1 - 2 and read_spec(four.encode()).chi == -1  # R^4: 1 + (-1)^3 M
     short = ROOM.read_text().replace("workspace = { center = [0.0, 0.0, 0.0]", "workspace = { center = [0.0, 0.0]")
-    with pytest.raises(SpecError, match="center needs 3 numbers"):
+    with pytest.raises(SpecError, match=r"center=.*needs 3 numbers"):
         _system(short)
     with pytest.raises(KernelSpecError, match="workspace.center"):
         read_spec(short.encode())
