@@ -11,33 +11,25 @@ from __future__ import annotations
 
 import math
 
-NECKLACE = """[system]
+SKELETON = """[system]
 name = "{name}"
-description = "Rotating arm placing {beads} beads on a necklace"
-
-[constants]
-rho = {rho}
-eps = 0.05
-
-[functions]
-xi = "bump(x / eps)"
-
+description = "{description}"
+{head}
 [steering]
-coords = ["r"]
+coords = ["{steer}"]
 space = "circle"
 
 [body]
 coords = [{coords}]
-space = "torus"
-{component}obstacles = [{obstacles}]
-
+space = "{space}"
+{body}
 [inputs]
-u0 = [0.0, 1.0]
+u0 = [{u0_lo}, 1.0]
 u1 = [-1.0, 1.0]
 
 [dynamics]
 c = [{c}]
-delta = "u0 * u1"
+delta = "{delta}"
 
 [task]
 destination = [{destination}]
@@ -45,7 +37,18 @@ nest = [{nest}]
 
 [navigation]
 k = {k}
-{chi}
+{tail}"""
+
+NECKLACE_HEAD = """
+[constants]
+rho = {rho}
+eps = 0.05
+
+[functions]
+xi = "bump(x / eps)"
+"""
+
+NECKLACE_TAIL = """{chi}
 [contact]
 branches = [{coords}]
 
@@ -64,49 +67,27 @@ def necklace(beads: int, destination, k: int = 2, rho: float = 0.5, component: b
              name: str | None = None) -> str:
     names = [f"t{i + 1}" for i in range(beads)]
     pairs = [(i, j) for i in range(beads) for j in range(i + 1, beads)]
-    return NECKLACE.format(
-        name=name or f"necklace{beads}", beads=beads, rho=rho, coords=", ".join(f'"{t}"' for t in names),
-        component='component = "destination"\n' if component else "",
-        obstacles=", ".join(f'"DIST({names[i]} - {names[j]}) - rho^2"' for i, j in pairs),
-        c=", ".join(f'"xi(DIST(r - {t}))"' for t in names), destination=", ".join(repr(float(v)) for v in destination),
-        nest=repr(float(destination[0]) + math.pi / beads), k=k,
-        chi="euler_characteristic = 0\n" if component else "")
+    coords = ", ".join(f'"{t}"' for t in names)
+    obstacles = ", ".join(f'"DIST({names[i]} - {names[j]}) - rho^2"' for i, j in pairs)
+    return SKELETON.format(
+        name=name or f"necklace{beads}", description=f"Rotating arm placing {beads} beads on a necklace",
+        head=NECKLACE_HEAD.format(rho=rho), steer="r", coords=coords, space="torus",
+        body=('component = "destination"\n' if component else "") + f"obstacles = [{obstacles}]\n", u0_lo="0.0",
+        c=", ".join(f'"xi(DIST(r - {t}))"' for t in names), delta="u0 * u1",
+        destination=", ".join(repr(float(v)) for v in destination), nest=repr(float(destination[0]) + math.pi / beads),
+        k=k, tail=NECKLACE_TAIL.format(chi="euler_characteristic = 0\n" if component else "", coords=coords))
 
 
-BALLS = """[system]
-name = "{name}"
-description = "A ball world in R^{n}"
-
-[steering]
-coords = ["s"]
-space = "circle"
-
-[body]
-coords = [{coords}]
-space = "plane"
-
+BALLS_BODY = """
 [body.sphere_world]
 workspace = {{ center = [{origin}], radius = {R} }}
 robot_radius = 0.0
 disks = [
 {balls}
 ]
+"""
 
-[inputs]
-u0 = [-1.0, 1.0]
-u1 = [-1.0, 1.0]
-
-[dynamics]
-c = [{c}]
-delta = "u0"
-
-[task]
-destination = [{destination}]
-nest = [0.0]
-
-[navigation]
-k = {k}
-
+DRIVE = """
 [plans.drive]
 u0 = "v"
 u1 = "0"
@@ -117,8 +98,11 @@ def ball_world(n: int, balls, destination, k: int = 4, R: float = 5.0, name: str
     """balls: [(center (n numbers), radius)]; the heading moves the first two coordinates only."""
     names = ["x", "y", "z", "w"][:n] if n <= 4 else [f"x{i}" for i in range(n)]
     c = ['"cos(s)"', '"sin(s)"'] + ['"0"'] * (n - 2)
-    return BALLS.format(
-        name=name or f"balls{n}d", n=n, coords=", ".join(f'"{x}"' for x in names), origin=", ".join(["0.0"] * n),
-        R=R, balls=",\n".join(f"  {{ center = [{', '.join(repr(float(v)) for v in ctr)}], radius = {float(r)!r} }}"
-                              for ctr, r in balls),
-        c=", ".join(c), destination=", ".join(repr(float(v)) for v in destination), k=k)
+    body = BALLS_BODY.format(
+        origin=", ".join(["0.0"] * n), R=R,
+        balls=",\n".join(f"  {{ center = [{', '.join(repr(float(v)) for v in ctr)}], radius = {float(r)!r} }}"
+                         for ctr, r in balls))
+    return SKELETON.format(
+        name=name or f"balls{n}d", description=f"A ball world in R^{n}", head="", steer="s",
+        coords=", ".join(f'"{x}"' for x in names), space="plane", body=body, u0_lo="-1.0", c=", ".join(c),
+        delta="u0", destination=", ".join(repr(float(v)) for v in destination), nest="0.0", k=k, tail=DRIVE)

@@ -10,8 +10,16 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-TEMPLATE = """# generated: {n} disks in a workspace of radius {R}
-[system]
+
+def plane_spec(name: str, body: str, destination: str, *, k="2", s: str = "s", coords=("x", "y"),
+               delta: str = '"u0"', head: str = "", navigation: str = "", tail: str = "") -> str:
+    """The text of a spec steered like the unicycle: s on a circle, b in the plane (one name per coordinate),
+    c = (cos s, sin s, 0, ...), U = [-1, 1]^2, nest 0.  `body` is the rest of [body] (obstacles and bounds, or a
+    [body.sphere_world] table), `head` the tables before [system], `navigation` more [navigation] lines, `tail`
+    the tables after [navigation].  Placeholders such as "{k}" pass through, so the result can be a template."""
+    names = ", ".join(f'"{c}"' for c in coords)
+    c = ", ".join([f'"cos({s})"', f'"sin({s})"'] + ['"0"'] * (len(coords) - 2))
+    return f"""{head}[system]
 name = "{name}"
 
 [steering]
@@ -19,40 +27,47 @@ coords = ["{s}"]
 space = "circle"
 
 [body]
-coords = ["{x}", "{y}"]
+coords = [{names}]
 space = "plane"
+{body}
+[inputs]
+u0 = [-1.0, 1.0]
+u1 = [-1.0, 1.0]
 
+[dynamics]
+c = [{c}]
+delta = {delta}
+
+[task]
+destination = [{destination}]
+nest = [0.0]
+
+[navigation]
+k = {k}
+{navigation}{tail}"""
+
+
+DRIVE = """
+[plans.drive]
+u0 = "v"
+u1 = "0"
+"""
+
+# a sphere world with {n} disks (str.format fields: n, R, name, s, x, y, disks, dx, k)
+TEMPLATE = "# generated: {n} disks in a workspace of radius {R}\n" + plane_spec(
+    "{name}", """
 [body.sphere_world]
 workspace = {{ center = [0.0, 0.0], radius = {R} }}
 robot_radius = 0.0
 disks = [
 {disks}
 ]
-
-[inputs]
-u0 = [-1.0, 1.0]
-u1 = [-1.0, 1.0]
-
-[dynamics]
-c = ["cos({s})", "sin({s})"]
-delta = "u0"
-
-[task]
-destination = [{dx}, 0.0]
-nest = [0.0]
-
-[navigation]
-k = {k}
-
+""", "{dx}, 0.0", k="{k}", s="{s}", coords=("{x}", "{y}"), tail="""
 [plans]
 drive_gain = 1.0
 steer_gain = 4.0
 nest_gain = 4.0
-
-[plans.drive]
-u0 = "v"
-u1 = "0"
-
+""" + DRIVE + """
 [automaton]
 align_enter = 0.99
 align_leave = 0.90
@@ -63,7 +78,7 @@ nest_tol = 1e-4
 runs = 20
 horizon = 400.0
 seed = 0
-"""
+""")
 
 
 def sphere_world(folder: Path, name: str, n: int, R: float, k: int = 4,

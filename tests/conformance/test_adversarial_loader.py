@@ -23,49 +23,15 @@ from certify.kernel.spec import SpecError as KernelSpecError
 from certify.kernel.spec import read_spec
 from certify.spec.errors import SpecError
 from certify.system import load_system
+from tests.generated_specs import DRIVE, plane_spec
 
 sys.path.insert(0, str(Path(__file__).resolve().parent / "adversarial"))
 import craft  # noqa: E402
 
-TEMPLATE = """[system]
-name = "hostile"
-
-[constants]
-{constants}
-
-[functions]
-{functions}
-
-[steering]
-coords = ["s"]
-space = "circle"
-
-[body]
-coords = ["x", "y"]
-space = "plane"
-obstacles = [{obstacle}]
+TEMPLATE = plane_spec("hostile", """obstacles = [{obstacle}]
 bounds = [[-1.0, 1.0], [-1.0, 1.0]]
-
-[inputs]
-u0 = [-1.0, 1.0]
-u1 = [-1.0, 1.0]
-
-[dynamics]
-c = ["cos(s)", "sin(s)"]
-delta = {delta}
-
-[task]
-destination = [0.5, 0.0]
-nest = [0.0]
-
-[navigation]
-k = 2
-gamma = {gamma}
-
-[plans.drive]
-u0 = "v"
-u1 = "0"
-"""
+""", "0.5, 0.0", delta="{delta}", head="[constants]\n{constants}\n\n[functions]\n{functions}\n\n",
+                      navigation="gamma = {gamma}\n", tail=DRIVE)
 
 
 def _spec(gamma='"x^2 + y^2"', obstacle='"1 - x^2 - y^2"', delta='"u0"', functions="", constants="") -> str:

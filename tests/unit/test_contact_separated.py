@@ -25,18 +25,29 @@ def kernel(system, evidence, claim="PROVED"):
     return check_certificate(cert, Path(system.spec_path).read_bytes())
 
 
+def _searched(path):
+    system = load_system(path)
+    return system, contact.search_smooth_cover(system)
+
+
+def _accepted(searched, claim: str) -> dict:
+    """The search makes `claim` and the kernel accepts its certificate (returned)."""
+    system, ev = searched
+    assert ev.claim == claim, ev.reason
+    verdict = kernel(system, ev.certificate, claim)
+    assert verdict.status == "ACCEPTED", verdict.reason
+    return ev.certificate
+
+
 @pytest.fixture(scope="module")
 def necklace3():
-    system = load_system(NECKLACE3)
-    return system, contact.search_smooth_cover(system)
+    return _searched(NECKLACE3)
 
 
 def test_the_three_bead_necklace_is_proved_and_accepted(necklace3):
     system, ev = necklace3
-    assert ev.claim == "PROVED", ev.reason
-    assert ev.certificate["form"] == "separated" and len(ev.certificate["transform"]) == 3
-    verdict = kernel(system, ev.certificate)
-    assert verdict.status == "ACCEPTED", verdict.reason
+    cert = _accepted(necklace3, "PROVED")
+    assert cert["form"] == "separated" and len(cert["transform"]) == 3
     assert ev.detail["excluded"] == [] and ev.detail["level"] > 0.99  # xi(0) = 1 at every arc
 
 
@@ -123,18 +134,14 @@ ROOM3D = ROOT / "systems" / "failing" / "room3d.toml"
 
 @pytest.fixture(scope="module")
 def room3d():
-    system = load_system(ROOM3D)
-    return system, contact.search_smooth_cover(system)
+    return _searched(ROOM3D)
 
 
 def test_yaw_pitch_heading_is_refuted_where_dphi_is_vertical(room3d):
     system, ev = room3d
-    assert ev.claim == "REFUTED", ev.reason
-    cert = ev.certificate
+    cert = _accepted(room3d, "REFUTED")
     assert cert["reason"] == "vertical" and cert["vertical"] == 2 and system.steer_coords[cert["yaw"]] == "yaw"
     assert ev.witness is not None and ev.witness.kind == "vertical_gradient"
-    verdict = kernel(system, cert, "REFUTED")
-    assert verdict.status == "ACCEPTED", verdict.reason
 
 
 def _vertical_mutations(cert):

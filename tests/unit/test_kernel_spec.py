@@ -8,6 +8,7 @@ from flint import fmpq
 
 from certify.kernel.balls import Tape
 from certify.kernel.spec import SpecError, read_spec
+from tests.generated_specs import plane_spec
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -71,28 +72,9 @@ def test_chi_of_a_sphere_world_needs_disjoint_disks_inside_the_workspace(disks, 
         assert read_spec(text.replace("robot_radius = 0.0", "robot_radius = 0.25").encode()).chi is None
 
 
-_SPHERE = """
-[system]
-name = "w"
-[steering]
-coords = ["s"]
-space = "circle"
-[body]
-coords = ["x", "y"]
-space = "plane"
+_SPHERE = plane_spec("w", """
 [body.sphere_world]
 workspace = { center = [0.0, 0.0], radius = 1.0 }
 robot_radius = 0.0
 disks = [DISKS]
-[inputs]
-u0 = [-1.0, 1.0]
-u1 = [-1.0, 1.0]
-[dynamics]
-c = ["cos(s)", "sin(s)"]
-delta = "u0"
-[task]
-destination = [0.0, 0.5]
-nest = [0.0]
-[navigation]
-k = 2
-"""
+""", "0.0, 0.5")

@@ -14,6 +14,7 @@ from certify.pipeline import RunOptions, run_system
 from certify.report import html
 from certify.system import load_system
 from certify.verdict import Result, Verdict, Witness
+from tests.generated_specs import DRIVE, plane_spec
 
 ROOT = Path(__file__).resolve().parents[2]
 PAPER = ("unicycle", "beads")
@@ -159,11 +160,16 @@ def test_malicious_strings_are_escaped(tmp_path):
     assert "&lt;script&gt;alert(" in page
 
 
+def _written(tmp_path, name: str, text: str):
+    """The System of `text` written to tmp_path/systems/<name>.toml (the parent of --proofs holds the spec)."""
+    spec = tmp_path / "systems" / f"{name}.toml"
+    spec.parent.mkdir(exist_ok=True)
+    spec.write_text(text)
+    return load_system(spec)
+
+
 def test_assumptions_name_the_declared_bounds_box_and_the_engine_facts(tmp_path):
-    spec = tmp_path / "systems" / "box.toml"
-    spec.parent.mkdir()
-    spec.write_text(_BOX_SPEC)
-    system = load_system(spec)
+    system = _written(tmp_path, "box", _BOX_SPEC)
     assert system.body_box_declared
     options = _options(tmp_path, only=("navigation.destination",))
     results = run_system(system, options)
@@ -178,11 +184,8 @@ def test_assumptions_name_the_declared_bounds_box_and_the_engine_facts(tmp_path)
 
 
 def test_refuted_witness_is_described_and_drawn(tmp_path):
-    spec = tmp_path / "systems" / "gamma.toml"
-    spec.parent.mkdir()
     text = (ROOT / "systems" / "unicycle.toml").read_text()
-    spec.write_text(text.replace("k = 4", 'k = 4\ngamma = "(x - 3.5)^2 + y^2 - 1"'))
-    system = load_system(spec)
+    system = _written(tmp_path, "gamma", text.replace("k = 4", 'k = 4\ngamma = "(x - 3.5)^2 + y^2 - 1"'))
     options = _options(tmp_path, only=("navigation.boundary",))
     results = run_system(system, options)
     (r,) = results
@@ -219,10 +222,7 @@ def test_critical_points_from_the_morse_facts_are_listed(paper):
 
 
 def test_non_planar_body_skips_the_planar_pictures_with_a_sentence(tmp_path):
-    spec = tmp_path / "systems" / "ball.toml"
-    spec.parent.mkdir()
-    spec.write_text(_BALL_SPEC)
-    system = load_system(spec)
+    system = _written(tmp_path, "ball", _BALL_SPEC)
     options = _options(tmp_path, only=("navigation.destination",))
     page = html.render(system, run_system(system, options), options, tmp_path / "reports")
     assert "The body has dimension 3, not 2" in page
@@ -249,43 +249,10 @@ def test_replay_command_carries_non_default_settings(paper):
     assert plain == f"certify run {system.spec_path} --only navigation.morse"
 
 
-_BOX_SPEC = """
-[system]
-name = "boxed"
-
-[steering]
-coords = ["s"]
-space = "circle"
-
-[body]
-coords = ["x", "y"]
-space = "plane"
-obstacles = ["4 - x^2 / 2 - y^2"]
+_BOX_SPEC = plane_spec("boxed", """obstacles = ["4 - x^2 / 2 - y^2"]
 bounds = [[-3.0, 3.0], [-2.0, 2.0]]
+""", "1.0, 0.0", navigation="euler_characteristic = 1\n", tail=DRIVE)
 
-[inputs]
-u0 = [-1.0, 1.0]
-u1 = [-1.0, 1.0]
-
-[dynamics]
-c = ["cos(s)", "sin(s)"]
-delta = "u0"
-
-[task]
-destination = [1.0, 0.0]
-nest = [0.0]
-
-[navigation]
-k = 2
-euler_characteristic = 1
-
-[plans.drive]
-u0 = "v"
-u1 = "0"
-"""
-
-_BALL_SPEC = _BOX_SPEC.replace('coords = ["x", "y"]', 'coords = ["x", "y", "z"]').replace(
-    '"4 - x^2 / 2 - y^2"', '"9 - x^2 - y^2 - z^2"').replace(
-    "[[-3.0, 3.0], [-2.0, 2.0]]", "[[-3.0, 3.0], [-3.0, 3.0], [-3.0, 3.0]]").replace(
-    'c = ["cos(s)", "sin(s)"]', 'c = ["cos(s)", "sin(s)", "0"]').replace(
-    "destination = [1.0, 0.0]", "destination = [1.0, 0.0, 0.0]").replace('name = "boxed"', 'name = "ball"')
+_BALL_SPEC = plane_spec("ball", """obstacles = ["9 - x^2 - y^2 - z^2"]
+bounds = [[-3.0, 3.0], [-3.0, 3.0], [-3.0, 3.0]]
+""", "1.0, 0.0, 0.0", coords=("x", "y", "z"), navigation="euler_characteristic = 1\n", tail=DRIVE)
