@@ -2,12 +2,14 @@
 
 Run:  python benchmarks/bench_end_to_end.py [--samples 20000] [--repeat 1]
 
-Per system: wall time of load + run_system (every obligation of the registry; every certificate
-already passes the kernel inside the pipeline) plus an independent kernel re-check of
-every certificate written, and, measured in the same run, the baseline: the sampling
-pass alone (every falsifier at the same budget).  Printed: seconds, verdict counts, the
-ratio end-to-end / sampling, and the seconds of the contact, plan and Brockett
-obligations.  Certificates go to a temporary folder.  Figures, not assertions.
+Per system: CPU seconds of this process (time.process_time; the pipeline runs in it) of
+load + run_system (every obligation of the registry; every certificate already passes the
+kernel inside the pipeline) plus an independent kernel re-check of every certificate
+written, and, measured in the same run, the baseline: the sampling pass alone (every
+falsifier at the same budget).  Printed: CPU seconds, verdict counts, the ratio
+end-to-end / sampling (what proving costs over falsifying, not a speed-up), and the
+seconds the pipeline reports for the contact, plan and Brockett obligations.
+Certificates go to a temporary folder.  Figures, not assertions.
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ def end_to_end(spec: Path, samples: int):
 
     with tempfile.TemporaryDirectory() as tmp:
         proofs = Path(tmp) / "proofs"
-        start = time.perf_counter()
+        start = time.process_time()
         system = load_system(spec)
         results = pipeline.run_system(system, pipeline.RunOptions(samples=samples, proofs=proofs))
         spec_bytes = spec.read_bytes()
@@ -39,7 +41,7 @@ def end_to_end(spec: Path, samples: int):
         for path in sorted(proofs.glob("*/*.json")):
             verdict = check_certificate(json.loads(path.read_bytes()), spec_bytes)
             rechecked += verdict.status == "ACCEPTED"
-        elapsed = time.perf_counter() - start
+        elapsed = time.process_time() - start
     counts: dict[str, int] = {}
     for r in results:
         counts[r.verdict.value] = counts.get(r.verdict.value, 0) + 1
@@ -52,13 +54,13 @@ def sampling(spec: Path, samples: int) -> float:
     from certify.obligations.registry import OBLIGATIONS
     from certify.system import load_system
 
-    start = time.perf_counter()
+    start = time.process_time()
     system = load_system(spec)
     ctx = SearchContext(samples=samples, seed=0)
     for declared in OBLIGATIONS.values():
         if declared.falsifier is not None:
             resolve(declared.falsifier)(system, ctx)
-    return time.perf_counter() - start
+    return time.process_time() - start
 
 
 def main() -> None:
@@ -70,8 +72,8 @@ def main() -> None:
         runs = [end_to_end(spec, args.samples) for _ in range(args.repeat)]
         base = min(sampling(spec, args.samples) for _ in range(args.repeat))
         elapsed, counts, rechecked, ours = min(runs, key=lambda r: r[0])
-        print(f"{name}: end-to-end {elapsed:.2f} s (verdicts {counts}, {rechecked} certificates re-checked), "
-              f"sampling baseline {base:.2f} s, ratio {elapsed / base:.1f}x")
+        print(f"{name}: end-to-end {elapsed:.2f} CPU-s (verdicts {counts}, {rechecked} certificates re-checked), "
+              f"sampling baseline {base:.2f} CPU-s, ratio {elapsed / base:.1f}x")
         print("  " + ", ".join(f"{oid} {sec:.2f} s" for oid, sec in ours.items()))
 
 

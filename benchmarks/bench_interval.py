@@ -10,7 +10,7 @@
 3. The same enclosures against a reference backend with np.nextafter outward rounding
    after every operation and a TwoSum exactness mask on every sum (the engine's
    previous rounding, kept here as the baseline of the padded rounding).
-4. Wall time to produce the navigation.morse and navigation.boundary certificates for
+4. CPU time to produce the navigation.morse and navigation.boundary certificates for
    each of the paper's systems, from a freshly loaded spec (aim: under 10 s).
 
 Run: python benchmarks/bench_interval.py [--boxes N] [--arb-sample N]

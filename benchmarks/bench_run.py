@@ -3,7 +3,8 @@
 Run:  python benchmarks/bench_run.py [--samples 20000] [--repeat 3] [--max-boxes 200000] [--seconds 60]
 
 For each system of the paper the whole pipeline (spec loading and System building,
-exact decisions, sampling, proof engines, kernel re-checks) is timed, and so is the
+exact decisions, sampling, proof engines, kernel re-checks) is timed in CPU seconds of this
+process (time.process_time; the pipeline runs in it), and so is the
 baseline measured in the same run: the sampling pass alone (every falsifier of
 certify.obligations.falsify at the same sample budget and seed, on a freshly built
 System so that no compiled program is shared).  Printed: best-of-repeat seconds of
@@ -28,12 +29,12 @@ def time_pipeline(spec: Path, samples: int, seed: int, max_boxes: int, seconds: 
     from certify.system import load_system
 
     with tempfile.TemporaryDirectory() as tmp:
-        start = time.perf_counter()
+        start = time.process_time()
         system = load_system(spec)
         options = pipeline.RunOptions(samples=samples, seed=seed, proofs=Path(tmp) / "proofs", seconds=seconds,
                                       max_boxes=max_boxes)
         results = pipeline.run_system(system, options)
-        elapsed = time.perf_counter() - start
+        elapsed = time.process_time() - start
     counts: dict[str, int] = {}
     for r in results:
         counts[r.verdict.value] = counts.get(r.verdict.value, 0) + 1
@@ -46,13 +47,13 @@ def time_sampling(spec: Path, samples: int, seed: int) -> float:
     from certify.obligations.registry import OBLIGATIONS
     from certify.system import load_system
 
-    start = time.perf_counter()
+    start = time.process_time()
     system = load_system(spec)
     ctx = SearchContext(samples=samples, seed=seed)
     for declared in OBLIGATIONS.values():
         if declared.falsifier is not None:
             resolve(declared.falsifier)(system, ctx)
-    return time.perf_counter() - start
+    return time.process_time() - start
 
 
 def main() -> None:
@@ -67,7 +68,7 @@ def main() -> None:
     # warm up imports and caches once, so that the first system does not pay for them
     time_sampling(SYSTEMS["beads"], 64, args.seed)
 
-    print(f"samples={args.samples} seed={args.seed} repeat={args.repeat} (best of repeat, seconds)")
+    print(f"samples={args.samples} seed={args.seed} repeat={args.repeat} (best of repeat, CPU seconds)")
     print(f"{'system':10} {'pipeline':>10} {'sampling':>10} {'ratio':>8}  verdicts")
     for name, spec in SYSTEMS.items():
         runs = [time_pipeline(spec, args.samples, args.seed, args.max_boxes, args.seconds) for _ in range(args.repeat)]

@@ -1,14 +1,18 @@
 """Benchmark: the vectorised simulator against per-trajectory scipy solve_ivp with events.
 
 Both run the same automaton with the same tolerances: the baseline integrates each run
-alone, mode by mode, with solve_ivp (RK45) and terminal events for the guards, its DRIVE
-right-hand side a plain scalar function (math on floats, compiled once with
-sympy.lambdify: the fair baseline, not the vectorised field called one column at a
-time), STEER and DONE saturated to U1 as the automaton applies them; the vectorised
-simulator integrates all runs together.  The baseline is timed on a subsample of the
-same starts and compared per run; the printed ratio is baseline CPU seconds per run /
-vectorised CPU seconds per run, measured in this one process.  No assertion is made on
-time.
+alone, mode by mode, with solve_ivp (RK45) and terminal events for the guards, STEER and
+DONE saturated to U1 as the automaton applies them; the vectorised simulator integrates
+all runs together.  The fair baseline (log projection only) has a plain scalar DRIVE
+right-hand side and scalar guards (math on floats, compiled once with sympy.lambdify):
+log phi for DONE, pi(s, b) = g(b) . c(s, b) for the alignment; the alignment's
+denominator max_s |pi(., b)| is the automaton's own (the spec's branches, else its grid
+and Newton refinement, called on one column), computed once per STEER phase (b does not
+move there) and at every guard evaluation in DRIVE.  For reference, the unfair baseline
+calls the vectorised field and guards one column at a time.  The baseline is timed on a
+subsample of the same starts and compared per run; the printed ratio is baseline CPU
+seconds per run / vectorised CPU seconds per run, measured in this one process.  No
+assertion is made on time.
 
     python benchmarks/bench_simulate.py [--runs 10000] [--baseline-runs 40] [SPEC ...]
 """
@@ -27,16 +31,39 @@ from certify.automaton.switching import Thresholds, choose_branch
 from certify.system import load_system
 
 
+def _scalar_modules():
+    import math
+
+    def bump(x):
+        return math.exp(1.0 - 1.0 / (1.0 - x)) if x < 1.0 else 0.0
+
+    return [{"bump": bump, "DIST": lambda x: (1.0 - math.cos(x)) / 2.0}, "math"]
+
+
+def scalar_guards(system, plans: Plans):
+    """The automaton's guards with scalar float math: (log phi(b), pi(s, b), max_s |pi(., b)|)."""
+    import sympy
+
+    scalar, k = _scalar_modules(), sympy.Integer(system.k)
+    args = list(system.steer_syms) + list(system.body_syms)
+    log_phi = sympy.log(system.gamma) - sympy.log(system.gamma ** k + system.beta) / k
+    lp_fn = sympy.lambdify(list(system.body_syms), log_phi, modules=scalar)
+    pi_fn = sympy.lambdify(args, sum(g * c for g, c in zip(system.log_gradient, system.c)), modules=scalar)
+
+    def peak(b):
+        col = np.asarray(b, dtype=float).reshape(-1, 1)
+        return float(plans.peak(col, plans.body(col).g)[0])
+
+    return (lambda b: float(lp_fn(*b))), (lambda s, b: float(pi_fn(s, *b))), peak
+
+
 def scalar_drive_field(system):
     """q -> q' under DRIVE as plain float math: the fair scalar right-hand side (log projection)."""
     import math
 
     import sympy
 
-    def bump(x):
-        return math.exp(1.0 - 1.0 / (1.0 - x)) if x < 1.0 else 0.0
-
-    scalar = [{"bump": bump, "DIST": lambda x: (1.0 - math.cos(x)) / 2.0}, "math"]
+    scalar = _scalar_modules()
     args = list(system.steer_syms) + list(system.body_syms)
     g_fn = sympy.lambdify(args, list(system.log_gradient), modules=scalar)
     c_fn = sympy.lambdify(args, list(system.c), modules=scalar)
@@ -55,8 +82,11 @@ def scalar_drive_field(system):
 
 
 def baseline_run(plans: Plans, th: Thresholds, start: np.ndarray, horizon: float, tol,
-                 drive=None) -> tuple[bool, float]:
-    """One run of the automaton with solve_ivp per mode; returns (reached (n, d), time)."""
+                 drive=None, guards=None) -> tuple[bool, float]:
+    """One run of the automaton with solve_ivp per mode; returns (reached (n, d), time).
+
+    drive and guards (scalar_drive_field, scalar_guards) make the fair baseline; None: the vectorised
+    field and guards one column at a time."""
     y = start.astype(float).copy()
     t = 0.0
     lo, hi = plans.u1
@@ -70,6 +100,13 @@ def baseline_run(plans: Plans, th: Thresholds, start: np.ndarray, horizon: float
 
     def log_phi(b):
         return float(plans.body(col(b)).log_phi[0])
+
+    if guards is not None:
+        log_phi, pi, peak = guards
+
+        def ratio_at(s, b, top=None):  # noqa: F811 - the scalar guard replaces the one-column one
+            top = peak(b) if top is None else top
+            return min(abs(pi(s, b)) / top, 1.0) if top > 0 else 0.0
 
     mode = "DONE" if log_phi(y[1:]) <= th.log_done_phi else ("DRIVE" if ratio_at(y[0], y[1:]) >= th.align_enter
                                                              else "STEER")
@@ -93,8 +130,14 @@ def baseline_run(plans: Plans, th: Thresholds, start: np.ndarray, horizon: float
             def f(_t, s, z=z):
                 return [min(max(-plans.steer_gain * np.sin(s[0] - z) / 2, lo), hi)]
 
-            def aligned(_t, s, b=b):
-                return ratio_at(s[0], b) - th.align_enter
+            if guards is not None:
+                top = peak(b)  # b is fixed during STEER: its peak once
+
+                def aligned(_t, s, b=b, top=top):
+                    return ratio_at(s[0], b, top) - th.align_enter
+            else:
+                def aligned(_t, s, b=b):
+                    return ratio_at(s[0], b) - th.align_enter
             aligned.terminal, aligned.direction = True, 1
             sol = solve_ivp(f, (t, horizon), y[:1], rtol=tol.rtol, atol=tol.atol, events=[aligned])
             if sol.status != 1:
@@ -141,13 +184,15 @@ def bench(path: str, runs: int, baseline_runs: int, seed: int) -> None:
     print(f"{system.name}: vectorised {runs} runs in {vec:.2f} CPU-s ({1e3 * per_vec:.3f} ms/run), "
           f"success {ok.mean():.4f}, phi rises {int(result.phi_rises.sum())}, "
           f"zero-length modes {sum(result.zero_length.values())}")
-    scalar_field = None if system.plans.projection != "log" else scalar_drive_field(system)
-    for label, drive in (("scalar right-hand side (fair)", scalar_field),
-                         ("vectorised field one column at a time (unfair)", None)):
+    fair = system.plans.projection == "log"
+    scalar_field = scalar_drive_field(system) if fair else None
+    guards = scalar_guards(system, plans) if fair else None
+    for label, drive, guard in (("scalar right-hand side and guards (fair)", scalar_field, guards),
+                                ("vectorised field and guards one column at a time (unfair)", None, None)):
         if label.startswith("scalar") and drive is None:
             continue
         t0 = time.process_time()
-        base = [baseline_run(plans, th, starts[i], options.horizon, options.tolerances, drive)
+        base = [baseline_run(plans, th, starts[i], options.horizon, options.tolerances, drive, guard)
                 for i in range(baseline_runs)]
         scalar = time.process_time() - t0
         agree = sum(int(b[0] == bool(ok[i])) for i, b in enumerate(base))

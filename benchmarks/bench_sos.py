@@ -52,7 +52,7 @@ def theirs(expr: str, variables) -> tuple[float, str | None]:
         prob.set_objective("max", prob.sym_to_var(t))
         solution = prob.solve()
         status = str(getattr(solution, "claimedStatus", getattr(solution, "status", "")))
-        failure = None if "optimal" in status.lower() else f"status {status}"
+        failure = None if status.strip().lower() == "optimal" else f"status {status}"  # not "suboptimal"
     except Exception as exc:  # a peer failure is counted, never dropped
         failure = f"{type(exc).__name__}: {str(exc)[:60]}"
     return time.process_time() - start, failure
@@ -81,7 +81,7 @@ def ours(expr: str, variables) -> tuple[float, list, str]:
         cpu = time.process_time() - start
     finally:
         cp.Problem.solve = inner
-    return cpu, solved, f"{bound}" if ok else f"UNKNOWN ({ev.reason[:40]})"
+    return cpu, solved, f"{bound}" if ok else f"FAILED: UNKNOWN ({ev.reason[:40]})"
 
 
 def bare(problems) -> float:
@@ -108,7 +108,7 @@ def bare(problems) -> float:
 def main():
     print(f"{'problem':24s} {'SDPs':>4s} {'bare s':>8s} {'ours s':>8s} {'ours/bare':>9s} {'SoS s':>8s} "
           f"{'ours/SoS':>8s}  certified bound / SumOfSquares failure")
-    vs_bare, vs_theirs, failures = [], [], []
+    vs_bare, vs_theirs, failures, ours_failed = [], [], [], []
     for name, (expr, variables) in PROBLEMS.items():
         runs = [ours(expr, variables) for _ in range(REPEAT)]
         t_ours = statistics.median(r[0] for r in runs)
@@ -116,21 +116,27 @@ def main():
         peer = [theirs(expr, variables) for _ in range(REPEAT)]
         failed = next((f for _, f in peer if f), None)
         t_theirs = statistics.median(t for t, _ in peer)
-        vs_bare.append(t_ours / t_bare)
+        if runs[0][2].startswith("FAILED"):
+            ours_failed.append(name)  # no certified bound: its time is not a cost of certification
+        else:
+            vs_bare.append(t_ours / t_bare)
         if failed:
             failures.append(name)
-        else:
+        elif name not in ours_failed:
             vs_theirs.append(t_ours / t_theirs)
         shown = f"{t_ours / t_theirs:8.2f}" if not failed else f"{'FAILED':>8s}"
         print(f"{name:24s} {len(runs[0][1]):4d} {t_bare:8.4f} {t_ours:8.4f} {t_ours / t_bare:9.2f} {t_theirs:8.4f} "
               f"{shown}  {runs[0][2]}{'; SumOfSquares: ' + failed if failed else ''}")
-    print(f"geometric mean ours/bare Clarabel: {statistics.geometric_mean(vs_bare):.2f} over {len(vs_bare)} of "
-          f"{len(PROBLEMS)} problems")
+    if vs_bare:
+        print(f"geometric mean ours/bare Clarabel: {statistics.geometric_mean(vs_bare):.2f} over the {len(vs_bare)} "
+              f"of {len(PROBLEMS)} problems certify certified")
     if vs_theirs:
         print(f"geometric mean ours/SumOfSquares: {statistics.geometric_mean(vs_theirs):.2f} over the {len(vs_theirs)} "
-              f"of {len(PROBLEMS)} problems SumOfSquares solved")
+              f"of {len(PROBLEMS)} problems both solved")
     print(f"SumOfSquares failures: {len(failures)} of {len(PROBLEMS)}" + (f" ({', '.join(failures)})" if failures
                                                                         else ""))
+    print(f"certify failures (no certified bound): {len(ours_failed)} of {len(PROBLEMS)}"
+          + (f" ({', '.join(ours_failed)})" if ours_failed else ""))
 
 
 if __name__ == "__main__":
