@@ -303,6 +303,8 @@ def read_spec(data: bytes) -> KernelSpec:
         doc = tomllib.loads(data.decode("utf-8"), parse_float=_float)
     except (UnicodeDecodeError, tomllib.TOMLDecodeError) as err:
         raise SpecError(f"not a TOML file: {err}") from None
+    except RecursionError:  # tomllib recurses once per nested array or inline table
+        raise SpecError("not a TOML file for a spec: values nest too deeply") from None
     _refuse_non_finite(doc, "")
     name = _table(doc, "system").get("name")
     if not isinstance(name, str) or not re.fullmatch(r"[a-z0-9_-]+", name):

@@ -49,6 +49,8 @@ CASES = {
                 "[inputs] u1[0][0] = True"),
     "u1_three_numbers": (U1, "u1 = [[-1.0, 1.0, 2.0], [-0.5, 0.5]]", "entry 0 = [-1.0, 1.0, 2.0]: expected [lo, hi]",
                          "[inputs] u1[0] = [-1, 1, 2]"),
+    # nested beyond what tomllib parses: no key can be named, the message says why
+    "u1_nested_900_deep": (U1, "u1 = " + "[" * 900 + "1.0" + "]" * 900, "values nest too deeply", "nest too deeply"),
     "u1_empty": (U1, "u1 = []", "[inputs] u1=[]: expected [lo, hi]", "[inputs] u1 = []"),
     "u1_nine": (U1, "u1 = [" + ", ".join(["[-1.0, 1.0]"] * 9) + "]", "[inputs] u1=[[-1.0, 1.0], [-1.0, 1.0]",
                 "[inputs] u1 = [[-1, 1], [-1, 1]"),
