@@ -63,6 +63,20 @@ def test_a_body_pushed_one_way_on_a_line_has_a_certified_witness():
         assert gap >= eps - 1e-9 and gap <= eps + 1e-6  # attained at u = 0
 
 
+def test_two_steering_coordinates_and_a_body_on_a_line(tmp_path):
+    """dim S = 2 (yaw, pitch), dim B = 1: the witness has two zero steering entries and the tree covers U1 x U1."""
+    path = tmp_path / "variant.toml"
+    path.write_text(LINE.read_text().replace('coords = ["s"]\nspace = "circle"', 'coords = ["yaw", "pitch"]\nspace = "torus"')
+                    .replace("u1 = [-1.0, 1.0]", "u1 = [[-1.0, 1.0], [-0.5, 0.5]]")
+                    .replace('c = ["cos(s)"]', 'c = ["cos(yaw) * cos(pitch)"]').replace("nest = [0.3]", "nest = [0.3, 0.2]")
+                    .replace('u1 = "0"', 'u1 = ["0", "0"]'))
+    system = load_system(path)
+    ev = brockett.search_obstruction(system)
+    assert ev.claim == "PROVED", ev.reason
+    assert ev.certificate["v"] == ["-1"] and ev.detail["velocity"] == [0.0, 0.0, -0.1]
+    assert kernel(system, ev.certificate).status == "ACCEPTED"
+
+
 def test_a_body_pushed_both_ways_has_no_witness_of_this_form(tmp_path):
     system = load_system(_variant(tmp_path, "u0 = [0.0, 1.0]", "u0 = [-1.0, 1.0]"))
     ev = brockett.search_obstruction(system)
