@@ -149,8 +149,9 @@ def _print_summary(s: dict) -> None:
         click.echo(f"  ... and {len(s['failures']) - 10} more failures (see --json)")
     p = s.get("progress")
     if p:
+        top = "" if p["phi_top"] >= 1 else f" with phi <= {p['phi_top']:.10g}"
         click.echo(f"  certified bound (automaton.progress): N = {p['N']} switches, T = {p['T']:.4g}; worst of "
-                   f"{p['reached_outside_E']} runs from outside E: {p['max_switches']} switches, time "
+                   f"{p['reached_outside_E']} runs from outside E{top}: {p['max_switches']} switches, time "
                    f"{p['max_time']:.4g}")
         for v in p["violations"][:10]:
             click.echo(f"  CERTIFICATE FAILURE: run {v['run']} took {v['switches']} switches and time {v['time']:.4g}, "

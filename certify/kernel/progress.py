@@ -13,7 +13,7 @@ a(s, b) = |f(s, b)| / P(b), P(b) = max_s |f(s, b)|.  A "d:i" leaf has P >= |f(s_
   a(z + w) >= 1 - K w^2 / 2, K = max |f_ss| / P_lo:
   a >= align_enter once |w| <= w_enter.  w' = sat(-(gain/2) sin w) takes at most
   (2 / gain) log(1 / (tan(theta / 2) tan(w1 / 2))) + pi / cap from |w0| <= pi - theta to |w1|; DONE likewise.
-- Count: the phi bands [l_i, l_i+1] (l_0 = done_phi, the last 1, width w_i) have rates r_i, drifts L_i and slopes
+- Count: the phi bands [l_i, l_i+1] (l_0 = done_phi, the last phi_top, width w_i) have rates r_i, drifts L_i and slopes
   rho_i >= L / r on every leaf meeting them.  Along DRIVE |da/dphi| <= L / r of the current leaf, so a complete DRIVE
   phase (a falls by gap = align_enter - align_leave, ending in STEER) inside band i lowers phi by >= gap / rho_i
   (it lasts >= gap / L_i); DRIVE spends at most w_i / r_i in band i, and phi never rises, so at most one phase
@@ -21,9 +21,16 @@ a(s, b) = |f(s, b)| / P(b), P(b) = max_s |f(s, b)|.  A "d:i" leaf has P >= |f(s_
   T = sum_i w_i / r_i + (m + 1) T_steer + T_done.
 
 E is the union of the boxes of the listed zeros (Krawczyk re-checked: one critical point each, of index >= 1,
-never a minimum) grown by eta.  The claim: from every (s, b), b in B outside E, the automaton reaches DONE's goal
-or enters E after at most N switches and within time T, unless a STEER or DONE phase starts with s within theta
-of the antipode of its target.
+never a minimum) grown by eta.  The claim: from every (s, b), b in B outside E with phi(b) <= phi_top, the
+automaton reaches DONE's goal or enters E after at most N switches and within time T, unless a STEER or DONE phase
+starts with s within theta of the antipode of its target.
+
+The exception at the top (phi_top < 1; phi_top = 1 is none): STEER and DONE fix b (decoupled, re-checked) and DRIVE
+gives d/dt phi = pi delta(v) = -gain pi p / (1 + |p|) <= 0 (p = pi or pi_log, of the sign of pi), so phi never rises
+and {phi <= phi_top} is invariant: a run from there never meets an "h" leaf (phi^k > phi_top^k on all of it, from the
+lower bound of gamma^k / (gamma^k + beta)), and a drive leaf is held to the bands only where its phi range meets
+them.  Where two e_j vanish together (a corner of B) beta and grad beta vanish, so N = 0 with phi = 1: no rate r > 0
+holds next to phi = 1 there, and the search lowers phi_top below 1 (it reports the corner).
 
 With `[body] component = "destination"` the tree may also hold "c" leaves (other components of the free space):
 certify.kernel.component checks that no other leaf meets one and that d lies in a leaf other than "o:j" and "c",
@@ -35,34 +42,23 @@ from __future__ import annotations
 
 from fractions import Fraction
 
-from flint import fmpq
-
-from certify.kernel.balls import (
-    SMOOTH,
-    DomainError,
-    Tape,
-    bounds,
-    box_value,
-    env,
-    iv_add,
-    iv_mul,
-    lower_abs,
-    to_fmpq,
-)
+from certify.kernel.balls import DomainError, Tape, env
 from certify.kernel.boxes import CertError, box, evidence, integer, leaves, rational
-from certify.kernel.calculus import add, call, derivative, div, mul, num, power
-from certify.kernel.complete import steering_range
+from certify.kernel.calculus import add, call, div, mul, num
 from certify.kernel.component import check_component
 from certify.kernel.domain import check_domain, inside_translate, point_in_box
 from certify.kernel.exact import decoupled, saturation_keeps_sign
-from certify.kernel.navigation import _read_zero, check_zero, log_gradient, navigation_field
-from certify.kernel.plans import _drive, _realizes
+from certify.kernel.navigation import _read_zero, check_zero, navigation_field
+from certify.kernel.plans import _realizes
+from certify.kernel.progress_leaves import BITS, Leaves, _hi, outward
+
+__all__ = ["BITS", "Leaves", "check_progress", "outward", "progress_bounds", "rotation_bound", "thresholds"]
 
 DEFAULTS = {"align_enter": Fraction(99, 100), "align_leave": Fraction(9, 10), "done_phi": Fraction(1, 1000),
             "nest_tol": Fraction(1, 10000)}
 MAX_BANDS, MAX_PROBES = 256, 1024
 PROVED_KEYS = {"domain", "tree", "probes", "zeros", "eta", "pieces", "bands", "rates", "drifts", "slopes", "w_enter",
-               "theta", "steer_time", "done_time", "N", "T"}
+               "theta", "steer_time", "done_time", "N", "T", "phi_top"}
 
 
 def thresholds(spec) -> dict[str, Fraction]:
@@ -78,156 +74,6 @@ def thresholds(spec) -> dict[str, Fraction]:
         raise CertError("automaton", "[automaton] needs 0 < align_leave < align_enter <= 1, 0 < done_phi < 1, "
                         "0 < nest_tol < 1")
     return out
-
-
-def heading_tape(spec) -> Tape:
-    """[c_j, D_s c_j, D_s^2 c_j, D_b0 c_j, ...] (grouped by kind, j fastest) over (s, b)."""
-    s = spec.steering_coordinate()
-    nodes = list(spec.c) + [derivative(c, s) for c in spec.c] + [derivative(derivative(c, s), s) for c in spec.c]
-    nodes += [derivative(c, name) for name in spec.body for c in spec.c]
-    return Tape(nodes, (s,) + spec.body)
-
-
-BITS = 64  # kernel-side bounds are rounded outward to this many bits, so the exact arithmetic stays small
-
-
-def outward(x: Fraction, up: bool) -> Fraction:
-    """x rounded to BITS significant bits, up or down (a rigorous upper or lower bound of x)."""
-    if x == 0:
-        return x
-    p, q = x.numerator, x.denominator
-    shift = p.bit_length() - q.bit_length() - BITS
-    p, q = (p, q << shift) if shift >= 0 else (p << -shift, q)  # x / 2^shift = p / q, in integers
-    whole = -((-p) // q) if up else p // q
-    return Fraction(whole << shift) if shift >= 0 else Fraction(whole, 1 << -shift)
-
-
-def _frac(v: fmpq, up: bool) -> Fraction:
-    return outward(Fraction(int(v.p), int(v.q)), up)
-
-
-def _hi(v) -> Fraction:
-    return _frac(bounds(v)[1], True)
-
-
-def _lo(v) -> Fraction:
-    return _frac(bounds(v)[0], False)
-
-
-def _abs_hi(v) -> Fraction:
-    lo, hi = bounds(v)
-    return _frac(max(-lo, hi), True)
-
-
-def dot(xs, ys):
-    """sum_j xs_j ys_j in interval arithmetic."""
-    out = to_fmpq(0)
-    for x, y in zip(xs, ys):
-        out = iv_add(out, iv_mul(x, y))
-    return out
-
-
-class Leaves:
-    """The kernel's numbers on a leaf: the range of phi^k, and on a "d" leaf rate, drift, curvature K, P_lo."""
-
-    def __init__(self, spec, lam: Fraction):
-        self.spec, self.lam, self.m, self.n = spec, lam, len(spec.entries), len(spec.body)
-        self.field = navigation_field(spec)
-        self.levels = self.field.levels
-        self.headings = heading_tape(spec)
-        grads = log_gradient(spec)
-        self.g = Tape(grads, spec.body)
-        self.dg = Tape([derivative(g, name) for g in grads for name in spec.body], spec.body)
-        self.gain = spec.gain("drive_gain")
-        self.log = spec.plans().get("projection", "log") == "log"
-        self.root = Tape([power(("var", "w"), num(1 + Fraction(1, spec.k)))], ("w",))
-        self.u1 = Tape([_drive(spec)[1]], ("v",))
-        self.s_range = steering_range(spec)[0]
-        self.names = (spec.steering[0],) + spec.body
-
-    def phik(self, leaf, levels=None) -> tuple[Fraction, Fraction, list]:
-        """(lower, upper) bounds of phi^k = gamma^k / (gamma^k + beta) over the leaf and B (each e_j >= 0 there),
-        with [beta_lo, beta_hi, gamma_lo, gamma_hi]; gamma and the e_j smooth on the leaf."""
-        if levels is None:
-            levels = self.levels.run(env(self.spec.body, leaf), SMOOTH)
-        ranges = [(_lo(v), _hi(v)) for v in levels]
-        beta_lo, beta_hi = Fraction(1), Fraction(1)
-        for lo, hi in ranges[:self.m]:
-            beta_lo = outward(beta_lo * max(lo, Fraction(0)), False)
-            beta_hi = outward(beta_hi * max(hi, Fraction(0)), True)
-        (g_lo, g_hi), k = ranges[self.m], self.spec.k
-        g_lo = max(g_lo, Fraction(0))
-        lower = outward(g_lo ** k / (g_lo ** k + beta_hi), False) if g_lo > 0 else Fraction(0)
-        upper = outward(g_hi ** k / (g_hi ** k + beta_lo), True) if g_hi > 0 else Fraction(0)
-        return lower, upper, [beta_lo, beta_hi, g_lo, g_hi]
-
-    def contact_bound(self, leaf, probe: Fraction, normal, dn, field: Tape) -> tuple[Fraction, Fraction]:
-        """(lower bound of |f(probe, b)| over the leaf, upper bound of |f(probe, m)| at its centre m): the better of
-        the direct enclosure and the mean-value form f(m) + sum_i D_bi f(probe, leaf) (b_i - m_i) (f smooth)."""
-        n, names = self.n, self.names
-        h = self.headings.run(env(names, ((probe, probe),) + tuple(leaf)), SMOOTH)
-        centre = tuple((lo + hi) / 2 for lo, hi in leaf)
-        f_m = dot(field.run(env(self.spec.body, centre), SMOOTH),
-                  self.headings.run(env(names, (probe,) + centre), SMOOTH, range(n)))
-        form = f_m
-        for i in range(n):
-            f_bi = iv_add(dot([dn[j * n + i] for j in range(n)], h[:n]), dot(normal, h[3 * n + i * n:3 * n + (i + 1) * n]))
-            form = iv_add(form, iv_mul(f_bi, box_value(leaf[i][0] - centre[i], leaf[i][1] - centre[i])))
-        return _frac(max(lower_abs(dot(normal, h[:n])), lower_abs(form)), False), _abs_hi(f_m)
-
-    def _power(self, w: Fraction, up: bool) -> Fraction:
-        """A bound of w^(1 + 1/k)."""
-        value = self.root.run(env(("w",), ((w, w),)))[0]
-        return _hi(value) if up else _lo(value)
-
-    def drive(self, leaf, probe: Fraction, levels=None, phik=None, tight=None) -> tuple[Fraction, ...]:
-        """(rate, drift, K, phi^k lower, phi^k upper, P_lo, |f(probe, centre)| upper) on a "d" leaf, probe s = probe.
-
-        Away from the boundary (every e_j within a factor 2 on the leaf) f is taken as pi_log = g . c (well
-        conditioned), pi = h f with h = phi (1 - phi^k) / k = gamma beta / (k W^(1 + 1/k)); else f = N . c.
-        levels and phik, when given, are this leaf's SMOOTH levels and phik(leaf, levels); with `tight` (a search's
-        shortcut, never the kernel's) CertError as soon as P_lo < tight |f(probe, centre)|."""
-        if levels is None:
-            levels = self.levels.run(env(self.spec.body, leaf), SMOOTH)
-        lower, upper, (beta_lo, beta_hi, g_lo, g_hi) = self.phik(leaf, levels) if phik is None else phik
-        if not g_lo > 0:
-            raise CertError("tree", "gamma is not certified > 0 on a drive leaf")
-        # the log form where every e_j varies by less than half its size on the leaf (away from the boundary)
-        interior = all(2 * _lo(e) >= _hi(e) > 0 for e in levels[:self.m])
-        n, k, over = self.n, self.spec.k, env(self.spec.body, leaf)
-        field, dfield = (self.g, self.dg) if interior else (self.field.N, self.field.DN)
-        normal, dn = field.run(over, SMOOTH), dfield.run(over, SMOOTH)
-        p_lo, at_centre = self.contact_bound(leaf, probe, normal, dn, field)
-        if not p_lo > 0:
-            raise CertError("tree", "|f(probe, b)| is not certified > 0 on a drive leaf")
-        if tight is not None and p_lo < tight * at_centre:
-            raise CertError("tree", "P_lo below tight |f(probe, centre)|")
-        h = self.headings.run(env(self.names, (self.s_range,) + tuple(leaf)), SMOOTH)
-        c, c_s, c_ss = h[:n], h[n:2 * n], h[2 * n:3 * n]
-        f_s, f_ss, f_hi = dot(normal, c_s), dot(normal, c_ss), _abs_hi(dot(normal, c))
-        moving = Fraction(0)  # sum_i |D_bi f| |c_i|, D_bi f = sum_j D_i normal_j c_j + normal_j D_bi c_j
-        for i in range(n):
-            f_bi = iv_add(dot([dn[j * n + i] for j in range(n)], c), dot(normal, h[3 * n + i * n:3 * n + (i + 1) * n]))
-            moving += _abs_hi(f_bi) * _abs_hi(c[i])
-        pow_hi = self._power(outward(g_hi ** k + beta_hi, True), True)
-        pow_lo = self._power(outward(g_lo ** k + beta_lo, False), False)
-        big_f, p_hi = self.lam * p_lo, None  # p_hi: an upper bound of |p| over S x leaf (None: none)
-        if interior:
-            h_lo, h_hi = g_lo * beta_lo / (k * pow_hi), g_hi * beta_hi / (k * pow_lo)
-            x = big_f if self.log else h_lo * big_f  # |p| >= x where a >= align_leave
-            rate = self.gain * h_lo * big_f * x / (1 + x)
-            p_hi = f_hi if self.log else h_hi * f_hi
-        else:
-            d_hi = g_hi * beta_hi if self.log else k * pow_hi  # |p| / (1 + |p|) = |f| / (|f| + D)
-            rate = self.gain * big_f * big_f / (k * pow_hi * (big_f + d_hi))
-            if not self.log:
-                p_hi = f_hi / (k * pow_lo)
-        # |v| = gain |p| / (1 + |p|) <= gain p_hi / (1 + p_hi): DRIVE is slow where pi is small
-        v_max = self.gain if p_hi is None else outward(self.gain * p_hi / (1 + p_hi), True)
-        s_max = _abs_hi(self.u1.run(env(("v",), ((-v_max, v_max),)))[0])
-        drift = (_abs_hi(f_s) * s_max + 2 * moving * v_max) / p_lo
-        return (outward(rate, False), outward(drift, True), outward(_abs_hi(f_ss) / p_lo, True), lower, upper, p_lo,
-                at_centre)
 
 
 def rotation_bound(gain: Fraction, cap: Fraction, theta: Fraction, tan_half_target) -> Fraction:
@@ -248,6 +94,14 @@ def progress_bounds(edges, rates, slopes, gap: Fraction, steer: Fraction, done: 
     return m, 2 * m + 2, t_drive + (m + 1) * steer + done
 
 
+def top_text(phi_top: Fraction) -> str:
+    """"" when phi_top = 1 (no exception), else "with phi <= 0.9921875 " (exact: a dyadic phi_top prints exactly)."""
+    if phi_top == 1:
+        return ""
+    shown = repr(float(phi_top))
+    return f"with phi <= {shown if Fraction(shown) == phi_top else phi_top} "
+
+
 def _numbers(ev, key: str, count: int) -> list[Fraction]:
     raw = ev[key]
     if not isinstance(raw, list) or len(raw) != count:
@@ -256,9 +110,9 @@ def _numbers(ev, key: str, count: int) -> list[Fraction]:
 
 
 def check_progress(cert: dict, spec) -> str:
-    """automaton.progress PROVED: the tree over B ("o:j" outside, "e:i" inside E_i, "g" phi <= done_phi, "d:i"
-    a drive leaf with probe i, "c" another component with `[body] component`), the band rates and drifts
-    dominated, w_enter, the STEER/DONE times, N and T."""
+    """automaton.progress PROVED: the tree over B ("o:j" outside, "e:i" inside E_i, "g" phi <= done_phi, "h" phi > phi_top,
+    "d:i" a drive leaf with probe i, "c" another component with `[body] component`), the bands from done_phi to
+    phi_top, their rates and drifts dominated, w_enter, the STEER/DONE times, N and T."""
     ev = evidence(cert, PROVED_KEYS)
     spec.steering_coordinate()
     if spec.steering_bounds is not None:
@@ -287,15 +141,18 @@ def check_progress(cert: dict, spec) -> str:
         raise CertError("progress", "eta must be > 0")
     if not isinstance(ev["bands"], list) or not 2 <= len(ev["bands"]) <= MAX_BANDS + 1:
         raise CertError("format", f"bands: expected 2 to {MAX_BANDS + 1} edges")
+    phi_top = rational(ev["phi_top"], "phi_top")
+    if not th["done_phi"] < phi_top <= 1:
+        raise CertError("progress", f"phi_top = {phi_top} is not in (done_phi, 1]")
     edges = [rational(x, f"bands[{i}]") for i, x in enumerate(ev["bands"])]
-    if edges[0] != th["done_phi"] or edges[-1] != 1 or any(a >= b for a, b in zip(edges, edges[1:])):
-        raise CertError("progress", "bands must rise strictly from done_phi to 1")
+    if edges[0] != th["done_phi"] or edges[-1] != phi_top or any(a >= b for a, b in zip(edges, edges[1:])):
+        raise CertError("progress", "bands must rise strictly from done_phi to phi_top")
     rates, drifts, slopes = (_numbers(ev, key, len(edges) - 1) for key in ("rates", "drifts", "slopes"))
     if any(r <= 0 for r in rates) or any(x < 0 for x in drifts + slopes):
         raise CertError("progress", "every band rate must be > 0, every drift and slope >= 0")
     root = box(ev["domain"], n, "domain")
     check_domain(spec, root)
-    rebuilt = leaves(ev["tree"], root, "oed|g" + ("c" if spec.component else ""))
+    rebuilt = leaves(ev["tree"], root, "oed|gh" + ("c" if spec.component else ""))
     tool = Leaves(spec, th["align_leave"])
     powers = [e ** spec.k for e in edges]
     curvature = Fraction(0)
@@ -312,6 +169,9 @@ def check_progress(cert: dict, spec) -> str:
             elif kind == "g":
                 if not tool.phik(leaf)[1] <= powers[0]:
                     raise CertError("tree", "phi <= done_phi is not certified")
+            elif kind == "h":
+                if not tool.phik(leaf)[0] > powers[-1]:
+                    raise CertError("tree", f"phi > phi_top = {phi_top} is not certified")
             else:
                 if idx >= len(probes):
                     raise CertError("tree", f"no probe {idx}")
@@ -346,6 +206,6 @@ def check_progress(cert: dict, spec) -> str:
     if N < big_n or T < big_t:
         raise CertError("progress", f"N = {N}, T = {float(T):.6g} below the bounds {big_n}, {float(big_t):.6g} "
                         "that follow from the bands")
-    return (f"N = {N} switches, T = {float(T):.6g} from every start outside E (eta = {eta}, {len(zeros)} critical "
+    return (f"N = {N} switches, T = {float(T):.6g} from every start {top_text(phi_top)}outside E (eta = {eta}, {len(zeros)} critical "
             f"points) unless a STEER/DONE phase starts within theta = {theta} of its antipode; r = "
             f"{float(min(rates)):.4g}, L = {float(max(drifts)):.4g}, {len(rebuilt)} leaves")

@@ -36,6 +36,8 @@ REFINE_BOXES = 2500   # no new refinement round past this many boxes (a count: t
 REFINE_ROUNDS = 6     # rounds of splitting the leaves that set the bands' worst rate or slope
 TIGHT = Fraction(1, 2)  # a drive leaf's lower bound of |f(probe, .)| against its value at the centre
 MAX_NODES = 20_000    # boxes the tree may visit (a count: the same work on every machine; unicycle needs ~5500)
+PHI_TOP = Fraction(1)  # the first phi_top tried (1: no exception at the top of phi)
+TOP_STEPS = tuple(range(10, 0, -1))  # then 1 - 2^-j for these j in turn, where a leaf near phi = 1 fails
 CPU_SHARE = 5.0       # the CPU-time safety cap is --seconds times this: MAX_NODES bounds the work, not the clock
 
 
@@ -58,8 +60,9 @@ def _up(x: Fraction, digits: int = 8) -> Fraction:
     return Fraction(math.ceil(x * scale)) / scale
 
 
-def _band_edges(done_phi: Fraction) -> list[Fraction]:
-    """Geometric in phi from done_phi to 1/2, then geometric in 1 - phi up to 1 - 1e-6, then 1."""
+def _band_edges(done_phi: Fraction, phi_top: Fraction = Fraction(1)) -> list[Fraction]:
+    """Geometric in phi from done_phi to 1/2, then geometric in 1 - phi up to 1 - 1e-6, then 1; with phi_top < 1
+    the edges below phi_top, then phi_top."""
     half = BANDS // 2
     points = [float(done_phi) ** (1 - i / half) * 0.5 ** (i / half) for i in range(half + 1)]
     points += [1 - 0.5 ** (1 - i / half) * 1e-6 ** (i / half) for i in range(1, half + 1)]
@@ -68,7 +71,7 @@ def _band_edges(done_phi: Fraction) -> list[Fraction]:
         q = Fraction(x).limit_denominator(10 ** 9)
         if q > edges[-1] and q < 1:
             edges.append(q)
-    return edges + [Fraction(1)]
+    return [e for e in edges if e < phi_top] + [phi_top]
 
 
 def _precondition(system) -> str | None:
@@ -82,10 +85,10 @@ def _precondition(system) -> str | None:
 class _Node:
     """A box of the tree: a leaf with its tag (and, for "d", the kernel's numbers), or bisected (tag = coordinate)."""
 
-    __slots__ = ("box", "tag", "values", "kids", "coarse")
+    __slots__ = ("box", "tag", "values", "kids", "coarse", "phik")
 
     def __init__(self, box, coarse: int = 0):
-        self.box, self.tag, self.values, self.kids = box, None, None, ()
+        self.box, self.tag, self.values, self.kids, self.phik = box, None, None, (), None
         self.coarse = coarse  # the coarse component node equal to or holding this box (-1: none, a mixed box)
 
 
@@ -101,6 +104,19 @@ class _Tree:
         self.probes = [Fraction(round(j * TWO_PI / PROBES * 2 ** 20), 2 ** 20) for j in range(PROBES)]
         self.grid = np.array([float(p) for p in self.probes])
         self.root, self.side = _Node(root), max(hi - lo for lo, hi in root)
+        self.phi_top, self.steps, self.corner = PHI_TOP, list(TOP_STEPS), ""
+
+    def lower_top(self, node: _Node, why: str) -> bool:
+        """A leaf became too small: when phi > 1 - 2^-j on all of it for a j still in the steps (the first such j,
+        in order, and phi_top stays > done_phi), lower phi_top to that, keep the first such failure as the finding
+        and say True (the leaf is then an "h" leaf); False when no step makes it one."""
+        k = self.spec.k
+        for pos, j in enumerate(self.steps):
+            top = 1 - Fraction(1, 2 ** j)
+            if node.phik is not None and top ** k < node.phik[0] and top ** k > self.powers[0] and top < self.phi_top:
+                self.phi_top, self.corner, self.steps = top, self.corner or why, self.steps[pos + 1:]
+                return True
+        return False
 
     def _probe(self, leaf) -> int:
         """The probe heading with the greatest |pi_log| = |f| / |gamma beta| at the leaf's centre (floats; the
@@ -146,9 +162,11 @@ class _Tree:
                 return f"e:{i}"
         try:
             levels = tool.levels.run(env(spec.body, leaf), SMOOTH)
-            phik = tool.phik(leaf, levels)
+            phik = node.phik = tool.phik(leaf, levels)
             if phik[1] <= self.powers[0]:
                 return "g"
+            if phik[0] > self.phi_top ** spec.k:
+                return "h"  # above phi_top on all of the leaf: no run from {phi <= phi_top} comes here
             if not width_ok:
                 return None
             idx = self._probe(leaf)
@@ -203,8 +221,12 @@ class _Tree:
                 node.tag = tag
                 continue
             if width < self.side / 2 ** 30:
-                return "a leaf became too small: |f| > 0 not certified near " + ", ".join(
+                why = "a leaf became too small: |f| > 0 not certified near " + ", ".join(
                     f"{float(lo + hi) / 2:.4g}" for lo, hi in node.box) + self._corner(node)
+                if self.lower_top(node, why):
+                    stack.append(node)  # the same leaf again, under the lower phi_top
+                    continue
+                return why
             self._split(node)
             stack += list(node.kids)
         return None
@@ -238,11 +260,14 @@ class _Tree:
                        if meet else None)
         return out
 
-    def refine(self, edges, powers, gap: Fraction, steer: float) -> str | None:
-        """Split the drive leaves that set a band's rate or slope where that band weighs in N or T."""
+    def refine(self, done_phi: Fraction, gap: Fraction, steer: float) -> str | None:
+        """Split the drive leaves that set a band's rate or slope where that band weighs in N or T (the bands up to
+        the current phi_top, which a round may lower)."""
         for _ in range(REFINE_ROUNDS):
             if self.nodes >= REFINE_BOXES:
                 return None
+            edges = _band_edges(done_phi, self.phi_top)
+            powers = [e ** self.spec.k for e in edges]
             stats = self.bands(edges, powers)
             cost = [0.0 if b is None else float((hi - lo) * (b[2] / gap + steer * b[2] / gap + 1 / b[0]))
                     for lo, hi, b in zip(edges, edges[1:], stats)]
@@ -274,7 +299,7 @@ def search_progress(system, ctx: SearchContext = SearchContext()) -> Evidence:
     from certify.kernel import PRECISION
     from certify.kernel.balls import DomainError
     from certify.kernel.boxes import CertError
-    from certify.kernel.progress import Leaves, progress_bounds, rotation_bound, thresholds
+    from certify.kernel.progress import Leaves, progress_bounds, rotation_bound, thresholds, top_text
     from certify.kernel.spec import read_spec
     from certify.obligations.navigation import search_morse
 
@@ -292,12 +317,13 @@ def search_progress(system, ctx: SearchContext = SearchContext()) -> Evidence:
     with flint_ctx.workprec(PRECISION):
         try:
             return _search(system, spec, morse.certificate, budget, t0, Leaves, progress_bounds, rotation_bound,
-                           thresholds)
+                           thresholds, top_text)
         except (CertError, DomainError) as err:
             return _unknown(f"the closed loop is not bounded: {err}")
 
 
-def _search(system, spec, morse, budget, t0, Leaves, progress_bounds, rotation_bound, thresholds) -> Evidence:
+def _search(system, spec, morse, budget, t0, Leaves, progress_bounds, rotation_bound, thresholds,
+            top_text) -> Evidence:
     from certify.kernel.boxes import box
     from certify.kernel.calculus import call, num
 
@@ -309,8 +335,6 @@ def _search(system, spec, morse, budget, t0, Leaves, progress_bounds, rotation_b
     eta = Fraction(2) ** -math.ceil(math.log2(ETA_SHARE / side))  # a power of 2, below 1 or not (large workspaces)
     grown = [tuple((Fraction(lo) - eta, Fraction(hi) + eta) for lo, hi in zip(z["box"]["lo"], z["box"]["hi"]))
              for z in zeros]
-    edges = _band_edges(th["done_phi"])
-    powers = [e ** spec.k for e in edges]
     tool = Leaves(spec, th["align_leave"])
     gap = th["align_enter"] - th["align_leave"]
     comps = None
@@ -323,11 +347,16 @@ def _search(system, spec, morse, budget, t0, Leaves, progress_bounds, rotation_b
                            component_width(lo, hi), budget)
         if comps is None:
             return _unknown(_NO_COMPONENT)
-    tree = _Tree(system, spec, tool, grown, powers, budget, t0, root, comps)
-    stopped = tree.grow([tree.root]) or tree.refine(edges, powers, gap, 10.0)
-    detail = {"boxes": tree.nodes, "leaves": len(tree.leaves()), "eta": float(eta)}
+    tree = _Tree(system, spec, tool, grown, [th["done_phi"] ** spec.k], budget, t0, root, comps)
+    stopped = tree.grow([tree.root]) or tree.refine(th["done_phi"], gap, 10.0)
+    detail = {"boxes": tree.nodes, "leaves": len(tree.leaves()), "eta": float(eta), "phi_top": float(tree.phi_top)}
+    if tree.corner:
+        detail["corner"] = tree.corner
     if stopped:
         return _unknown(f"no certificate: {stopped}", detail)
+    phi_top = tree.phi_top
+    edges = _band_edges(th["done_phi"], phi_top)
+    powers = [e ** spec.k for e in edges]
     stats = tree.bands(edges, powers)
     rates = [Fraction(1) if b is None else _down(b[0]) for b in stats]
     drifts = [Fraction(0) if b is None else _up(b[1]) for b in stats]
@@ -347,21 +376,26 @@ def _search(system, spec, morse, budget, t0, Leaves, progress_bounds, rotation_b
             "zeros": zeros, "eta": str(eta), "pieces": 1, "bands": [str(e) for e in edges],
             "rates": [str(r) for r in rates], "drifts": [str(d) for d in drifts], "slopes": [str(x) for x in slopes],
             "w_enter": str(w_enter),
-            "theta": str(THETA), "steer_time": str(steer), "done_time": str(done), "N": big_n, "T": str(big_t)}
+            "theta": str(THETA), "steer_time": str(steer), "done_time": str(done), "N": big_n, "T": str(big_t),
+            "phi_top": str(phi_top)}
     r, ell = min(rates), max(drifts)
     detail.update({"N": big_n, "T": float(big_t), "r": float(r), "L": float(ell), "theta": float(THETA),
                    "w_enter": float(w_enter), "steer_time": float(steer), "done_time": float(done),
                    "drive_phases": m, "critical_points_excluded": len(zeros)})
+    top = "" if phi_top == 1 else (f"; phi_top = {float(phi_top)} < 1 because the search found near phi = 1: "
+                                   f"{tree.corner}")
     return Evidence("interval", "PROVED",
-                    f"at most N = {big_n} switches and time T = {float(big_t):.4g} from every start outside E "
+                    f"at most N = {big_n} switches and time T = {float(big_t):.4g} from every start "
+                    f"{top_text(phi_top)}outside E "
                     f"(eta = {float(eta):.3g} about {len(zeros)} critical point(s)); r = {float(r):.3g}, "
                     f"L = {float(ell):.3g}; excluded: STEER/DONE starts within theta = {float(THETA)} of the "
-                    "antipode of the target", certificate=cert, detail=detail)
+                    "antipode of the target" + top, certificate=cert, detail=detail)
 
 
 DECLARATIONS = (
     Obligation("automaton.progress", "Progress",
-               "from every start with b outside certified neighbourhoods E of the critical points other than d, "
+               "from every start with b outside certified neighbourhoods E of the critical points other than d "
+               "and phi(b) <= phi_top (a dyadic rational <= 1 stated with the verdict; 1 unless B has corners), "
                "the automaton as configured reaches its goal or enters E within N switches and time T", "Q",
                places=(("automaton", None), ("plans", None), ("navigation", None)),
                provers=(Prover("interval", "certify.obligations.progress:search_progress"),),

@@ -9,7 +9,7 @@ import numpy as np
 from certify.automaton.progress import compare, in_E
 from certify.automaton.simulator import Outcome
 
-BOUNDS = {"N": 10, "T": 50.0, "eta": 0.1, "E": [[(0.9, 1.1), (-0.1, 0.1)]]}
+BOUNDS = {"N": 10, "T": 50.0, "eta": 0.1, "E": [[(0.9, 1.1), (-0.1, 0.1)]], "phi_top": 1.0}
 SYSTEM = SimpleNamespace(body_periodic=(False, False))
 
 

@@ -1,0 +1,180 @@
+"""automaton.progress: the kernel's numbers on one leaf of the progress tree (certify.kernel.progress states the claim).
+
+On a leaf (a box of B) the evaluator bounds phi^k = gamma^k / (gamma^k + beta) over the leaf and B (each e_j >= 0
+there), and on a drive leaf with probe heading s_i: the DRIVE rate r (a lower bound of -d/dt phi where the alignment
+a >= align_leave), the alignment drift L (an upper bound of |d/dt a|), the curvature K = max |f_ss| / P_lo and P_lo, a
+lower bound of |f(s_i, b)| = |N(b) . c(s_i, b)|; every bound rounded outward (outward, BITS).
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+from flint import fmpq
+
+from certify.kernel.balls import (
+    SMOOTH,
+    Tape,
+    bounds,
+    box_value,
+    env,
+    iv_add,
+    iv_mul,
+    lower_abs,
+    to_fmpq,
+)
+from certify.kernel.boxes import CertError
+from certify.kernel.calculus import derivative, num, power
+from certify.kernel.complete import steering_range
+from certify.kernel.navigation import log_gradient, navigation_field
+from certify.kernel.plans import _drive
+
+
+def heading_tape(spec) -> Tape:
+    """[c_j, D_s c_j, D_s^2 c_j, D_b0 c_j, ...] (grouped by kind, j fastest) over (s, b)."""
+    s = spec.steering_coordinate()
+    nodes = list(spec.c) + [derivative(c, s) for c in spec.c] + [derivative(derivative(c, s), s) for c in spec.c]
+    nodes += [derivative(c, name) for name in spec.body for c in spec.c]
+    return Tape(nodes, (s,) + spec.body)
+
+
+BITS = 64  # kernel-side bounds are rounded outward to this many bits, so the exact arithmetic stays small
+
+
+def outward(x: Fraction, up: bool) -> Fraction:
+    """x rounded to BITS significant bits, up or down (a rigorous upper or lower bound of x)."""
+    if x == 0:
+        return x
+    p, q = x.numerator, x.denominator
+    shift = p.bit_length() - q.bit_length() - BITS
+    p, q = (p, q << shift) if shift >= 0 else (p << -shift, q)  # x / 2^shift = p / q, in integers
+    whole = -((-p) // q) if up else p // q
+    return Fraction(whole << shift) if shift >= 0 else Fraction(whole, 1 << -shift)
+
+
+def _frac(v: fmpq, up: bool) -> Fraction:
+    return outward(Fraction(int(v.p), int(v.q)), up)
+
+
+def _hi(v) -> Fraction:
+    return _frac(bounds(v)[1], True)
+
+
+def _lo(v) -> Fraction:
+    return _frac(bounds(v)[0], False)
+
+
+def _abs_hi(v) -> Fraction:
+    lo, hi = bounds(v)
+    return _frac(max(-lo, hi), True)
+
+
+def dot(xs, ys):
+    """sum_j xs_j ys_j in interval arithmetic."""
+    out = to_fmpq(0)
+    for x, y in zip(xs, ys):
+        out = iv_add(out, iv_mul(x, y))
+    return out
+
+
+class Leaves:
+    """The kernel's numbers on a leaf: the range of phi^k, and on a "d" leaf rate, drift, curvature K, P_lo."""
+
+    def __init__(self, spec, lam: Fraction):
+        self.spec, self.lam, self.m, self.n = spec, lam, len(spec.entries), len(spec.body)
+        self.field = navigation_field(spec)
+        self.levels = self.field.levels
+        self.headings = heading_tape(spec)
+        grads = log_gradient(spec)
+        self.g = Tape(grads, spec.body)
+        self.dg = Tape([derivative(g, name) for g in grads for name in spec.body], spec.body)
+        self.gain = spec.gain("drive_gain")
+        self.log = spec.plans().get("projection", "log") == "log"
+        self.root = Tape([power(("var", "w"), num(1 + Fraction(1, spec.k)))], ("w",))
+        self.u1 = Tape([_drive(spec)[1]], ("v",))
+        self.s_range = steering_range(spec)[0]
+        self.names = (spec.steering[0],) + spec.body
+
+    def phik(self, leaf, levels=None) -> tuple[Fraction, Fraction, list]:
+        """(lower, upper) bounds of phi^k = gamma^k / (gamma^k + beta) over the leaf and B (each e_j >= 0 there),
+        with [beta_lo, beta_hi, gamma_lo, gamma_hi]; gamma and the e_j smooth on the leaf."""
+        if levels is None:
+            levels = self.levels.run(env(self.spec.body, leaf), SMOOTH)
+        ranges = [(_lo(v), _hi(v)) for v in levels]
+        beta_lo, beta_hi = Fraction(1), Fraction(1)
+        for lo, hi in ranges[:self.m]:
+            beta_lo = outward(beta_lo * max(lo, Fraction(0)), False)
+            beta_hi = outward(beta_hi * max(hi, Fraction(0)), True)
+        (g_lo, g_hi), k = ranges[self.m], self.spec.k
+        g_lo = max(g_lo, Fraction(0))
+        lower = outward(g_lo ** k / (g_lo ** k + beta_hi), False) if g_lo > 0 else Fraction(0)
+        upper = outward(g_hi ** k / (g_hi ** k + beta_lo), True) if g_hi > 0 else Fraction(0)
+        return lower, upper, [beta_lo, beta_hi, g_lo, g_hi]
+
+    def contact_bound(self, leaf, probe: Fraction, normal, dn, field: Tape) -> tuple[Fraction, Fraction]:
+        """(lower bound of |f(probe, b)| over the leaf, upper bound of |f(probe, m)| at its centre m): the better of
+        the direct enclosure and the mean-value form f(m) + sum_i D_bi f(probe, leaf) (b_i - m_i) (f smooth)."""
+        n, names = self.n, self.names
+        h = self.headings.run(env(names, ((probe, probe),) + tuple(leaf)), SMOOTH)
+        centre = tuple((lo + hi) / 2 for lo, hi in leaf)
+        f_m = dot(field.run(env(self.spec.body, centre), SMOOTH),
+                  self.headings.run(env(names, (probe,) + centre), SMOOTH, range(n)))
+        form = f_m
+        for i in range(n):
+            f_bi = iv_add(dot([dn[j * n + i] for j in range(n)], h[:n]), dot(normal, h[3 * n + i * n:3 * n + (i + 1) * n]))
+            form = iv_add(form, iv_mul(f_bi, box_value(leaf[i][0] - centre[i], leaf[i][1] - centre[i])))
+        return _frac(max(lower_abs(dot(normal, h[:n])), lower_abs(form)), False), _abs_hi(f_m)
+
+    def _power(self, w: Fraction, up: bool) -> Fraction:
+        """A bound of w^(1 + 1/k)."""
+        value = self.root.run(env(("w",), ((w, w),)))[0]
+        return _hi(value) if up else _lo(value)
+
+    def drive(self, leaf, probe: Fraction, levels=None, phik=None, tight=None) -> tuple[Fraction, ...]:
+        """(rate, drift, K, phi^k lower, phi^k upper, P_lo, |f(probe, centre)| upper) on a "d" leaf, probe s = probe.
+
+        Away from the boundary (every e_j within a factor 2 on the leaf) f is taken as pi_log = g . c (well
+        conditioned), pi = h f with h = phi (1 - phi^k) / k = gamma beta / (k W^(1 + 1/k)); else f = N . c.
+        levels and phik, when given, are this leaf's SMOOTH levels and phik(leaf, levels); with `tight` (a search's
+        shortcut, never the kernel's) CertError as soon as P_lo < tight |f(probe, centre)|."""
+        if levels is None:
+            levels = self.levels.run(env(self.spec.body, leaf), SMOOTH)
+        lower, upper, (beta_lo, beta_hi, g_lo, g_hi) = self.phik(leaf, levels) if phik is None else phik
+        if not g_lo > 0:
+            raise CertError("tree", "gamma is not certified > 0 on a drive leaf")
+        # the log form where every e_j varies by less than half its size on the leaf (away from the boundary)
+        interior = all(2 * _lo(e) >= _hi(e) > 0 for e in levels[:self.m])
+        n, k, over = self.n, self.spec.k, env(self.spec.body, leaf)
+        field, dfield = (self.g, self.dg) if interior else (self.field.N, self.field.DN)
+        normal, dn = field.run(over, SMOOTH), dfield.run(over, SMOOTH)
+        p_lo, at_centre = self.contact_bound(leaf, probe, normal, dn, field)
+        if not p_lo > 0:
+            raise CertError("tree", "|f(probe, b)| is not certified > 0 on a drive leaf")
+        if tight is not None and p_lo < tight * at_centre:
+            raise CertError("tree", "P_lo below tight |f(probe, centre)|")
+        h = self.headings.run(env(self.names, (self.s_range,) + tuple(leaf)), SMOOTH)
+        c, c_s, c_ss = h[:n], h[n:2 * n], h[2 * n:3 * n]
+        f_s, f_ss, f_hi = dot(normal, c_s), dot(normal, c_ss), _abs_hi(dot(normal, c))
+        moving = Fraction(0)  # sum_i |D_bi f| |c_i|, D_bi f = sum_j D_i normal_j c_j + normal_j D_bi c_j
+        for i in range(n):
+            f_bi = iv_add(dot([dn[j * n + i] for j in range(n)], c), dot(normal, h[3 * n + i * n:3 * n + (i + 1) * n]))
+            moving += _abs_hi(f_bi) * _abs_hi(c[i])
+        pow_hi = self._power(outward(g_hi ** k + beta_hi, True), True)
+        pow_lo = self._power(outward(g_lo ** k + beta_lo, False), False)
+        big_f, p_hi = self.lam * p_lo, None  # p_hi: an upper bound of |p| over S x leaf (None: none)
+        if interior:
+            h_lo, h_hi = g_lo * beta_lo / (k * pow_hi), g_hi * beta_hi / (k * pow_lo)
+            x = big_f if self.log else h_lo * big_f  # |p| >= x where a >= align_leave
+            rate = self.gain * h_lo * big_f * x / (1 + x)
+            p_hi = f_hi if self.log else h_hi * f_hi
+        else:
+            d_hi = g_hi * beta_hi if self.log else k * pow_hi  # |p| / (1 + |p|) = |f| / (|f| + D)
+            rate = self.gain * big_f * big_f / (k * pow_hi * (big_f + d_hi))
+            if not self.log:
+                p_hi = f_hi / (k * pow_lo)
+        # |v| = gain |p| / (1 + |p|) <= gain p_hi / (1 + p_hi): DRIVE is slow where pi is small
+        v_max = self.gain if p_hi is None else outward(self.gain * p_hi / (1 + p_hi), True)
+        s_max = _abs_hi(self.u1.run(env(("v",), ((-v_max, v_max),)))[0])
+        drift = (_abs_hi(f_s) * s_max + 2 * moving * v_max) / p_lo
+        return (outward(rate, False), outward(drift, True), outward(_abs_hi(f_ss) / p_lo, True), lower, upper, p_lo,
+                at_centre)
