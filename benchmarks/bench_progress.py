@@ -1,11 +1,11 @@
 """Benchmark: the cost of the closed-loop certificate (automaton.progress) next to navigation.morse.
 
-Run:  python benchmarks/bench_progress.py [--systems unicycle beads]
+Run:  python benchmarks/bench_progress.py [--systems unicycle beads necklace3]
 
-Per paper system, CPU seconds (time.process_time) of: the navigation.morse search, the automaton.progress search
+Per system, CPU seconds (time.process_time) of: the navigation.morse search, the automaton.progress search
 (which runs the morse search first, for the critical points), and the kernel re-check of each certificate; the
-leaves of each tree, the certified N and T; and the ratios progress / morse, measured in the same run.  Figures,
-not assertions.
+leaves of each tree, the certified N, T and phi_top (necklace3: below 1); and the ratios progress / morse,
+measured in the same run.  Figures, not assertions.
 """
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ def measure(name: str) -> dict:
             verdict, check = _cpu(lambda cert=cert: check_certificate(cert, spec_bytes))
         leaves = sum(isinstance(x, str) for x in (ev.certificate or {}).get("tree", []))
         out[oid] = {"search": seconds, "kernel": check, "status": verdict.status, "leaves": leaves,
-                    "N": ev.detail.get("N"), "T": ev.detail.get("T")}
+                    "N": ev.detail.get("N"), "T": ev.detail.get("T"), "phi_top": ev.detail.get("phi_top")}
     return out
 
 
@@ -59,7 +59,7 @@ def main() -> None:
               f"{morse['leaves']} leaves ({morse['status']})")
         print(f"{name}: automaton.progress search {prog['search']:.2f} s (of which its own tree {own:.2f} s), "
               f"kernel {prog['kernel']:.2f} s, {prog['leaves']} leaves ({prog['status']}); N = {prog['N']}, "
-              f"T = {prog['T']:.4g}")
+              f"T = {prog['T']:.4g}, phi_top = {prog['phi_top']}")
         print(f"{name}: ratios progress / morse: search {prog['search'] / morse['search']:.1f}x, "
               f"kernel {prog['kernel'] / max(morse['kernel'], 1e-9):.1f}x")
 

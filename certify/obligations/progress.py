@@ -35,10 +35,12 @@ REFINE_SHARE = 4096   # ... and split while TIGHT fails, down to this share
 REFINE_BOXES = 2500   # no new refinement round past this many boxes (a count: the same work on every machine)
 REFINE_ROUNDS = 6     # rounds of splitting the leaves that set the bands' worst rate or slope
 TIGHT = Fraction(1, 2)  # a drive leaf's lower bound of |f(probe, .)| against its value at the centre
-MAX_NODES = 20_000    # boxes the tree may visit (a count: the same work on every machine; unicycle needs ~5500)
+MAX_NODES = 60_000    # boxes the tree may visit (a count: the same work on every machine; unicycle needs ~5500,
+                      # necklace3 ~51,000 with phi_top = 1 - 2^-7)
 PHI_TOP = Fraction(1)  # the first phi_top tried (1: no exception at the top of phi)
-TOP_STEPS = tuple(range(10, 0, -1))  # then 1 - 2^-j for these j in turn, where a leaf near phi = 1 fails
-CPU_SHARE = 5.0       # the CPU-time safety cap is --seconds times this: MAX_NODES bounds the work, not the clock
+TOP_STEPS = tuple(range(7, 0, -1))  # then 1 - 2^-j for these j in turn, where a leaf near phi = 1 fails
+# (on necklace3 j = 10 exhausts 20,000 boxes; j = 7 closes the tree in ~51,000)
+CPU_SHARE = 12.0       # the CPU-time safety cap is --seconds times this: MAX_NODES bounds the work, not the clock
 
 
 def _unknown(reason: str, detail: dict | None = None) -> Evidence:

@@ -170,7 +170,7 @@ def test_dim_S_two_is_unknown_not_implemented():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["unicycle", "beads", "torus_interior_maximum"])
+@pytest.mark.parametrize("name", ["unicycle", "beads", "torus_interior_maximum", "necklace3"])
 def test_the_committed_progress_certificates_are_accepted(name):
     import json
 

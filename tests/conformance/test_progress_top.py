@@ -139,3 +139,20 @@ def test_the_simulator_counts_only_starts_below_phi_top():
     assert out["starts_outside_E"] == 2 and out["starts_counted"] == 1
     assert [v["run"] for v in out["violations"]] == [0]
     assert [v["run"] for v in compare(system, runs, dict(bounds, phi_top=1.0), 100.0)["violations"]] == [0, 1]
+
+
+def test_the_search_lowers_phi_top_to_the_first_step_below_the_leaf():
+    """lower_top: the first 1 - 2^-j (j in TOP_STEPS order) below the failing leaf's lower bound of phi, kept above
+    done_phi; the finding is the first failure; no step below the leaf: False, phi_top unchanged."""
+    from types import SimpleNamespace
+
+    tree = object.__new__(progress._Tree)
+    tree.spec, tree.powers = SimpleNamespace(k=2), [Fraction(1, 1000) ** 2]
+    tree.phi_top, tree.steps, tree.corner = Fraction(1), [10, 9, 8, 7, 1], ""
+    leaf = SimpleNamespace(phik=(Fraction(999, 1000) ** 2, Fraction(1), None))
+    assert tree.lower_top(leaf, "corner A")
+    assert tree.phi_top == Fraction(511, 512) and tree.steps == [8, 7, 1] and tree.corner == "corner A"
+    low = SimpleNamespace(phik=(Fraction(3, 10) ** 2, Fraction(1), None))
+    assert not tree.lower_top(low, "corner B")
+    assert tree.phi_top == Fraction(511, 512) and tree.corner == "corner A"
+    assert not tree.lower_top(SimpleNamespace(phik=None), "no bounds")
