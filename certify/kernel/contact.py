@@ -29,6 +29,7 @@ from certify.kernel.calculus import (
     sub,
     substitute,
 )
+from certify.kernel.contact_cover_n import check_cover_n
 from certify.kernel.contact_separated import (
     Separated,
     check_separated_cell,
@@ -127,12 +128,15 @@ def _check_cell(cover: _Cover, raw, q: int, leaf) -> None:
 
 def check_smooth_cover(cert: dict, spec) -> str:
     """PROVED: every cell on its leaf of the (alpha, y) tree, or of the y tree in the "separated" form
-    (certify.kernel.contact_separated, any dim B); REFUTED "flat" or "endpoint" at one point b."""
+    (certify.kernel.contact_separated, any dim B), or the "cover_n" form (certify.kernel.contact_cover_n,
+    any dim S and dim B); REFUTED "flat", "endpoint" or "vertical" at one point b."""
     if cert["verdict"] == "REFUTED":
         reason = cert["evidence"].get("reason") if isinstance(cert["evidence"], dict) else None
         if reason == "vertical":
             return check_vertical(cert, spec)
         return _check_endpoint(cert, spec) if reason == "endpoint" else _check_flat(cert, spec)
+    if isinstance(cert["evidence"], dict) and cert["evidence"].get("form") == "cover_n":
+        return check_cover_n(cert, spec)
     separated = isinstance(cert["evidence"], dict) and "form" in cert["evidence"]
     ev = evidence(cert, {"anchors", "transform", "domain", "tree", "cells"} | ({"form"} if separated else set()))
     n = len(spec.body)

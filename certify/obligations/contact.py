@@ -6,7 +6,10 @@ pi(s, b) = dphi(b) c(s, b) = |dphi(b)| w . c(s, b) with w = dphi / |dphi|.
 contact.complete (certify.obligations.contact_gramian): a discrete contact Gramian
 sum_i c(z_i(b), b) c(z_i(b), b)^T >= kappa2 I on B.
 
-contact.smooth_cover (dim B = 2, here): over cells of (a, b), w = (cos a, sin a), every
+contact.smooth_cover for dim S >= 2: the "vertical" refutation (gimbal lock), else the cover_n
+certificate over the faces of the direction cube (certify.obligations.contact_cover_n).
+
+contact.smooth_cover (dim S = 1, dim B = 2, here): over cells of (a, b), w = (cos a, sin a), every
 maximiser of |pi(., b)| is a nondegenerate branch (pi D_s^2 pi < 0) and |pi| stays below
 the branch value elsewhere (certify.engines.contact_cover).  A maximiser that is flat
 (D_s^2 pi = 0 at the only maximiser, for instance a gripper bump flat at 0) gives a
@@ -25,6 +28,7 @@ from certify.engines.certificate_numbers import dyadic, rational_strings
 from certify.engines.contact_cover import CoverModel, CoverSearch
 from certify.engines.contact_separated import SeparatedModel, SeparatedSearch
 from certify.engines.subdivision import BudgetExceeded, Deadline, subdivide, subdivide_batched
+from certify.obligations.contact_cover_n import search_cover_n
 from certify.obligations.contact_domain import body_root
 from certify.obligations.contact_endpoint import refute_endpoint
 from certify.obligations.contact_flat import flat_candidate, refute_flat
@@ -55,8 +59,7 @@ def search_smooth_cover(system, ctx: SearchContext = SearchContext()) -> Evidenc
             return Evidence("interval", None, f"dim S >= 2: no refutation found before the budget ran out: {exc}")
         if refuted is not None:
             return refuted
-        return Evidence("interval", None, "for dim S >= 2 only the refutation where dphi is parallel to a c_v that "
-                        "ignores a steering angle is implemented, and none was found (no cover certificate yet)")
+        return search_cover_n(system, budget, progress, Deadline.of(budget))
     if len(system.steer_syms) != 1 or system.steering_space != "circle":
         return Evidence("interval", None, "smooth contact cover is implemented for one circular steering coordinate")
     steer = set(system.steer_syms)
