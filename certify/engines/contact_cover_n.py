@@ -27,7 +27,8 @@ from certify.expr.program import Program, as_sympy
 
 S_TURN = 1609 / 256  # a dyadic side > 2 pi for the S tree on a torus
 SAFETY = 1e-6
-S_BOXES = 4_000
+S_BOXES = 4_000  # per S tree
+TOTAL_S_BOXES = 1_000_000  # over the whole search, failed S trees included: the search's box budget
 CONCAVE = (1.2, 0.9, 0.7, 0.55, 0.42, 0.32, 0.24, 0.18, 0.13, 0.09, 0.06, 0.04, 0.025, 0.015)
 
 
@@ -81,6 +82,7 @@ class CoverNSearch:
         self.m, self.deadline = model, deadline
         self.cells: list = []
         self.failure: tuple[str, str] | None = None
+        self.s_boxes = 0
         self.s_lo, self.s_hi = (np.array(x) for x in s_root(model.system))
         g = self.GRID.get(model.ms, 6)
         axes = [np.linspace(lo, hi, g, endpoint=model.system.steering_space != "circle")
@@ -228,14 +230,18 @@ class CoverNSearch:
                         tags[i] = "p"
             return tags
 
+        if self.s_boxes > TOTAL_S_BOXES:
+            raise BudgetExceeded(f"the budget of {TOTAL_S_BOXES} S-tree boxes ran out", "boxes")
         try:
-            tree, _ = subdivide_batched(list(self.s_lo), list(self.s_hi), classify, list(range(self.m.ms)),
+            tree, nodes = subdivide_batched(list(self.s_lo), list(self.s_hi), classify, list(range(self.m.ms)),
                                         Deadline(self.deadline.seconds, S_BOXES, self.deadline.start))
         except BudgetExceeded as exc:
             if exc.kind == "time":
                 raise
+            self.s_boxes += S_BOXES
             return self._fail("", f"the S tree needs more than {S_BOXES} boxes (|p| off the branches comes close "
                               "to their value)")
+        self.s_boxes += nodes
         return {"branches": branches, "tree": tree}
 
     def _inside(self, lo, hi, c_lo, c_hi) -> bool:
