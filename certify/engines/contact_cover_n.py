@@ -56,6 +56,14 @@ class CoverNModel:
         self.floats = Program.from_sympy([p] + grad + hess, syms)
         self.body_dependent = any(cj.free_symbols & set(system.body_syms) for cj in c)
         self.levels = IntervalFunction([as_sympy(e) for e in system.obstacles], system.body_syms)
+        self.ts = tuple(sympy.Symbol(f"t{i}_", real=True) for i in range(self.ms))
+        at_t = [cj.xreplace(dict(zip(system.steer_syms, self.ts))) for cj in c]
+        minus = sympy.Add(*[sympy.Mul(v, sympy.Add(ct, -cs, evaluate=False), evaluate=False)
+                            for v, cs, ct in zip(self.vs, c, at_t)], evaluate=False)
+        plus = sympy.Add(*[sympy.Mul(v, sympy.Add(ct, cs, evaluate=False), evaluate=False)
+                           for v, cs, ct in zip(self.vs, c, at_t)], evaluate=False)
+        self.compare = IntervalFunction([minus, plus], self.vs + tuple(system.steer_syms) + self.ts
+                                        + tuple(system.body_syms))
 
     def values(self, v, s_points, b):
         """(p, grad, hess) at the points s_points (k, ms) for one (v, b)."""
@@ -65,11 +73,12 @@ class CoverNModel:
         ms = self.ms
         return out[0], np.stack(out[1:1 + ms], 1), np.stack(out[1 + ms:], 1).reshape(k, ms, ms)
 
-    def enclose(self, fn, v_lo, v_hi, s_lo, s_hi, b_lo, b_hi):
-        """Enclosures over rows of S boxes (s_lo, s_hi: (k, ms)) for the parameter box (v, b)."""
+    def enclose(self, fn, v_lo, v_hi, s_lo, s_hi, b_lo, b_hi, t=None):
+        """Enclosures over rows of S boxes (s_lo, s_hi: (k, ms)) for the parameter box (v, b) (and the point t)."""
         k = len(s_lo)
-        lo = np.column_stack([np.full((k, self.n), v_lo), s_lo, np.full((k, self.n), b_lo)])
-        hi = np.column_stack([np.full((k, self.n), v_hi), s_hi, np.full((k, self.n), b_hi)])
+        mid = [] if t is None else [np.full((k, self.ms), t)]
+        lo = np.column_stack([np.full((k, self.n), v_lo), s_lo] + mid + [np.full((k, self.n), b_lo)])
+        hi = np.column_stack([np.full((k, self.n), v_hi), s_hi] + mid + [np.full((k, self.n), b_hi)])
         return fn(lo, hi)
 
 
@@ -169,14 +178,12 @@ class CoverNSearch:
                 break
         else:
             return self._fail("", "no box about the maximiser is certified concave (p D_s^2 p < 0)")
-        plo, phi = m.enclose(m.p, v_lo, v_hi, r_lo[None, :], r_hi[None, :], b_lo, b_hi)
-        low = max(float(plo[0, 0]), -float(phi[0, 0]), 0.0)
 
         cert = {"zero": {"box": {"lo": [q(x) for x in r_lo], "hi": [q(x) for x in r_hi]},
                          "m": [q(x) for x in mq], "Y": [[q(x) for x in row] for row in y]},
                 "concave": {"lo": [q(x) for x in c_lo], "hi": [q(x) for x in c_hi]},
                 "P": [[q(x) for x in row] for row in pmat], "parts": parts}
-        return cert, (c_lo, c_hi), low
+        return cert, (c_lo, c_hi), mq, sign
 
     def _concave(self, c_lo, c_hi, parts: int, sign: float, pmat, v_lo, v_hi, b_lo, b_hi) -> bool:
         """Float mirror of the kernel's test: one sign of p and P^T (sign D^2 p) P diagonally dominant on
@@ -205,29 +212,28 @@ class CoverNSearch:
         found = self.maxima(v_mid, b_mid)
         if not found:
             return self._fail("", "no maximiser of |p| was found")
-        branches, boxes, level = [], [], 0.0
+        branches, boxes = [], []
         for r in found:
             out = self.branch(r, v_lo, v_hi, b_lo, b_hi, v_mid, b_mid)
             if out is None:
                 return None
             branches.append(out[0])
-            boxes.append(out[1])
-            level = max(level, out[2])
-        if not level > 0:
-            return self._fail("", "no branch has |p| > 0 on its zero box")
-        cut = level * (1 - SAFETY)
+            boxes.append(out[1:])
 
         def classify(lo, hi):
             tags: list = [None] * len(lo)
-            plo, phi = self.m.enclose(self.m.p, v_lo, v_hi, lo, hi, b_lo, b_hi)
             for i in range(len(lo)):
-                for j, (c_lo, c_hi) in enumerate(boxes):
+                for j, ((c_lo, c_hi), _, _) in enumerate(boxes):
                     if self._inside(lo[i], hi[i], c_lo, c_hi):
                         tags[i] = f"r:{j}"
                         break
-                else:
-                    if -cut < plo[i, 0] and phi[i, 0] < cut:
-                        tags[i] = "p"
+            for j, (_, mq, sign) in enumerate(boxes):
+                dlo, dhi = self.m.enclose(self.m.compare, v_lo, v_hi, lo, hi, b_lo, b_hi, mq)
+                room = SAFETY * (np.abs(dlo) + np.abs(dhi)) + 1e-12
+                ok = np.all(dlo > room, axis=1) if sign > 0 else np.all(dhi < -room, axis=1)
+                for i in np.flatnonzero(ok):
+                    if tags[i] is None:
+                        tags[i] = f"p:{j}"
             return tags
 
         if self.s_boxes > TOTAL_S_BOXES:

@@ -13,12 +13,13 @@ its leaf (s in S's coordinates), branches {"zero": {"box" R_i, "m", "Y"}, "conca
   sigma on R'_i and P^T (sigma D^2 p) P (P rational, det P != 0; null: the identity) has a negative
   diagonal strictly dominating its rows on each of the parts^m equal sub-boxes tiling R'_i, so sigma D^2 p
   is negative definite on R'_i: |p| = sigma p is strictly concave on the convex R'_i and r_i is its unique
-  maximiser on R'_i.  L = max_i inf_(R_i) |p| > 0, so some |p(r_i)| >= L; "tree", a bisection tree over
-  s_domain (a box containing S, sides longer than 2 pi on a torus, c visibly 2 pi-periodic in each angle),
-  has leaves "p" with |p| < L and "r:i" inside R'_i after shifts by whole turns.
+  maximiser on R'_i, so |p(r_i)| >= |p(m_i)|.  "tree", a bisection tree over s_domain (a box containing S,
+  sides longer than 2 pi on a torus, c visibly 2 pi-periodic in each angle), has leaves "r:i" inside R'_i
+  after shifts by whole turns and "p:i" where sigma_i v . (c(m_i) - c(s)) > 0 and sigma_i v . (c(m_i) +
+  c(s)) > 0 (each v_j multiplies one difference, so the size of v cancels): |p(s)| < |p(m_i)| there.
 
-Then the maximum M of |p| over S is at least L, so it is not reached on a "p" leaf; a point x with
-|p(x)| = M lies (shifted) in some R'_i, where |p(x)| <= |p(r_i)| <= M forces x = r_i.  So every global
+Then the maximum M of |p| over S is not reached on a "p" leaf (|p| < |p(m_i)| <= |p(r_i)| <= M); a point x
+with |p(x)| = M lies (shifted) in some R'_i, where |p(x)| <= |p(r_i)| <= M forces x = r_i.  So every global
 maximiser of |p| is a zero r_i with D_s p(r_i) = 0 and p D_s^2 p(r_i) negative definite: for w = dphi(b),
 b in B not in E_phi, every r in C_phi(b) has the property Smooth Contact Cover asks of one.  A degenerate
 maximiser (gimbal lock: D^2 p singular) fails the definiteness test, so such a direction never proves.
@@ -40,11 +41,10 @@ from certify.kernel.balls import (
     env,
     iv_add,
     iv_mul,
-    lower_abs,
     to_fmpq,
 )
 from certify.kernel.boxes import CertError, box, contains_point, inside, integer, keys, leaves, matrix, vector
-from certify.kernel.calculus import add, collapse, derivative, free_vars, mul, num, periodic, simplify
+from certify.kernel.calculus import add, collapse, derivative, free_vars, mul, num, periodic, simplify, sub, substitute
 from certify.kernel.contact_separated import _det
 from certify.kernel.domain import TWO_PI, check_domain, turns
 
@@ -106,6 +106,17 @@ class CoverN:
         self.tape = Tape([p] + grad + hess, self.vs + tuple(spec.steering) + tuple(spec.body))
         self.body_dependent = any(free_vars(cj) & set(spec.body) for cj in spec.c)
         self.levels = Tape(list(spec.entries), spec.body)
+        self.ts = tuple(f"@t{i}" for i in range(self.ms))
+        at_t = []
+        for cj in spec.c:
+            for s, t in zip(spec.steering, self.ts):
+                cj = substitute(cj, s, ("var", t))
+            at_t.append(cj)
+        minus, plus = num(0), num(0)  # v . (c(t) - c(s)) and v . (c(t) + c(s)), each v_j met once per component
+        for vj, cs, ct in zip(self.vs, spec.c, at_t):
+            minus = add(minus, mul(("var", vj), sub(ct, cs)))
+            plus = add(plus, mul(("var", vj), add(ct, cs)))
+        self.compare = Tape([collapse(minus), collapse(plus)], self.vs + tuple(spec.steering) + self.ts + tuple(spec.body))
 
     def run(self, base: dict, s_values, mode, which):
         """Outputs `which` (0: p, 1..m: grad, then D^2 p row by row) at the s box or point."""
@@ -127,7 +138,7 @@ def _in_concave(leaf, concave, circle: bool) -> bool:
 
 
 def _branch(cov: CoverN, raw, where: str, base: dict):
-    """One branch: the Krawczyk zero box R, the concave box R' and inf_R |p|; returns (R', inf_R |p|)."""
+    """One branch: the Krawczyk zero box R and the concave box R'; returns (R', m, the sign of p on R')."""
     spec, ms = cov.spec, cov.ms
     keys(raw, {"zero", "concave", "P", "parts"}, where)
     zero = keys(raw["zero"], {"box", "m", "Y"}, f"{where}.zero")
@@ -152,26 +163,28 @@ def _branch(cov: CoverN, raw, where: str, base: dict):
         hess = cov.grad_hess(base, sub, SMOOTH)[1]
         if not negative_definite([[iv_mul(fmpq(sign), e) for e in row] for row in hess], p):
             raise CertError("concave", f"{where}: p D_s^2 p is not certified negative definite on R' (part {corner})")
-    return concave, lower_abs(cov.run(base, r, ENCLOSE, (0,))[0])
+    return concave, m, sign
 
 
 def check_cell(cov: CoverN, raw, q: int, base: dict, s_root) -> None:
-    """The branches, the level L and the S tree of cell q over the parameters `base` (v and b)."""
+    """The branches and the S tree of cell q over the parameters `base` (v and b)."""
     where, circle = f"cell {q}", cov.spec.steering_bounds is None
     keys(raw, {"branches", "tree"}, f"cells[{q}]")
     if not isinstance(raw["branches"], list) or not 1 <= len(raw["branches"]) <= MAX_BRANCHES:
         raise CertError("format", f"cells[{q}].branches: expected 1 to {MAX_BRANCHES} branches")
     try:
         found = [_branch(cov, b, f"{where} branch {i}", base) for i, b in enumerate(raw["branches"])]
-        level = max(low for _, low in found)
-        if not level > 0:
-            raise CertError("level", f"{where}: no branch has |p| certified > 0 on its zero box")
-        for pos, (leaf, kind, idx) in enumerate(leaves(raw["tree"], s_root, "r|p")):
-            if kind == "r" and (idx >= len(found) or not _in_concave(leaf, found[idx][0], circle)):
+        for pos, (leaf, kind, idx) in enumerate(leaves(raw["tree"], s_root, "rp|")):
+            if idx >= len(found):
+                raise CertError("tree", f"{where} S-leaf {pos}: no branch {idx}")
+            concave, m, sign = found[idx]
+            if kind == "r" and not _in_concave(leaf, concave, circle):
                 raise CertError("cover", f"{where} S-leaf {pos}: not inside the concave box of branch {idx} "
                                 "(modulo whole turns)")
-            if kind == "p" and not -level < cov.run(base, leaf, ENCLOSE, (0,))[0] < level:
-                raise CertError("cover", f"{where} S-leaf {pos}: |p| is not certified below L = max_i inf_(R_i) |p|")
+            if kind == "p":
+                at = base | env(cov.spec.steering, leaf) | env(cov.ts, m)
+                if not all(sign * d > 0 for d in cov.compare.run(at, ENCLOSE)):
+                    raise CertError("cover", f"{where} S-leaf {pos}: |p| is not certified below |p(m_{idx})|")
     except DomainError as err:
         raise CertError("domain", f"{where}: domain error: {err}") from None
 
@@ -230,5 +243,5 @@ def check_cover_n(cert: dict, spec) -> str:
             v = {cov.vs[axis]: fmpq(sign)} | env([cov.vs[j] for j in others], leaf[:n - 1])
             check_cell(cov, cells[idx], idx, v | env(spec.body, body), s_root)
             used += 1
-    return (f"for every direction of dphi and every b of B, a nondegenerate global maximiser of |pi(., b)| "
+    return (f"for every direction of dphi and every b of B, every global maximiser of |pi(., b)| is nondegenerate "
             f"({used} cells on {2 * n} faces of the direction cube, dim S = {ms})")

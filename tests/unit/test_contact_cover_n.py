@@ -60,7 +60,7 @@ def test_the_first_cell_is_accepted_on_its_leaf(geared):
 
 
 def _first_leaf(tree, tag):
-    return next(i for i, t in enumerate(tree) if t == tag)
+    return next(i for i, t in enumerate(tree) if isinstance(t, str) and t.startswith(tag))
 
 
 def _mutations(ev):
@@ -82,9 +82,9 @@ def _mutations(ev):
         z["m"][0] = str(Fraction(z["m"][0]) + Fraction(1, 4))
 
     edit("move the zero box", move_zero)
-    edit("drop a cover box of S", lambda bad: bad["cells"][0]["tree"].pop(_first_leaf(bad["cells"][0]["tree"], "p")))
+    edit("drop a cover box of S", lambda bad: bad["cells"][0]["tree"].pop(_first_leaf(bad["cells"][0]["tree"], "p:")))
     edit("a piece claimed inside R'", lambda bad: bad["cells"][0]["tree"].__setitem__(
-        _first_leaf(bad["cells"][0]["tree"], "p"), "r:0"))
+        _first_leaf(bad["cells"][0]["tree"], "p:"), "r:0"))
     edit("shrink R' to R", lambda bad: branch(bad).__setitem__("concave", copy.deepcopy(branch(bad)["zero"]["box"])))
     edit("a singular congruence P", lambda bad: branch(bad).__setitem__("P", [["1", "1"], ["1", "1"]]))
     edit("Y = 0", lambda bad: branch(bad)["zero"].__setitem__("Y", [["0", "0"], ["0", "0"]]))
@@ -97,7 +97,7 @@ def _mutations(ev):
     edit("change a face sign", swap_signs)
     edit("drop a face", lambda bad: bad["faces"].pop())
     edit("a cell index past the list", lambda bad: bad["faces"][0]["tree"].__setitem__(
-        _first_leaf(bad["faces"][0]["tree"], "c:0"), f"c:{len(bad['cells'])}"))
+        _first_leaf(bad["faces"][0]["tree"], "c:"), f"c:{len(bad['cells'])}"))
     return out
 
 
