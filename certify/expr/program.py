@@ -91,6 +91,26 @@ class Program:
             outs = tuple(builder.lower(e) for e in exprs)
         return Program(tuple(inputs), tuple(builder.code), outs)
 
+    @staticmethod
+    def from_definitions(defs: Sequence[tuple[sympy.Symbol, sympy.Expr]], exprs: Sequence[sympy.Expr],
+                         inputs: Sequence[sympy.Symbol]) -> Program:
+        """Lower `exprs` after `defs`, (symbol, expression) pairs in order, each a function of the inputs and of
+        the symbols defined before it: a symbol stays one register however often it is used, so a chain of
+        shared products (prefix products, say) stays linear in size, which sympy's flattening would lose."""
+        exprs = [as_sympy(e) for e in exprs]
+        needed: set = set().union(*(e.free_symbols for e in exprs))
+        used = []
+        for sym, e in reversed(defs):  # only the definitions the outputs use
+            if sym in needed:
+                e = as_sympy(e)
+                needed |= e.free_symbols
+                used.append((sym, e))
+        builder = _Builder(tuple(inputs))
+        for sym, e in reversed(used):
+            builder.alias[sym] = builder.lower(e)
+        outs = tuple(builder.lower(e) for e in exprs)
+        return Program(tuple(inputs), tuple(builder.code), outs)
+
     def __len__(self) -> int:
         return len(self.code)
 

@@ -22,7 +22,8 @@ boundary, and no critical point near it.
 Both trees also use "g:q" leaves (gamma > 0 and grad log(gamma^k / beta) . v < 0 on the
 leaf's points inside B, v an integer direction along which every entry that may vanish
 grows): they hold corners of B, where two entries vanish and N = 0, which no "x" or "b"
-leaf can hold.  "x:i" takes the natural or the mean-value enclosure of N_i.  With
+leaf can hold; in int B they close most leaves away from the zeros, where the enclosure of N, a sum of
+products of all M entries, is too wide.  "x:i" takes the natural or the mean-value enclosure of N_i.  With
 `[body] component = "destination"` the leaves of other components of the free space are
 tagged "c" (a coarse tree parts the free space first, certify/engines/interval/component.py),
 and a spurious minimum in B is refuted with a chain of free boxes joining it to d.  Without

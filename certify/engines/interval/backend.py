@@ -161,10 +161,11 @@ class IntervalFunction:
     """A vector function compiled once: f(lo, hi) with lo, hi of shape (boxes, dim) returns
     (lo, hi) of shape (boxes, outputs)."""
 
-    def __init__(self, exprs: Sequence[sympy.Expr], syms: Sequence[sympy.Symbol]):
+    def __init__(self, exprs: Sequence[sympy.Expr], syms: Sequence[sympy.Symbol], program: Program | None = None):
+        """exprs lowered with common subexpressions shared, or `program` when given (its outputs, over syms)."""
         self.syms = tuple(syms)
-        self.program = Program.from_sympy(list(exprs), self.syms)
-        self.n_out = len(exprs)
+        self.program = Program.from_sympy(list(exprs), self.syms) if program is None else program
+        self.n_out = len(self.program.outputs)
 
     def __call__(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         lo = np.atleast_2d(np.asarray(lo, dtype=float))

@@ -24,6 +24,7 @@ from certify.engines import small_linalg
 from certify.engines.interval import arith as A
 from certify.engines.interval.backend import IntervalFunction
 from certify.engines.interval.bnb import STUCK, UNDECIDED
+from certify.engines.interval.critical_map import critical_program
 from certify.engines.interval.krawczyk import float_inverse, krawczyk, morse_index
 from certify.expr.numeric import run as run_float
 from certify.expr.program import Program
@@ -84,11 +85,10 @@ class CriticalMaps:
         self.syms = syms
         self.n = len(syms)
         self.M = len(system.obstacles)
-        N = list(system.critical_map)
-        DN = [sympy.diff(e, b) for e in N for b in syms]
-        self.main = IntervalFunction([*system.obstacles, *N, system.gamma], syms)
-        self.jet = IntervalFunction([*N, *DN], syms)
-        self._float_newton = Program.from_sympy([*N, *DN], syms)
+        # N and DN with shared prefix and suffix products of the entries (linear in M, critical_map.py)
+        self.main = IntervalFunction((), syms, program=critical_program(system, "eNg"))
+        self.jet = IntervalFunction((), syms, program=critical_program(system, "ND"))
+        self._float_newton = self.jet.program
         self.k = int(system.k)
         # D_i gamma, D_i e_0, ..., D_i e_{M-1} for i = 0..n-1 (the leaf tags "p:i" and "m:i")
         self.slopes = IntervalFunction([sympy.diff(f, b) for b in syms for f in (system.gamma, *system.obstacles)], syms)
@@ -161,8 +161,11 @@ def _periodic_shifts(periodic: tuple[bool, ...]) -> list[np.ndarray]:
 class MorseSearch:
     """Stateful classifier for branch and bound on navigation.morse.
 
-    Leaf tags: "o:j" (e_j < 0 on the box), "x:i" (N_i excludes 0), "z:q" (the box lies
-    inside the q-th certified zero box).  Boxes that stay undecided once they are small
+    Leaf tags, tried in this order: "o:j" (e_j < 0 on the box), "x:i" (the natural enclosure
+    of N_i excludes 0), "g:q" (a sign of g . v, g = grad log(gamma^k / beta): its terms are
+    ratios, never products of all M entries, so its enclosure stays tight where N's does
+    not, in the interior as at the boundary), "x:i" by the mean-value form, "z:q" (the box
+    lies inside the q-th certified zero box).  Boxes that stay undecided once they are small
     trigger a zero search (Newton, then Krawczyk) from their centres; Newton limits on the
     boundary of B (corners, where N vanishes too) are set aside as `corners`.
     """
@@ -271,12 +274,21 @@ class MorseSearch:
                 q[i] = self.can_lo[i] + (q[i] - self.can_lo[i]) % TWO_PI
         return q
 
+    def _at_corner(self, P: np.ndarray) -> np.ndarray:
+        """Rows of P with some entry e_j <= BOUNDARY_TOL (floats)."""
+        if not self.maps.M or not P.shape[0]:
+            return np.zeros(P.shape[0], dtype=bool)
+        with np.errstate(all="ignore"):
+            e = np.stack(run_float(self.maps._float_obstacles, list(P.T)), axis=1)
+        return np.min(e, axis=1) <= BOUNDARY_TOL
+
     def discover(self, starts: np.ndarray) -> None:
         """Newton from `starts`; certify every new zero found inside B.  A point where
         Newton crawls (a degenerate zero) and no Krawczyk box works is a failed candidate."""
         P, conv, step = self.maps.newton(starts, iters=60, approximate=True)
         near = np.isfinite(step) & (step <= 1e-5 * self.scale) & np.all(np.isfinite(P), axis=1)
-        keep = conv | near
+        # where DN is numerically singular the solve fails (no step): at a corner of B that is a corner still
+        keep = conv | near | (~np.isfinite(step) & np.all(np.isfinite(P), axis=1) & self._at_corner(P))
         P, conv = P[keep], conv[keep]
         if P.shape[0] == 0:
             return
@@ -288,9 +300,7 @@ class MorseSearch:
         # N = k beta grad(gamma) - gamma grad(beta) vanishes wherever two entries do (beta and grad(beta) are 0 at a
         # corner of B): Newton crawls to such points, which are no zeros in int B; they are set aside, not kept as
         # failed candidates (whose neighbourhoods stay undecided), and the "g:q" leaves cover the corners
-        with np.errstate(all="ignore"):
-            e = np.stack(run_float(self.maps._float_obstacles, list(P.T)), axis=1) if P.shape[0] else np.zeros((0, 1))
-        corner = np.min(e, axis=1) <= BOUNDARY_TOL if self.maps.M else np.zeros(P.shape[0], dtype=bool)
+        corner = self._at_corner(P)
         for p in P[corner]:
             if not self._known(p, 1e-3 * self.scale):
                 self.corners.append(tuple(p.tolist()))
@@ -323,13 +333,12 @@ class MorseSearch:
             tags[ex] = f"x:{i}"
         und = tags == UNDECIDED
         if np.any(und):
+            tags[und] = slope_tags(maps, lo[und], hi[und], e_lo[und, :M], e_hi[und, :M], e_lo[und, M + n],
+                                   e_hi[und, M + n], grid=True)
+            und = tags == UNDECIDED
+        if np.any(und):
             tags[und] = mean_value_tags(maps, lo[und], hi[und])
             und = tags == UNDECIDED
-        near = und & ~np.all(clearly_positive(e_lo[:, :M], e_hi[:, :M]), axis=1)  # boxes that may meet the boundary
-        if np.any(near):
-            tags[near] = slope_tags(maps, lo[near], hi[near], e_lo[near, :M], e_hi[near, :M], e_lo[near, M + n],
-                                    e_hi[near, M + n], grid=True)
-        und = tags == UNDECIDED
         if not np.any(und):
             return tags
         width = np.max(hi - lo, axis=1)
