@@ -6,12 +6,13 @@ clear of every disk) is written as a spec; k is chosen as `certify tune` would: 
 smallest k of 2, 3, 4, 6, 8, 12, 16, 24 for which navigation.morse is PROVED (kernel-checked).  Then
 every obligation runs once, each timed in process CPU seconds, with the kernel's re-checks
 timed apart (the pipeline's `check_certificate` wrapped).  Printed per M: k, the CPU seconds
-of tune, of the full run and of navigation.morse, the morse and boundary leaves, the kernel's
-share of the run and of morse, the verdict counts; then the exponent e of a least-squares fit
+of tune, of the full run, of the engines (the run less the kernel), of the kernel and of
+navigation.morse, the morse and boundary leaves, the kernel's share of the run and of morse,
+the verdict counts and the three slowest obligations; then the exponent e of a least-squares fit
 y ~ M^e over M >= 2 for each column.  Stops before the next M once `--cpu-budget` CPU seconds
 are spent.  Figures, not tests.
 
-    python benchmarks/bench_scale.py [--ms 1,2,4,8,12,16,24] [--cpu-budget 900] [--seed 0]
+    python benchmarks/bench_scale.py [--ms 1,2,4,8,12,16,24] [--cpu-budget 900] [--seed 0] [--obligations ID,...]
 """
 
 from __future__ import annotations
@@ -111,7 +112,7 @@ def measure(m: int, seed: int, args) -> dict:
             start = time.process_time()
             system = load_system(spec)
             load_cpu = time.process_time() - start
-            for oid in IDS:
+            for oid in (args.obligations.split(",") if args.obligations else IDS):
                 options = pipeline.RunOptions(samples=args.samples, seed=seed, proofs=folder / "proofs",
                                               seconds=args.seconds, max_boxes=args.max_boxes, only=(oid,))
                 start = time.process_time()
@@ -120,10 +121,12 @@ def measure(m: int, seed: int, args) -> dict:
         by = {r.id: r for r in results}
         run = load_cpu + sum(cpu.values())
         kernel = sum(clock.cpu.values())
-        row.update(run=run, morse=cpu["navigation.morse"], kernel_run=kernel / run,
+        top = sorted(cpu, key=lambda o: -cpu[o])[:3]
+        row.update(run=run, engine=run - kernel, kernel=kernel, morse=cpu["navigation.morse"], kernel_run=kernel / run,
+                   slowest=", ".join(f"{o} {cpu[o]:.1f} (kernel {clock.cpu.get(o, 0.0):.1f})" for o in top),
                    kernel_morse=clock.cpu.get("navigation.morse", 0.0) / max(cpu["navigation.morse"], 1e-9),
                    leaves=by["navigation.morse"].facts.get("leaves"),
-                   boundary_leaves=by["navigation.boundary"].facts.get("leaves"),
+                   boundary_leaves=by["navigation.boundary"].facts.get("leaves") if "navigation.boundary" in by else None,
                    verdicts={v: sum(r.verdict.value == v for r in results) for v in ("PROVED", "REFUTED", "UNKNOWN")},
                    unknown=[r.id for r in results if r.verdict.value != "PROVED"])
         return row
@@ -146,10 +149,12 @@ def main() -> int:
     parser.add_argument("--samples", type=int, default=20000)
     parser.add_argument("--seconds", type=float, default=600.0, help="CPU-time safety cap per obligation")
     parser.add_argument("--max-boxes", type=int, default=200_000)
+    parser.add_argument("--obligations", default="", help="comma-separated ids (default: all fifteen); the run "
+                        "columns then cover these only, navigation.morse among them")
     args = parser.parse_args()
     rows, start = [], time.process_time()
-    print(f"{'M':>3} {'k':>3} {'tune s':>7} {'run s':>7} {'morse s':>8} {'leaves':>7} {'bnd leaves':>10} "
-          f"{'kernel/run':>10} {'kernel/morse':>12}  verdicts")
+    print(f"{'M':>3} {'k':>3} {'tune s':>7} {'run s':>7} {'engine s':>8} {'kernel s':>8} {'morse s':>8} {'leaves':>7} "
+          f"{'bnd leaves':>10} {'kernel/run':>10} {'kernel/morse':>12}  verdicts; slowest obligations (CPU s)")
     for m in (int(x) for x in args.ms.split(",")):
         if time.process_time() - start > args.cpu_budget:
             print(f"stopped before M = {m}: {time.process_time() - start:.0f} CPU s spent (--cpu-budget "
@@ -160,11 +165,12 @@ def main() -> int:
         if row["k"] is None:
             print(f"{m:3d}   -  {row['tune']:7.1f}  navigation.morse not PROVED for any k in {KS}: {row['tried']}")
             continue
-        print(f"{m:3d} {row['k']:3d} {row['tune']:7.1f} {row['run']:7.1f} {row['morse']:8.1f} {row['leaves']!s:>7} "
-              f"{row['boundary_leaves']!s:>10} {row['kernel_run']:10.0%} {row['kernel_morse']:12.0%}  "
-              f"{row['verdicts']}{'  not proved: ' + ', '.join(row['unknown']) if row['unknown'] else ''}", flush=True)
+        print(f"{m:3d} {row['k']:3d} {row['tune']:7.1f} {row['run']:7.1f} {row['engine']:8.1f} {row['kernel']:8.1f} "
+              f"{row['morse']:8.1f} {row['leaves']!s:>7} {row['boundary_leaves']!s:>10} {row['kernel_run']:10.0%} "
+              f"{row['kernel_morse']:12.0%}  {row['verdicts']}"
+              f"{'  not proved: ' + ', '.join(row['unknown']) if row['unknown'] else ''}; {row['slowest']}", flush=True)
     done = [r for r in rows if r.get("run")]
-    fits = {key: exponent(done, key) for key in ("run", "morse", "leaves", "boundary_leaves")}
+    fits = {key: exponent(done, key) for key in ("run", "engine", "kernel", "morse", "leaves", "boundary_leaves")}
     print("growth exponents (y ~ M^e, M >= 2): " + ", ".join(
         f"{key} {e:.2f}" if e is not None else f"{key} -" for key, e in fits.items()))
     print(f"total {time.process_time() - start:.0f} CPU s")

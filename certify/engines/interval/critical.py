@@ -380,14 +380,28 @@ class MorseSearch:
 
 
 MV_MARGIN = 0.25  # a mean-value tag needs its enclosure this many widths away from 0
+MV_PREDICT = 1.5  # the form is tried where |N_i(m)| > MV_PREDICT sum_j |DN_ij(m)| (X_j - m_j) in floats
 
 
 def mean_value_tags(maps: CriticalMaps, lo, hi) -> np.ndarray:
     """Tags "x:i" from the mean-value form N_i(m) + sum_j DN_ij(X) (X_j - m_j), m the box's exact midpoint (the
     kernel tries it when the natural enclosure of N_i does not exclude 0); UNDECIDED elsewhere."""
-    n = maps.n
     tags = np.full(lo.shape[0], UNDECIDED, dtype=object)
     m = 0.5 * (lo + hi)
+    # the form can only exclude 0 where |N_i(m)| exceeds sum_j |DN_ij| (X_j - m_j): predicted in floats at m (a
+    # filter, no claim), the interval jet is run on those boxes only
+    Nm, Jm = maps.float_N_DN(m)
+    with np.errstate(all="ignore"):
+        spread = np.sum(np.abs(Jm) * (0.5 * (hi - lo))[:, None, :], axis=2)
+        hopeful = np.any(np.abs(Nm) > MV_PREDICT * spread, axis=1) | ~np.all(np.isfinite(Nm) & np.isfinite(spread), axis=1)
+    if np.any(hopeful):
+        tags[hopeful] = _mean_value_tags(maps, lo[hopeful], hi[hopeful], m[hopeful])
+    return tags
+
+
+def _mean_value_tags(maps: CriticalMaps, lo, hi, m) -> np.ndarray:
+    n = maps.n
+    tags = np.full(lo.shape[0], UNDECIDED, dtype=object)
     f_lo, f_hi = maps.jet(m, m)
     j_lo, j_hi = maps.jet(lo, hi)
     for i in reversed(range(n)):
