@@ -3,10 +3,12 @@
 For seeded layouts of bench_scale.py (M disks in a workspace disk of radius 10), navigation.morse runs through
 the pipeline (engine search, then the kernel's re-check); its certified critical points (other than d) are
 compared with an independent computation that shares no code with the engine or the kernel: the gradient of
-log phi written out in numpy from the disk geometry, zeros found by scipy.optimize.root from a grid of starts
-in the free space, deduplicated, and each one's Morse index taken as the number of negative eigenvalues of a
-central finite-difference Hessian of log phi.  Printed per layout: the certified and the independent counts of
-minima, saddles and maxima, and whether every independent zero lies in a certified zero's box (and back).
+L = log(gamma^k / beta) (phi grows with L, so they share critical points and, there, Hessian inertia) written
+out in numpy from the disk geometry, zeros found by scipy.optimize.root from a grid of starts in the free
+space, deduplicated, and each one's Morse index taken as the number of negative eigenvalues of a central
+finite-difference Hessian of L.  Printed per layout: the certified and the independent counts of
+minima, saddles and maxima, and whether every independent zero lies in a certified zero's box (and back); with
+a k too small (REFUTED, a spurious minimum), whether an independent minimum lies in the certified box.
 Figures, not a test (tests/conformance/test_critical_points_independent.py runs one small layout).
 
     python benchmarks/check_critical_points.py [--cases 4:1,8:2,12:3] [--k 0] [--grid 40]
@@ -29,8 +31,8 @@ from bench_scale import DEST, KS, R, layout, write_spec  # noqa: E402
 
 
 class SphereWorld:
-    """log phi and its gradient for phi = gamma / (gamma^k + beta)^(1/k), gamma = |x - d|^2,
-    beta = (R^2 - |x|^2) prod_j (|x - c_j|^2 - r_j^2): numpy only."""
+    """phi = gamma / (gamma^k + beta)^(1/k), gamma = |x - d|^2, beta = (R^2 - |x|^2) prod_j (|x - c_j|^2 - r_j^2),
+    through L = log(gamma^k / beta) and its gradient: numpy only."""
 
     def __init__(self, disks, k: int, radius: float = R, dest=DEST):
         self.c = np.array([[x, y] for x, y, _ in disks], dtype=float).reshape(-1, 2)
@@ -46,27 +48,28 @@ class SphereWorld:
         e0, ej = self.entries(x)
         return bool(e0 > 0 and np.all(ej > 0))
 
-    def log_phi(self, x) -> float:
-        e0, ej = self.entries(x)
-        gamma = float((x - self.d) @ (x - self.d))
-        log_beta = np.log(e0) + np.sum(np.log(ej))
-        return np.log(gamma) - np.logaddexp(self.k * np.log(gamma), log_beta) / self.k
-
     def g(self, x):
-        """k grad(gamma)/gamma - grad(beta)/beta: a positive multiple of grad log phi away from d and the boundary."""
+        """grad L = k grad(gamma)/gamma - grad(beta)/beta (a positive multiple of grad phi away from d and the boundary)."""
         gamma = (x - self.d) @ (x - self.d)
         e0, ej = self.entries(x)
         out = self.k * 2 * (x - self.d) / gamma + 2 * x / e0
         return out - np.sum(2 * (x[None] - self.c) / ej[:, None], axis=0)
 
+    def log_ratio(self, x) -> float:
+        """L = log(gamma^k / beta) = k log gamma - log beta: phi = (1 + exp(-L))^(-1/k) grows with L, so at a
+        critical point Hess phi is a positive multiple of Hess L (same inertia).  log phi itself is about
+        -exp(-L) / k, far below rounding where gamma^k >> beta, and its finite differences would be noise."""
+        e0, ej = self.entries(x)
+        return self.k * np.log((x - self.d) @ (x - self.d)) - np.log(e0) - np.sum(np.log(ej))
+
     def index(self, x, h: float = 1e-4) -> int:
-        """Negative eigenvalues of the central finite-difference Hessian of log phi at x."""
+        """Negative eigenvalues of the central finite-difference Hessian of L at x."""
         H = np.zeros((2, 2))
+        f = self.log_ratio
         for i in range(2):
             for j in range(2):
                 ei, ej = np.eye(2)[i] * h, np.eye(2)[j] * h
-                H[i, j] = (self.log_phi(x + ei + ej) - self.log_phi(x + ei - ej) - self.log_phi(x - ei + ej)
-                           + self.log_phi(x - ei - ej)) / (4 * h * h)
+                H[i, j] = (f(x + ei + ej) - f(x + ei - ej) - f(x - ei + ej) + f(x - ei - ej)) / (4 * h * h)
         return int(np.sum(np.linalg.eigvalsh(0.5 * (H + H.T)) < 0))
 
     def critical_points(self, grid: int = 40) -> list[tuple[np.ndarray, int]]:
@@ -101,7 +104,7 @@ def certified(spec: Path):
     with tempfile.TemporaryDirectory() as tmp:
         opts = pipeline.RunOptions(samples=2000, seed=0, proofs=Path(tmp), only=("navigation.morse",))
         (res,) = pipeline.run_system(system, opts)
-        if res.verdict.value != "PROVED" or not res.certificate:
+        if res.verdict.value not in ("PROVED", "REFUTED") or not res.certificate:
             return res.verdict.value, []
         cert = json.loads(Path(res.certificate).read_text())
     dest = np.array([float(v) for v in system.destination])
@@ -133,7 +136,9 @@ def compare(m: int, seed: int, k: int | None, grid: int) -> dict:
     return {"M": m, "seed": seed, "k": k, "verdict": verdict, "certified": counts([i for *_, i in zeros]),
             "independent": counts([i for _, i in points]), "independent_in_certified": f"{held}/{len(points)}",
             "certified_found": f"{holds}/{len(zeros)}",
-            "agree": verdict == "PROVED" and held == len(points) == holds == len(zeros)}
+            # PROVED: the complete lists agree; REFUTED: the certified spurious minimum holds an independent minimum
+            "agree": (verdict == "PROVED" and held == len(points) == holds == len(zeros))
+            or (verdict == "REFUTED" and holds == len(zeros) > 0)}
 
 
 def main() -> int:

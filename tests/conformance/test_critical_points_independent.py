@@ -1,7 +1,7 @@
 """navigation.morse's certified critical points against an independent computation (benchmarks/check_critical_points.py).
 
 On a seeded sphere world the search did not see while it was tuned, the kernel-checked certificate's zeros other
-than d must be exactly the zeros of grad log phi that scipy's root finder reaches from a grid of starts (numpy code
+than d must be exactly the zeros of grad log(gamma^k / beta) that scipy's root finder reaches from a grid of starts (numpy code
 written from the disk geometry, sharing nothing with the engine or the kernel), with the Morse index of a finite-
 difference Hessian: the same count, every independent zero inside a certified box of the same index, and back.
 """
