@@ -40,7 +40,8 @@ MAX_NODES = 60_000    # boxes the tree may visit (a count: the same work on ever
 PHI_TOP = Fraction(1)  # the first phi_top tried (1: no exception at the top of phi)
 TOP_STEPS = tuple(range(7, 0, -1))  # then 1 - 2^-j for these j in turn, where a leaf near phi = 1 fails
 # (on necklace3 j = 10 exhausts 20,000 boxes; j = 7 closes the tree in ~51,000)
-CPU_SHARE = 12.0       # the CPU-time safety cap is --seconds times this: MAX_NODES bounds the work, not the clock
+CPU_SHARE = 20.0      # the CPU-time safety cap is --seconds times this: MAX_NODES bounds the work, not the clock
+                      # (necklace3: search ~450 CPU-s, kernel re-check ~190 CPU-s, both under the cap)
 
 
 def _unknown(reason: str, detail: dict | None = None) -> Evidence:
