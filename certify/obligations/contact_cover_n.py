@@ -15,6 +15,7 @@ import numpy as np
 from certify.engines.certificate_numbers import rational_strings
 from certify.engines.contact_cover_n import CoverNModel, CoverNSearch, s_root
 from certify.engines.subdivision import BudgetExceeded, Deadline, subdivide
+from certify.expr.program import as_sympy
 from certify.obligations.contact_domain import body_root
 from certify.verdict import Evidence
 
@@ -63,7 +64,9 @@ def search_cover_n(system, budget, progress, deadline: Deadline) -> Evidence:
 
             lo = [-1.0] * (n - 1) + (list(body_lo) if model.body_dependent else [])
             hi = [1.0] * (n - 1) + (list(body_hi) if model.body_dependent else [])
-            dims = list(range(len(lo)))
+            moving = set().union(*[as_sympy(cj).free_symbols for cj in system.c])
+            dims = list(range(n - 1)) + [n - 1 + j for j, b in enumerate(system.body_syms)
+                                         if model.body_dependent and b in moving]
             try:
                 if dims:
                     tree, _ = subdivide(lo, hi, classify, dims, _Boxes(min(FACE_BOXES, _max(budget))), progress,
