@@ -40,8 +40,7 @@ def geared():
     return load_system(GEARED), json.loads(PROOF.read_text())["evidence"]
 
 
-@pytest.mark.slow
-def test_the_committed_certificate_is_accepted(geared):
+def test_the_committed_certificate_is_accepted(geared):  # about 2 CPU-s
     system, ev = geared
     assert ev["form"] == "cover_n" and len(ev["faces"]) == 4
     verdict = kernel(system, ev)
