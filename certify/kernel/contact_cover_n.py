@@ -105,7 +105,13 @@ class CoverN:
         hess = [collapse(simplify(derivative(g, s))) for g in grad for s in spec.steering]
         self.tape = Tape([p] + grad + hess, self.vs + tuple(spec.steering) + tuple(spec.body))
         self.body_dependent = any(free_vars(cj) & set(spec.body) for cj in spec.c)
-        self.levels = Tape(list(spec.entries), spec.body)
+        self.levels = None
+        if self.body_dependent:  # "o" leaves: B as a set of body points
+            try:
+                self.levels = Tape(list(spec.entries), spec.body)
+            except DomainError as err:
+                raise CertError("domain", f"c depends on b and the obstacle entries are not functions of b alone: "
+                                f"{err}") from None
         self.ts = tuple(f"@t{i}" for i in range(self.ms))
         at_t = []
         for cj in spec.c:
@@ -234,7 +240,7 @@ def check_cover_n(cert: dict, spec) -> str:
                     raise CertError("domain", f"c is not visibly 2*pi-periodic in {name}")
         for pos, (leaf, kind, idx) in enumerate(leaves(tree, root, "co|")):
             body = leaf[n - 1:] if cov.body_dependent else tuple((fmpq(0), fmpq(0)) for _ in range(n))
-            if kind == "o" and cov.body_dependent and idx < len(spec.entries):
+            if kind == "o" and cov.levels is not None and idx < len(spec.entries):
                 if not cov.levels.run(env(spec.body, body), ENCLOSE, (idx,))[0] < 0:
                     raise CertError("tree", f"face ({axis}, {sign}) leaf {pos}: e_{idx} is not certified < 0")
                 continue
