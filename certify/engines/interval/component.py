@@ -14,8 +14,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 from certify.engines.interval.bnb import UNDECIDED, Budget, branch_and_bound
 from certify.engines.interval.critical import TWO_PI, CriticalMaps, clearly_negative, clearly_positive
@@ -185,6 +183,9 @@ def components(maps: CriticalMaps, root_lo, root_hi, periodic, destination, widt
     cand = np.array([b[2] == "a" for b in boxes])
     idx = np.flatnonzero(cand)
     pairs = _touching(lo[idx], hi[idx], periodic)
+    from scipy.sparse import coo_matrix  # imported here: a run that never asks for components does not pay for scipy
+    from scipy.sparse.csgraph import connected_components
+
     graph = coo_matrix((np.ones(pairs.shape[0]), (pairs[:, 0], pairs[:, 1])), shape=(idx.size, idx.size))
     _, roots = connected_components(graph, directed=False)
     d = np.array([float(v) for v in destination])
