@@ -128,7 +128,11 @@ class CoverNSearch:
                     break
             if self.circle:
                 x = np.mod(x, 2 * math.pi)
-            val = abs(float(self.m.values(v, x[None, :], b)[0][0]))
+            pv, _, hv = self.m.values(v, x[None, :], b)
+            lam = np.linalg.eigvalsh(np.sign(pv[0]) * hv[0])
+            if lam.max() > 1e-6 * max(1.0, float(np.abs(lam).max())):
+                continue  # Newton found a saddle or a minimum of |p|, not a maximiser
+            val = abs(float(pv[0]))
             if val >= 0.7 * top and not any(self._same(x, y) for y in out):
                 out.append(x)
         return out
