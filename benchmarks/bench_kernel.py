@@ -1,12 +1,21 @@
-"""Kernel re-check time per certificate kind and per leaf, as ratios to a baseline run alongside.
+"""Kernel re-check cost, compiled balls against the exact interpreter on the same leaves, in CPU seconds.
 
-    python benchmarks/bench_kernel.py [--engine] [--repeat 3]
+    python benchmarks/bench_kernel.py [--parts certificates,ops,leaves,necklace4,share] [--ms 1,2,4,8,12,16]
+                                      [--sample 2000]
 
-Certificates: tests/conformance/fixtures/proofs/, proofs/ and, with --engine, the
-navigation certificates the engine produces for systems/unicycle.toml and beads.toml.
-Baseline (same run, same leaves): the kernel's own tree rebuild alone (no evaluation),
-and one exact-rational evaluation of N at every leaf's centre.  Ratios, not seconds,
-are the figures to compare across machines.
+Every figure is process CPU time (time.process_time), so the load of a shared machine does not inflate it.
+The baseline is the exact interpreter (Tape.run over rationals and exact-endpoint intervals) that every leaf
+used before the compiled balls, run in the same process on the same leaves and checks: the context variable
+certify.kernel.balls.BALLS switched off.  A verdict does not depend on it (tests/unit/test_kernel_arbcode.py).
+
+- certificates: every certificate of proofs/ and tests/conformance/fixtures/proofs/, checked both ways.
+- ops: instructions of the programs for N (all outputs) and DN as the number M of disks grows.
+- leaves: sphere worlds of M disks (benchmarks/bench_scale.py's seeded layouts; k the smallest of bench_scale.KS
+  with navigation.morse PROVED by the engine): us per leaf of the navigation.morse certificate's leaves, balls
+  and exact, on the same leaves (an even sample of at most --sample leaves).
+- necklace4: the 4-bead necklace (benchmarks/dims_specs.py): the engine's navigation.morse search, the kernel's
+  re-check with balls in full, and the exact baseline on an even sample of the same leaves (scaled per leaf).
+- share: the kernel's share of a full run (every obligation) of unicycle, beads, necklace3 and an M = 12 world.
 """
 
 from __future__ import annotations
@@ -14,79 +23,189 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
+import math
+import sys
+import tempfile
 import time
 from pathlib import Path
 
-from flint import ctx
-
-from certify.kernel import PRECISION, check_certificate
-from certify.kernel.balls import to_fmpq
-from certify.kernel.boxes import box, leaves
-from certify.kernel.navigation import navigation_field
-from certify.kernel.spec import read_spec
-
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "benchmarks"))
+sys.path.insert(0, str(ROOT))
 
 
-def _certificates(engine: bool):
+def _cpu(fn) -> tuple[float, object]:
+    start = time.process_time()
+    out = fn()
+    return time.process_time() - start, out
+
+
+def _with_balls(on: bool, fn):
+    from certify.kernel.balls import BALLS
+
+    token = BALLS.set(on)
+    try:
+        return _cpu(fn)
+    finally:
+        BALLS.reset(token)
+
+
+def certificates() -> None:
+    from certify.kernel import check_certificate
+
+    print(f"{'certificate':48} {'status':9} {'balls s':>8} {'exact s':>8} {'ratio':>6}")
+    total = [0.0, 0.0]
     for base in (ROOT / "tests/conformance/fixtures", ROOT):
         for path in sorted((base / "proofs").glob("*/*.json")):
             cert = json.loads(path.read_bytes())
-            yield f"{path.parent.name}/{path.stem}", cert, (base / cert["spec_path"]).read_bytes()
-    if engine:
-        from certify.obligations.declaration import SearchContext
-        from certify.obligations.navigation import Budget, search_boundary, search_morse
-        from certify.system import load_system
-        for spec in ("systems/unicycle.toml", "systems/beads.toml"):
-            data = (ROOT / spec).read_bytes()
-            system = load_system(ROOT / spec)
-            for ob, fn in (("navigation.morse", search_morse), ("navigation.boundary", search_boundary)):
-                ev = fn(system, SearchContext(budget=Budget()))
-                if ev.certificate is not None:
-                    yield f"engine:{Path(spec).stem}/{ob}", {
-                        "format": 1, "certify_version": "0.1.0", "system": Path(spec).stem, "spec_path": spec,
-                        "spec_sha256": hashlib.sha256(data).hexdigest(), "obligation": ob, "verdict": ev.claim,
-                        "method": ev.method, "evidence": ev.certificate}, data
+            spec = (base / cert["spec_path"]).read_bytes()
+            fast, v1 = _with_balls(True, lambda cert=cert, spec=spec: check_certificate(cert, spec))
+            slow, v2 = _with_balls(False, lambda cert=cert, spec=spec: check_certificate(cert, spec))
+            total[0] += fast
+            total[1] += slow
+            same = "" if v1.status == v2.status else "  DIFFERENT VERDICTS"
+            print(f"{path.parent.name + '/' + path.stem:48} {v1.status:9} {fast:8.2f} {slow:8.2f} "
+                  f"{slow / max(fast, 1e-9):6.1f}{same}", flush=True)
+    print(f"{'total':48} {'':9} {total[0]:8.2f} {total[1]:8.2f} {total[1] / max(total[0], 1e-9):6.1f}")
 
 
-def _best(fn, repeat: int) -> float:
-    best = float("inf")
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t)
-    return best
+def _world(folder: Path, m: int, k: int) -> Path:
+    from bench_scale import write_spec
+
+    return write_spec(folder, m, 0, k)
 
 
-def _baselines(cert, spec_bytes, repeat):
-    ev = cert["evidence"]
-    if cert["obligation"] not in ("navigation.morse", "navigation.boundary") or not ev.get("tree"):
-        return None, None, 0  # the rebuild and N baselines apply to navigation trees only
+def ops(ms) -> None:
+    from certify.kernel.navigation import navigation_field
+    from certify.kernel.spec import read_spec
+
+    print(f"{'M':>3} {'N ops':>6} {'N_0 ops':>8} {'DN ops':>7} {'DN row 0':>9} {'levels':>7}")
+    with tempfile.TemporaryDirectory() as tmp:
+        for m in ms:
+            spec = read_spec(_world(Path(tmp), m, 4).read_bytes())
+            f = navigation_field(spec)
+            n = len(spec.body)
+            print(f"{m:3d} {len(f.N.code):6d} {len(f.N._slice((0,))):8d} {len(f.DN.code):7d} "
+                  f"{len(f.DN._slice(tuple(range(n)))):9d} {len(f.levels.code):7d}", flush=True)
+
+
+def _engine_morse(spec_path: Path):
+    from certify.engines.interval.bnb import Budget
+    from certify.obligations.declaration import SearchContext
+    from certify.obligations.navigation import search_morse
+    from certify.system import load_system
+
+    system = load_system(spec_path)
+    seconds, ev = _cpu(lambda: search_morse(system, SearchContext(budget=Budget(4_000_000, 1200.0))))
+    return seconds, ev, system
+
+
+def _leaf_times(spec_bytes: bytes, evidence: dict, sample: int) -> tuple[int, int, float, float]:
+    """(leaves, sampled, us per sampled leaf with balls, the same exactly), on an even sample of the leaves."""
+    from certify.kernel import navigation as nav
+    from certify.kernel.balls import BALLS
+    from certify.kernel.boxes import box, leaves, tag
+    from certify.kernel.spec import read_spec
+
     spec = read_spec(spec_bytes)
-    with ctx.workprec(PRECISION):
-        root = box(ev["domain"], len(spec.body), "domain")
-        rebuilt = leaves(ev["tree"], root)
-        field = navigation_field(spec)
-        centres = [{n: to_fmpq((lo + hi) / 2) for n, (lo, hi) in zip(spec.body, b)} for b, _ in rebuilt]
-        rebuild = _best(lambda: leaves(ev["tree"], root), repeat)
-        points = _best(lambda: [field.N.run(env) for env in centres], repeat)
-    return rebuild, points, len(rebuilt)
+    field = nav.navigation_field(spec)
+    n = len(spec.body)
+    zeros = [nav._read_zero(z, q, n) for q, z in enumerate(evidence["zeros"])]
+    rebuilt = leaves(evidence["tree"], box(evidence["domain"], n, "domain"))
+    step = max(1, len(rebuilt) // sample)
+    chosen = [(leaf, *tag(text, "leaf")) for leaf, text in rebuilt[::step]]
+    allowed = "oxzg" + ("c" if spec.component else "")
+    out = []
+    for on in (True, False):
+        token = BALLS.set(on)
+        try:
+            seconds, failures = _cpu(lambda: [nav.leaf_failure(field, spec, zeros, leaf, kind, idx, allowed)
+                                              for leaf, kind, idx in chosen])
+        finally:
+            BALLS.reset(token)
+        if any(failures):
+            raise SystemExit(f"a leaf failed ({'balls' if on else 'exact'}): {next(f for f in failures if f)}")
+        out.append(seconds / len(chosen) * 1e6)
+    return len(rebuilt), len(chosen), out[0], out[1]
+
+
+def per_leaf(ms, sample: int) -> None:
+    from bench_scale import KS
+
+    print(f"{'M':>3} {'k':>3} {'leaves':>7} {'sampled':>8} {'balls us/leaf':>14} {'exact us/leaf':>14} {'ratio':>6}")
+    with tempfile.TemporaryDirectory() as tmp:
+        for m in ms:
+            for k in KS:
+                path = _world(Path(tmp), m, k)
+                _, ev, _ = _engine_morse(path)
+                if ev.claim == "PROVED":
+                    break
+            else:
+                print(f"{m:3d}   -  navigation.morse not PROVED by the engine for k in {KS}")
+                continue
+            count, chosen, fast, slow = _leaf_times(path.read_bytes(), ev.certificate, sample)
+            print(f"{m:3d} {k:3d} {count:7d} {chosen:8d} {fast:14.0f} {slow:14.0f} {slow / fast:6.1f}", flush=True)
+
+
+def necklace4(sample: int) -> None:
+    from dims_specs import necklace
+
+    from certify.kernel import check_certificate
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "necklace4.toml"
+        path.write_text(necklace(4, [0, math.pi / 2, math.pi, 3 * math.pi / 2], k=2))
+        engine, ev, system = _engine_morse(path)
+        print(f"necklace4 navigation.morse: engine {ev.claim or 'UNKNOWN'} {engine:.1f} CPU-s, "
+              f"{ev.detail.get('leaves', 0)} leaves", flush=True)
+        if ev.certificate is None:
+            return
+        data = path.read_bytes()
+        cert = {"format": 1, "certify_version": "0.1.0", "system": system.name, "spec_path": "spec.toml",
+                "spec_sha256": hashlib.sha256(data).hexdigest(), "obligation": "navigation.morse",
+                "verdict": ev.claim, "method": "interval", "evidence": ev.certificate}
+        kernel, verdict = _with_balls(True, lambda: check_certificate(cert, data))
+        print(f"  kernel re-check with balls: {verdict.status} {kernel:.1f} CPU-s ({verdict.reason})", flush=True)
+        count, chosen, fast, slow = _leaf_times(data, ev.certificate, sample)
+        print(f"  leaf checks on {chosen} of {count} leaves: balls {fast:.0f} us/leaf, exact {slow:.0f} us/leaf "
+              f"({slow / fast:.1f}x); the exact leaf checks alone would take ~{slow * count / 1e6:.0f} CPU-s")
+
+
+def share() -> None:
+    from bench_scale import KernelClock
+
+    from certify import pipeline
+    from certify.system import load_system
+
+    print(f"{'system':22} {'run CPU-s':>10} {'kernel CPU-s':>13} {'kernel share':>13}  verdicts")
+    with tempfile.TemporaryDirectory() as tmp:
+        specs = {name: ROOT / "systems" / f"{name}.toml" for name in ("unicycle", "beads", "necklace3")}
+        specs["sphere world M = 12"] = _world(Path(tmp), 12, 4)
+        for name, spec in specs.items():
+            with KernelClock() as clock:
+                start = time.process_time()
+                system = load_system(spec)
+                options = pipeline.RunOptions(seed=0, proofs=Path(tmp) / "proofs" / name)
+                results = pipeline.run_system(system, options)
+                run = time.process_time() - start
+            kernel = sum(clock.cpu.values())
+            verdicts = {v: sum(r.verdict.value == v for r in results) for v in ("PROVED", "REFUTED", "UNKNOWN")}
+            print(f"{name:22} {run:10.1f} {kernel:13.1f} {kernel / run:13.0%}  {verdicts}", flush=True)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--engine", action="store_true", help="also check the engine's navigation certificates")
-    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--parts", default="certificates,ops,leaves,necklace4,share")
+    parser.add_argument("--ms", default="1,2,4,8,12,16")
+    parser.add_argument("--sample", type=int, default=2000, help="leaves per certificate for the per-leaf figures")
     args = parser.parse_args()
-    print(f"{'certificate':46} {'status':9} {'leaves':>7} {'check s':>9} {'us/leaf':>8} {'x rebuild':>10} {'x N(centre)':>11}")
-    for name, cert, spec_bytes in _certificates(args.engine):
-        status = check_certificate(cert, spec_bytes).status
-        seconds = _best(lambda cert=cert, spec_bytes=spec_bytes: check_certificate(cert, spec_bytes), args.repeat)
-        rebuild, points, count = _baselines(cert, spec_bytes, args.repeat)
-        per_leaf = f"{seconds / count * 1e6:8.0f}" if count else f"{'-':>8}"
-        r1 = f"{seconds / rebuild:10.0f}" if rebuild else f"{'-':>10}"
-        r2 = f"{seconds / points:11.2f}" if points else f"{'-':>11}"
-        print(f"{name:46} {status:9} {count:7d} {seconds:9.4f} {per_leaf} {r1} {r2}")
+    ms = [int(x) for x in args.ms.split(",")]
+    parts = args.parts.split(",")
+    for part, run in (("certificates", certificates), ("ops", lambda: ops(ms)), ("leaves", lambda: per_leaf(ms, args.sample)),
+                      ("necklace4", lambda: necklace4(args.sample)), ("share", share)):
+        if part in parts:
+            print(f"== {part}")
+            run()
 
 
 if __name__ == "__main__":

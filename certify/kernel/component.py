@@ -21,7 +21,9 @@ from __future__ import annotations
 
 from fractions import Fraction
 from itertools import product
-from math import ceil, floor, prod
+from math import ceil, prod
+
+from flint import fmpq
 
 from certify.kernel.balls import DomainError, env
 from certify.kernel.boxes import CertError, box
@@ -38,17 +40,34 @@ def _meets(a, b) -> bool:
     return all(alo <= bhi and blo <= ahi for (alo, ahi), (blo, bhi) in zip(a, b))
 
 
-def _translates(spec, leaf, root) -> list:
+def _q(x) -> fmpq:
+    return fmpq(x.numerator, x.denominator)
+
+
+def _exact_box(b) -> tuple:
+    """The box with fmpq endpoints (the same rationals; fmpq arithmetic is C-level)."""
+    return tuple((_q(lo), _q(hi)) for lo, hi in b)
+
+
+def _turns(root) -> list[list[tuple]]:
+    """Per coordinate, the enclosures (k TURN_lo, k TURN_hi) sorted, of 2 pi k for |k| <= the root side / 6 + 1."""
+    out = []
+    for rlo, rhi in root:
+        reach = ceil((rhi - rlo) / 6) + 1  # 2 pi > 6
+        out.append([(min(k * _q(TURN[0]), k * _q(TURN[1])), max(k * _q(TURN[0]), k * _q(TURN[1])))
+                    for k in range(-reach, reach + 1)])
+    return out
+
+
+def _translates(spec, leaf, root, turns) -> list:
     """The leaf and (on a torus) its translates by 2 pi k that meet the root box, each enlarged to hold every
-    translate by the rational enclosure of 2 pi k."""
+    translate by the rational enclosure of 2 pi k (turns: _turns(root))."""
     if not spec.periodic:
         return [leaf]
     out: list[tuple] = [()]
-    for (lo, hi), (rlo, rhi) in zip(leaf, root):
-        reach = ceil((rhi - rlo) / 6) + 1  # 2 pi > 6
+    for (lo, hi), (rlo, rhi), shifts in zip(leaf, root, turns):
         sides = []
-        for k in range(-reach, reach + 1):
-            t_lo, t_hi = min(k * TURN[0], k * TURN[1]), max(k * TURN[0], k * TURN[1])
+        for t_lo, t_hi in shifts:
             side = (lo + t_lo, hi + t_hi)
             if side[0] <= rhi and rlo <= side[1]:
                 sides.append(side)
@@ -65,8 +84,9 @@ def _near_mod(x: float, lo: float, hi: float, periodic: bool) -> bool:
 
 
 def _cells(b, root, h) -> list[range]:
-    """The grid cells (per coordinate, a range of indices) a closed box meets."""
-    return [range(floor((lo - rlo) / step), floor((hi - rlo) / step) + 1) for (lo, hi), (rlo, _), step in zip(b, root, h)]
+    """The grid cells (per coordinate, a range of indices) a closed box meets (fmpq boxes)."""
+    return [range(int(((lo - rlo) / step).floor()), int(((hi - rlo) / step).floor()) + 1)
+            for (lo, hi), (rlo, _), step in zip(b, root, h)]
 
 
 def check_component(spec, rebuilt, root) -> str:
@@ -97,14 +117,17 @@ def check_component(spec, rebuilt, root) -> str:
             raise CertError("component", f"the adjacency check exceeds its budget of {MAX_COMPONENT_WORK} steps")
 
     grid: dict[tuple, list] = {}
+    root, cell = _exact_box(root), [_q(step) for step in h]
+    turns = _turns(root) if spec.periodic else []
+    others, ours = [_exact_box(b) for b in others], [_exact_box(b) for b in ours]
     for leaf in others:
-        for b in _translates(spec, leaf, root):
-            cells = _cells(b, root, h)
+        for b in _translates(spec, leaf, root, turns):
+            cells = _cells(b, root, cell)
             spend(prod(len(r) for r in cells))
             for key in product(*cells):
                 grid.setdefault(key, []).append(b)
     for leaf in ours:
-        cells = _cells(leaf, root, h)
+        cells = _cells(leaf, root, cell)
         spend(prod(len(r) for r in cells))
         for key in product(*cells):
             near = grid.get(key, [])

@@ -11,11 +11,13 @@ from dataclasses import dataclass
 from flint import fmpq
 
 from certify.kernel.balls import (
+    BALLS,
     ENCLOSE,
     SMOOTH,
     DomainError,
     Tape,
     bounds,
+    box_balls,
     box_value,
     env,
     iv_add,
@@ -97,46 +99,73 @@ def _point(spec, p) -> dict:
     return env(spec.body, p)
 
 
-def _leaf_fails(field: Field, spec, zeros, leaf, kind: str, idx, allowed: str) -> str | None:
+def _leaf_fails(field: Field, spec, zeros, leaf, kind: str, idx, allowed: str, fast: bool = False) -> str | None:
     """Why the leaf tag fails, or None: o:j e_j < 0; x:i N_i != 0; z:q in zeros[q].box; b:i gamma > 0, N_i != 0;
     n inside int B with gamma >= 0; g:q a sign of g . v inside B (slopes.py); c another component
-    (component.py checks the classes)."""
+    (component.py checks the classes).  fast: enclosures by compiled balls (Tape.balls), else exact (Tape.run);
+    both rigorous, so either proving the tag proves it."""
     if kind not in allowed or (kind in "nc") != (idx is None):
         return "tag not allowed here"
     if idx is not None and kind != "g" and idx >= (len(zeros) if kind == "z" else field.m if kind == "o" else field.n):
         return "no such zero, entry or component"
     if kind == "c":
         return None
-    values = _env(spec, leaf)
+    if kind == "z" and not inside_translate(leaf, zeros[idx].box, spec.periodic):
+        return f"not inside zeros[{idx}].box"
+    balls = box_balls(spec.body, leaf) if fast else None
+    values = balls[0] if balls else _env(spec, leaf)
+    run = Tape.balls if fast else Tape.run
     if kind == "o":
-        return None if field.levels.run(values, ENCLOSE, (idx,))[0] < 0 else f"e_{idx} not < 0"
+        return None if run(field.levels, values, ENCLOSE, (idx,))[0] < 0 else f"e_{idx} not < 0"
     # N is built from derivative formulas, blind to a jump (atan2 across its cut): phi must be C^2 on
     # every leaf that may meet B, so gamma and every e_j are evaluated with each op inside its smooth domain
-    levels = field.levels.run(values, SMOOTH)
+    levels = run(field.levels, values, SMOOTH)
     if kind == "z":
-        return None if inside_translate(leaf, zeros[idx].box, spec.periodic) else f"not inside zeros[{idx}].box"
+        return None
     if kind == "b" and not levels[field.m] > 0:
         return "gamma not > 0"
     if kind in "xb":
-        return None if nonzero(field.N.run(values, ENCLOSE, (idx,))[0]) or _mean_value_excludes(
-            field, spec, leaf, values, idx) else f"N_{idx} may vanish"
+        return None if nonzero(run(field.N, values, ENCLOSE, (idx,))[0]) or _mean_value_excludes(
+            field, spec, leaf, values, idx, balls) else f"N_{idx} may vanish"
     if kind == "g":
-        return slope_fails(field.slopes, spec.k, levels, values, idx, field.n)
+        return slope_fails(field.slopes, spec.k, levels, values, idx, field.n, run)
     if not all(v > 0 for v in levels[:field.m]):
         return "not inside int B"
     return None if field.gamma_nonnegative or levels[field.m] >= 0 else "gamma not >= 0"
 
 
-def _mean_value_excludes(field: Field, spec, leaf, values, i: int) -> bool:
+def _mean_value_excludes(field: Field, spec, leaf, values, i: int, balls) -> bool:
     """N_i(m) + sum_j DN_ij(leaf) (leaf_j - m_j) excludes 0, m the leaf's midpoint: the mean value theorem (N is
-    C^1 on the leaf, gamma and every e_j being smooth there) puts N_i(leaf) inside it."""
+    C^1 on the leaf, gamma and every e_j being smooth there) puts N_i(leaf) inside it.  balls: box_balls of the
+    leaf (the ball evaluation), or None (exact)."""
     n = field.n
+    row_slots = tuple(i * n + j for j in range(n))
+    if balls is not None:
+        acc = field.N.balls(balls[1], ENCLOSE, (i,))[0]
+        for d_ij, offset in zip(field.DN.balls(values, ENCLOSE, row_slots), balls[2]):
+            acc += d_ij * offset
+        return nonzero(acc)
     m = tuple((lo + hi) / 2 for lo, hi in leaf)
     acc = field.N.run(_point(spec, m), ENCLOSE, (i,))[0]
-    row = field.DN.run(values, ENCLOSE, tuple(i * n + j for j in range(n)))
+    row = field.DN.run(values, ENCLOSE, row_slots)
     for j, ((lo, hi), mj) in enumerate(zip(leaf, m)):
         acc = iv_add(acc, iv_mul(row[j], box_value(lo - mj, hi - mj)))
     return nonzero(acc)
+
+
+def leaf_failure(field: Field, spec, zeros, leaf, kind: str, idx, allowed: str) -> str | None:
+    """Why the leaf tag fails, or None: tried with balls first (unless BALLS is off), then exactly, so the leaf is
+    accepted when either rigorous evaluation proves its tag and rejected only when the exact one fails too."""
+    if BALLS.get():
+        try:
+            if _leaf_fails(field, spec, zeros, leaf, kind, idx, allowed, True) is None:
+                return None
+        except (ArithmeticError, ValueError):  # DomainError or an enclosure arb could not form: decide exactly
+            pass
+    try:
+        return _leaf_fails(field, spec, zeros, leaf, kind, idx, allowed, False)
+    except DomainError as err:
+        return f"domain error: {err}"
 
 
 def check_leaves(field: Field, spec, zeros, tree, root, allowed: str) -> int:
@@ -145,10 +174,7 @@ def check_leaves(field: Field, spec, zeros, tree, root, allowed: str) -> int:
     allowed = allowed + "g" + ("c" if spec.component else "")
     for pos, (leaf, text) in enumerate(rebuilt):
         kind, idx = tag(text, f"leaf {pos}")
-        try:
-            failure = _leaf_fails(field, spec, zeros, leaf, kind, idx, allowed)
-        except DomainError as err:
-            failure = f"domain error: {err}"
+        failure = leaf_failure(field, spec, zeros, leaf, kind, idx, allowed)
         if failure:
             raise CertError("tree", f"leaf {pos} ({text}): {failure}")
         kinds.append((leaf, kind))

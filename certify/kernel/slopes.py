@@ -48,8 +48,9 @@ def _upper_ratio(num_lo: fmpq, num_hi: fmpq, den_lo: fmpq, den_hi: fmpq) -> fmpq
     return num_hi / den_lo if num_hi >= 0 else num_hi / den_hi
 
 
-def slope_fails(tape: Tape, k: int, levels: list, values: dict, q: int, n: int) -> str | None:
-    """Why the leaf fails "g:q", or None; levels = [e_0..e_{m-1}, gamma] (SMOOTH)."""
+def slope_fails(tape: Tape, k: int, levels: list, values: dict, q: int, n: int, run=Tape.run) -> str | None:
+    """Why the leaf fails "g:q", or None; levels = [e_0..e_{m-1}, gamma] (SMOOTH); run: Tape.run over exact
+    values or Tape.balls over balls (the rows are then read through their exact rational bounds)."""
     v, m = direction(q, n), len(levels) - 1
     if v is None:
         return f"{q} names no direction"
@@ -57,7 +58,7 @@ def slope_fails(tape: Tape, k: int, levels: list, values: dict, q: int, n: int) 
     if not g_lo > 0:
         return "gamma not > 0"
     used = [i for i in range(n) if v[i]]
-    rows = tape.run(values, ENCLOSE, tuple(i * (m + 1) + c for i in used for c in range(m + 1)))
+    rows = run(tape, values, ENCLOSE, tuple(i * (m + 1) + c for i in used for c in range(m + 1)))
 
     def along(c: int) -> tuple[fmpq, fmpq]:  # the enclosure of sum_i v_i D_i (gamma or e_{c-1})
         lo, hi = fmpq(0), fmpq(0)
