@@ -209,13 +209,15 @@ def _log(a: arb) -> arb:
 
 UNARY: dict[str, Callable] = {"neg": operator.neg, "sin": arb.sin, "cos": arb.cos, "exp": _exp, "log": _log,
                               "tan": _tan, "DIST": _dist, "sign": _sign}
-BINARY: dict[str, Callable] = {"add": operator.add, "sub": operator.sub, "mul": _mul, "div": _div,
+BINARY: dict[str, Callable] = {"add": operator.add, "sub": operator.sub, "mul": operator.mul, "div": _div,
                                "pow": _pow}
 
 
-def _function(instr: tuple, mode: int, pi: arb) -> tuple[Callable, bool]:
-    """(function, binary) for one instruction that is not a leaf."""
+def _function(instr: tuple, mode: int, pi: arb, tight: bool) -> tuple[Callable, bool]:
+    """(function, binary) for one instruction that is not a leaf; tight: products of wide balls by endpoints."""
     op = instr[0]
+    if op == "mul" and tight:
+        return _mul, True
     if op in BINARY:
         return BINARY[op], True
     if op in UNARY:
@@ -229,11 +231,12 @@ def _function(instr: tuple, mode: int, pi: arb) -> tuple[Callable, bool]:
 
 
 class Program:
-    """The straight-line ball program of one slice of a Tape, for one mode."""
+    """The straight-line ball program of one slice of a Tape, for one mode; tight: every product of two wide
+    balls as the hull of its endpoint products (slower; the ball product is the default)."""
 
     __slots__ = ("template", "variables", "rows", "outputs")
 
-    def __init__(self, code: list, slots: list[int], outputs: list[int], mode: int):
+    def __init__(self, code: list, slots: list[int], outputs: list[int], mode: int, tight: bool = False):
         with ctx.workprec(BITS):
             pi = arb.pi()
             self.template: list = [None] * len(code)
@@ -248,7 +251,7 @@ class Program:
                 elif instr[0] == "var":
                     self.variables.append((slot, instr[1]))
                 else:
-                    fn, binary = _function(instr, mode, pi)
+                    fn, binary = _function(instr, mode, pi, tight)
                     self.rows.append((slot, fn, instr[1], instr[2] if binary else -1))
         self.outputs = outputs
 

@@ -126,14 +126,14 @@ class Tape:
                 vals[slot] = apply_op(op, instr, vals[instr[1]], vals, mode)
         return [vals[self.outputs[i]] for i in which]
 
-    def balls(self, values: dict, mode: int = ENCLOSE, which=None) -> list:
+    def balls(self, values: dict, mode: int = ENCLOSE, which=None, tight: bool = False) -> list:
         """Ball enclosures (arb) of the outputs `which` over values (name -> arb ball, see arbcode.ball_env): the
-        compiled program of arbcode.py; DomainError wherever `run` raises it, and also where a ball is too wide
-        to decide a domain or a result is not finite."""
+        compiled program of arbcode.py (tight: products of wide balls by their endpoints); DomainError wherever
+        `run` raises it, and also where a ball is too wide to decide a domain or a result is not finite."""
         _check_deadline()
         which = tuple(range(len(self.outputs))) if which is None else tuple(which)
-        program = self._programs.get((which, mode))
+        program = self._programs.get((which, mode, tight))
         if program is None:
-            program = Program(self.code, self._slice(which), [self.outputs[i] for i in which], mode)
-            self._programs[(which, mode)] = program
+            program = Program(self.code, self._slice(which), [self.outputs[i] for i in which], mode, tight)
+            self._programs[(which, mode, tight)] = program
         return program.run(values)

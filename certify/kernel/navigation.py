@@ -99,11 +99,11 @@ def _point(spec, p) -> dict:
     return env(spec.body, p)
 
 
-def _leaf_fails(field: Field, spec, zeros, leaf, kind: str, idx, allowed: str, fast: bool = False) -> str | None:
+def _leaf_fails(field: Field, spec, zeros, leaf, kind: str, idx, allowed: str, fast: int = 0) -> str | None:
     """Why the leaf tag fails, or None: o:j e_j < 0; x:i N_i != 0; z:q in zeros[q].box; b:i gamma > 0, N_i != 0;
     n inside int B with gamma >= 0; g:q a sign of g . v inside B (slopes.py); c another component
-    (component.py checks the classes).  fast: enclosures by compiled balls (Tape.balls), else exact (Tape.run);
-    both rigorous, so either proving the tag proves it."""
+    (component.py checks the classes).  fast: 0 exact (Tape.run), 1 compiled balls (Tape.balls), 2 balls with
+    tight products; each rigorous, so any of them proving the tag proves it."""
     if kind not in allowed or (kind in "nc") != (idx is None):
         return "tag not allowed here"
     if idx is not None and kind != "g" and idx >= (len(zeros) if kind == "z" else field.m if kind == "o" else field.n):
@@ -114,7 +114,11 @@ def _leaf_fails(field: Field, spec, zeros, leaf, kind: str, idx, allowed: str, f
         return f"not inside zeros[{idx}].box"
     balls = box_balls(spec.body, leaf) if fast else None
     values = balls[0] if balls else _env(spec, leaf)
-    run = Tape.balls if fast else Tape.run
+    tight = fast == 2
+
+    def run(tape: Tape, values, mode, which=None):
+        return tape.balls(values, mode, which, tight) if fast else tape.run(values, mode, which)
+
     if kind == "o":
         return None if run(field.levels, values, ENCLOSE, (idx,))[0] < 0 else f"e_{idx} not < 0"
     # N is built from derivative formulas, blind to a jump (atan2 across its cut): phi must be C^2 on
@@ -126,7 +130,7 @@ def _leaf_fails(field: Field, spec, zeros, leaf, kind: str, idx, allowed: str, f
         return "gamma not > 0"
     if kind in "xb":
         return None if nonzero(run(field.N, values, ENCLOSE, (idx,))[0]) or _mean_value_excludes(
-            field, spec, leaf, values, idx, balls) else f"N_{idx} may vanish"
+            field, spec, leaf, values, idx, balls, tight) else f"N_{idx} may vanish"
     if kind == "g":
         return slope_fails(field.slopes, spec.k, levels, values, idx, field.n, run)
     if not all(v > 0 for v in levels[:field.m]):
@@ -134,15 +138,15 @@ def _leaf_fails(field: Field, spec, zeros, leaf, kind: str, idx, allowed: str, f
     return None if field.gamma_nonnegative or levels[field.m] >= 0 else "gamma not >= 0"
 
 
-def _mean_value_excludes(field: Field, spec, leaf, values, i: int, balls) -> bool:
+def _mean_value_excludes(field: Field, spec, leaf, values, i: int, balls, tight: bool = False) -> bool:
     """N_i(m) + sum_j DN_ij(leaf) (leaf_j - m_j) excludes 0, m the leaf's midpoint: the mean value theorem (N is
     C^1 on the leaf, gamma and every e_j being smooth there) puts N_i(leaf) inside it.  balls: box_balls of the
     leaf (the ball evaluation), or None (exact)."""
     n = field.n
     row_slots = tuple(i * n + j for j in range(n))
     if balls is not None:
-        acc = field.N.balls(balls[1], ENCLOSE, (i,))[0]
-        for d_ij, offset in zip(field.DN.balls(values, ENCLOSE, row_slots), balls[2]):
+        acc = field.N.balls(balls[1], ENCLOSE, (i,), tight)[0]
+        for d_ij, offset in zip(field.DN.balls(values, ENCLOSE, row_slots, tight), balls[2]):
             acc += d_ij * offset
         return nonzero(acc)
     m = tuple((lo + hi) / 2 for lo, hi in leaf)
@@ -154,13 +158,14 @@ def _mean_value_excludes(field: Field, spec, leaf, values, i: int, balls) -> boo
 
 
 def leaf_failure(field: Field, spec, zeros, leaf, kind: str, idx, allowed: str) -> str | None:
-    """Why the leaf tag fails, or None: tried with balls first (unless BALLS is off), then exactly, so the leaf is
-    accepted when either rigorous evaluation proves its tag and rejected only when the exact one fails too."""
-    if BALLS.get():
+    """Why the leaf tag fails, or None: tried with balls first (unless BALLS is off), then with tight products,
+    then exactly, so the leaf is accepted when a rigorous evaluation proves its tag and rejected only when the
+    exact one fails too."""
+    for fast in (1, 2) if BALLS.get() else ():
         try:
-            if _leaf_fails(field, spec, zeros, leaf, kind, idx, allowed, True) is None:
+            if _leaf_fails(field, spec, zeros, leaf, kind, idx, allowed, fast) is None:
                 return None
-        except (ArithmeticError, ValueError):  # DomainError or an enclosure arb could not form: decide exactly
+        except (ArithmeticError, ValueError):  # DomainError or an enclosure arb could not form: go on
             pass
     try:
         return _leaf_fails(field, spec, zeros, leaf, kind, idx, allowed, False)

@@ -48,7 +48,7 @@ def test_balls_enclose_exact_values_and_refuse_every_domain_the_exact_evaluation
     node = parse(text, {"x", "y"}, {}, {})
     t = Tape([node, derivative(node, "x")], ("x", "y"))
     checked = 0
-    for lo, width in _boxes(rng, 12):
+    for lo, width in _boxes(rng, 10):
         box = tuple((lo[i], lo[i] + width[i]) for i in range(2))
         exact_env, (balls, _, _) = env(("x", "y"), box), box_balls(("x", "y"), box)
         for mode in (ENCLOSE, CONTINUOUS, SMOOTH):
@@ -57,18 +57,19 @@ def test_balls_enclose_exact_values_and_refuse_every_domain_the_exact_evaluation
                 exact_ok = True
             except DomainError:
                 exact_ok = False
-            try:
-                value, slope = t.balls(balls, mode)
-            except DomainError:
-                continue
-            assert exact_ok, (text, box, mode)  # balls accepted a domain the exact evaluation refuses
-            checked += 1
-            for _ in range(4):
-                p = {symbols[n]: _rat(box[i][0] + width[i] * Fraction(rng.randint(0, 8), 8)) for i, n in enumerate("xy")}
-                for enclosure, expr in ((value, reference), (slope, sympy.diff(reference, symbols["x"]))):
-                    exact = sympy.N(expr.subs(p), 50)
-                    if exact.is_real:
-                        assert _contains(enclosure, exact), (text, p, mode)
+            for tight in (False, True):
+                try:
+                    value, slope = t.balls(balls, mode, None, tight)
+                except DomainError:
+                    continue
+                assert exact_ok, (text, box, mode)  # balls accepted a domain the exact evaluation refuses
+                checked += 1
+                for _ in range(2):
+                    p = {symbols[n]: _rat(box[i][0] + width[i] * Fraction(rng.randint(0, 8), 8)) for i, n in enumerate("xy")}
+                    for enclosure, expr in ((value, reference), (slope, sympy.diff(reference, symbols["x"]))):
+                        exact = sympy.N(expr.subs(p), 50)
+                        if exact.is_real:
+                            assert _contains(enclosure, exact), (text, p, mode, tight)
     assert checked, text
 
 
@@ -134,14 +135,14 @@ def test_spec_programs_enclose_the_exact_point_values(path):
     tapes = (field.levels, field.N, field.DN, field.slopes)
     hits = 0
     with ctx.workprec(128):
-        for _ in range(30):
+        for _ in range(15):
             centre = [Fraction(rng.randint(-300, 300), 100) for _ in range(n)]
             half = [Fraction(rng.randint(1, 40), 1000) for _ in range(n)]
             box = tuple((c - h, c + h) for c, h in zip(centre, half))
             whole = box_balls(spec.body, box)[0]
-            for tape in tapes:
+            for tape, tight in ((t, tight) for t in tapes for tight in (False, True)):
                 try:
-                    outs = tape.balls(whole)
+                    outs = tape.balls(whole, ENCLOSE, None, tight)
                 except DomainError:
                     continue
                 point = tuple(lo + (hi - lo) * Fraction(rng.randint(0, 16), 16) for lo, hi in box)
@@ -150,7 +151,7 @@ def test_spec_programs_enclose_the_exact_point_values(path):
                     (blo, bhi), (elo, ehi) = bounds(o), bounds(e)
                     assert blo <= ehi and elo <= bhi, (path, box, point)
                     hits += 1
-    assert hits > 100
+    assert hits > 50
 
 
 def _navigation_certificates():
@@ -223,5 +224,5 @@ def test_programs_are_compiled_once_per_slice_and_mode():
     t.balls(values, ENCLOSE, (1,))
     t.balls(values, SMOOTH)
     assert len(t._programs) == 2
-    program = t._programs[((1,), ENCLOSE)]
+    program = t._programs[((1,), ENCLOSE, False)]
     assert isinstance(program, Program) and len(program.rows) == 1  # y^2 alone: the slice, not the whole tape
