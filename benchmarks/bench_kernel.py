@@ -16,6 +16,12 @@ certify.kernel.balls.BALLS switched off.  A verdict does not depend on it (tests
 - necklace4: the 4-bead necklace (benchmarks/dims_specs.py): the engine's navigation.morse search, the kernel's
   re-check with balls in full, and the exact baseline on an even sample of the same leaves (scaled per leaf).
 - share: the kernel's share of a full run (every obligation) of unicycle, beads, necklace3 and an M = 12 world.
+
+Measured on the shared 2-core machine (CPU-s; balls / exact us per leaf of navigation.morse, same leaves):
+M = 1: 100 / 143, 2: 217 / 425, 4: 228 / 891, 8: 350 / 1,860, 12 (k = 24): 1,005 / 4,436, 16: 889 / 4,336; the N
+program has 43, 61, 97, 168, 237, 313 instructions for M = 1, 2, 4, 8, 12, 16 (linear: prefix and suffix
+products).  necklace4: engine 50.8 CPU-s, 294,702 leaves; kernel re-check ACCEPTED in 66.6 CPU-s (balls 292 us per
+leaf, exact 5,037: ~1,480 CPU-s for the leaves alone).  Full run of unicycle: 28.8 CPU-s, kernel 30%.
 """
 
 from __future__ import annotations
@@ -129,20 +135,30 @@ def _leaf_times(spec_bytes: bytes, evidence: dict, sample: int) -> tuple[int, in
     return len(rebuilt), len(chosen), out[0], out[1]
 
 
+def _tuned(folder: Path, m: int):
+    """(spec path, k, engine evidence) for the smallest k of bench_scale.KS with navigation.morse PROVED by the
+    engine, or None."""
+    from bench_scale import KS
+
+    for k in KS:
+        path = _world(folder, m, k)
+        _, ev, _ = _engine_morse(path)
+        if ev.claim == "PROVED":
+            return path, k, ev
+    return None
+
+
 def per_leaf(ms, sample: int) -> None:
     from bench_scale import KS
 
     print(f"{'M':>3} {'k':>3} {'leaves':>7} {'sampled':>8} {'balls us/leaf':>14} {'exact us/leaf':>14} {'ratio':>6}")
     with tempfile.TemporaryDirectory() as tmp:
         for m in ms:
-            for k in KS:
-                path = _world(Path(tmp), m, k)
-                _, ev, _ = _engine_morse(path)
-                if ev.claim == "PROVED":
-                    break
-            else:
+            tuned = _tuned(Path(tmp), m)
+            if tuned is None:
                 print(f"{m:3d}   -  navigation.morse not PROVED by the engine for k in {KS}")
                 continue
+            path, k, ev = tuned
             count, chosen, fast, slow = _leaf_times(path.read_bytes(), ev.certificate, sample)
             print(f"{m:3d} {k:3d} {count:7d} {chosen:8d} {fast:14.0f} {slow:14.0f} {slow / fast:6.1f}", flush=True)
 
@@ -171,7 +187,7 @@ def necklace4(sample: int) -> None:
               f"({slow / fast:.1f}x); the exact leaf checks alone would take ~{slow * count / 1e6:.0f} CPU-s")
 
 
-def share() -> None:
+def share(only: str) -> None:
     from bench_scale import KernelClock
 
     from certify import pipeline
@@ -180,8 +196,12 @@ def share() -> None:
     print(f"{'system':22} {'run CPU-s':>10} {'kernel CPU-s':>13} {'kernel share':>13}  verdicts")
     with tempfile.TemporaryDirectory() as tmp:
         specs = {name: ROOT / "systems" / f"{name}.toml" for name in ("unicycle", "beads", "necklace3")}
-        specs["sphere world M = 12"] = _world(Path(tmp), 12, 4)
+        tuned = _tuned(Path(tmp), 12) if "sphere" in only or not only else None
+        if tuned is not None:
+            specs[f"sphere world M = 12, k = {tuned[1]}"] = tuned[0]
         for name, spec in specs.items():
+            if only and only not in name:
+                continue
             with KernelClock() as clock:
                 start = time.process_time()
                 system = load_system(spec)
@@ -190,7 +210,9 @@ def share() -> None:
                 run = time.process_time() - start
             kernel = sum(clock.cpu.values())
             verdicts = {v: sum(r.verdict.value == v for r in results) for v in ("PROVED", "REFUTED", "UNKNOWN")}
-            print(f"{name:22} {run:10.1f} {kernel:13.1f} {kernel / run:13.0%}  {verdicts}", flush=True)
+            others = [r.id for r in results if r.verdict.value != "PROVED"]
+            print(f"{name:22} {run:10.1f} {kernel:13.1f} {kernel / run:13.0%}  {verdicts}"
+                  f"{'  not proved: ' + ', '.join(others) if others else ''}", flush=True)
 
 
 def main() -> None:
@@ -198,11 +220,12 @@ def main() -> None:
     parser.add_argument("--parts", default="certificates,ops,leaves,necklace4,share")
     parser.add_argument("--ms", default="1,2,4,8,12,16")
     parser.add_argument("--sample", type=int, default=2000, help="leaves per certificate for the per-leaf figures")
+    parser.add_argument("--only", default="", help="share: only the systems whose name contains this")
     args = parser.parse_args()
     ms = [int(x) for x in args.ms.split(",")]
     parts = args.parts.split(",")
     for part, run in (("certificates", certificates), ("ops", lambda: ops(ms)), ("leaves", lambda: per_leaf(ms, args.sample)),
-                      ("necklace4", lambda: necklace4(args.sample)), ("share", share)):
+                      ("necklace4", lambda: necklace4(args.sample)), ("share", lambda: share(args.only))):
         if part in parts:
             print(f"== {part}")
             run()
