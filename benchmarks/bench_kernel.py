@@ -21,7 +21,9 @@ Measured on the shared 2-core machine (CPU-s; balls / exact us per leaf of navig
 M = 1: 100 / 143, 2: 217 / 425, 4: 228 / 891, 8: 350 / 1,860, 12 (k = 24): 1,005 / 4,436, 16: 889 / 4,336; the N
 program has 43, 61, 97, 168, 237, 313 instructions for M = 1, 2, 4, 8, 12, 16 (linear: prefix and suffix
 products).  necklace4: engine 50.8 CPU-s, 294,702 leaves; kernel re-check ACCEPTED in 66.6 CPU-s (balls 292 us per
-leaf, exact 5,037: ~1,480 CPU-s for the leaves alone).  Full run of unicycle: 28.8 CPU-s, kernel 30%.
+leaf, exact 5,037: ~1,480 CPU-s for the leaves alone).  Full runs (CPU-s, kernel share): unicycle 28.8, 30%;
+beads 49.0, 36%; necklace3 74.3, 4% (14 PROVED, 1 UNKNOWN); the M = 12 world at k = 24 200.7, 28% (14 PROVED,
+automaton.progress UNKNOWN).
 """
 
 from __future__ import annotations
