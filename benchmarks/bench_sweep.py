@@ -9,7 +9,10 @@ workers measured them, and whether the verdicts and certificate bytes equal thos
 local executor in this process.  The machine may be shared: the wall ratio says how much
 the second worker helped here and now; the CPU figures say how much work was done.
 
-    python benchmarks/bench_sweep.py [--quick]     # --quick: 6 specs
+    python benchmarks/bench_sweep.py [--quick] [--hypotheses] [--disks M]
+        --quick: 6 specs; --hypotheses: every obligation but automaton.progress (the fourteen hypotheses, about
+        four times the work per item, so the cluster's fixed start-up cost weighs less);
+        --disks M: M disks instead of two (more work per item)
 """
 
 from __future__ import annotations
@@ -30,18 +33,18 @@ def _children_cpu() -> float:
     return r.ru_utime + r.ru_stime
 
 
-def run(project: Path, kind: str, workers: int, ks, radii) -> dict:
+def run(project: Path, kind: str, workers: int, ks, radii, only=ONLY, disks: int = 2) -> dict:
     from certify import pipeline
     from certify.sweep import prepare, run_sweep
     from certify.sweep.executors import Executor
     from certify.sweep.grid import axis_from_option
     from tests.generated_specs import sphere_world
 
-    spec = sphere_world(project / "systems", "two", 2, 6.0)
+    spec = sphere_world(project / "systems", "two" if disks == 2 else f"disks{disks}", disks, 6.0)
     axes = [axis_from_option("navigation.k=" + ",".join(map(str, ks))),
             axis_from_option("body.sphere_world.disks[0].radius=" + ",".join(map(str, radii)))]
     plan = prepare([str(spec)], axes, project / "proofs", "bench")
-    options = pipeline.RunOptions(samples=4096, proofs=project / "proofs", seconds=600.0, only=ONLY)
+    options = pipeline.RunOptions(samples=4096, proofs=project / "proofs", seconds=600.0, only=only)
     wall, cpu, children = time.perf_counter(), time.process_time(), _children_cpu()
     with Executor(kind, workers) as executor:
         summary = run_sweep(plan, options, executor)
@@ -57,16 +60,21 @@ def run(project: Path, kind: str, workers: int, ks, radii) -> dict:
 
 def main(argv: list[str]) -> int:
     quick = "--quick" in argv
+    only = ONLY
+    disks = int(argv[argv.index("--disks") + 1]) if "--disks" in argv else 2
+    if "--hypotheses" in argv:
+        from certify.obligations.registry import OBLIGATIONS
+        only = tuple(o for o in OBLIGATIONS if o != "automaton.progress")
     ks, radii = ((2, 4), (0.9, 1.0, 1.05)) if quick else ((2, 3, 4, 6, 8), (0.9, 0.95, 1.0, 1.05))
     n = len(ks) * len(radii)
     with tempfile.TemporaryDirectory() as tmp:
         runs = {}
         for label, kind, workers in (("local, in this process", "local", 1), ("dask, 1 worker", "dask", 1),
                                      ("dask, 2 workers", "dask", 2)):
-            runs[label] = run(Path(tmp) / label.replace(" ", "_").replace(",", ""), kind, workers, ks, radii)
+            runs[label] = run(Path(tmp) / label.replace(" ", "_").replace(",", ""), kind, workers, ks, radii, only, disks)
     base = runs["local, in this process"]
-    print(f"certify sweep of {n} specs (two disks: navigation.k in {ks} x disks[0].radius in {radii}), "
-          f"obligations {', '.join(ONLY)}")
+    print(f"certify sweep of {n} specs ({disks} disks: navigation.k in {ks} x disks[0].radius in {radii}), "
+          f"obligations {', '.join(only)}")
     print(f"{'executor':24} {'wall s':>8} {'main CPU s':>11} {'worker CPU s':>13} {'items CPU s':>12} "
           f"{'local check CPU s':>18}  same verdicts and bytes")
     for label, r in runs.items():
