@@ -32,6 +32,7 @@ from certify.kernel.intervals import (  # noqa: F401
     iv_add,
     iv_div,
     iv_mul,
+    iv_sum,
     lift,
     lower_abs,
     make,

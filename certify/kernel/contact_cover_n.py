@@ -41,6 +41,7 @@ from certify.kernel.balls import (
     env,
     iv_add,
     iv_mul,
+    iv_sum,
     to_fmpq,
 )
 from certify.kernel.boxes import CertError, box, contains_point, inside, integer, keys, leaves, matrix, vector
@@ -75,20 +76,13 @@ def negative_definite(h, p) -> bool:
     if p is not None:
         if _det(p) == 0:
             return False
-        h = [[_sum(iv_mul(to_fmpq(p[a][i]), iv_mul(h[a][b], to_fmpq(p[b][j]))) for a in range(k) for b in range(k))
+        h = [[iv_sum(iv_mul(to_fmpq(p[a][i]), iv_mul(h[a][b], to_fmpq(p[b][j]))) for a in range(k) for b in range(k))
               for j in range(k)] for i in range(k)]
     for i in range(k):
         off = sum((max(abs(e) for e in bounds(h[i][j])) for j in range(k) if j != i), fmpq(0))
         if not bounds(h[i][i])[1] + off < 0:
             return False
     return True
-
-
-def _sum(items):
-    total = fmpq(0)
-    for item in items:
-        total = iv_add(total, item)
-    return total
 
 
 class CoverN:

@@ -146,6 +146,14 @@ def iv_add(a, b):
     return make(alo + blo, ahi + bhi)
 
 
+def iv_sum(items):
+    """The sum of exact values or intervals (0 for none), in interval arithmetic."""
+    total = fmpq(0)
+    for item in items:
+        total = iv_add(total, item)
+    return total
+
+
 def iv_mul(a, b):
     if (isinstance(a, fmpq) and a == 0) or (isinstance(b, fmpq) and b == 0):
         return fmpq(0)

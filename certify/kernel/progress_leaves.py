@@ -20,8 +20,8 @@ from certify.kernel.balls import (
     env,
     iv_add,
     iv_mul,
+    iv_sum,
     lower_abs,
-    to_fmpq,
 )
 from certify.kernel.boxes import CertError
 from certify.kernel.calculus import derivative, num, power
@@ -71,10 +71,7 @@ def _abs_hi(v) -> Fraction:
 
 def dot(xs, ys):
     """sum_j xs_j ys_j in interval arithmetic."""
-    out = to_fmpq(0)
-    for x, y in zip(xs, ys):
-        out = iv_add(out, iv_mul(x, y))
-    return out
+    return iv_sum(iv_mul(x, y) for x, y in zip(xs, ys))
 
 
 class Leaves:
