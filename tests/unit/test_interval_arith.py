@@ -27,6 +27,13 @@ from certify.expr.functions import bump_poly
 BATCH = 6000
 EXAMPLES = 4
 PAIRS = {"count": 0}
+RAN: set[str] = set()  # the tests of this module that ran in this process
+
+
+@pytest.fixture(autouse=True)
+def _record_ran(request):
+    yield
+    RAN.add(request.node.originalname)
 
 SETTINGS = settings(max_examples=EXAMPLES, deadline=None, derandomize=True, database=None)
 SEEDS = st.integers(min_value=0, max_value=2**32 - 1)
@@ -108,13 +115,18 @@ def points(rng, lo, hi):
 # the checker
 
 
-def check(enclosure, reference, arg_boxes, arg_points):
-    """Count (box, point) pairs; return the violations (arb value certainly outside)."""
+def check(enclosure, reference, arg_boxes, arg_points, least=0.5):
+    """Count (box, point) pairs; return the violations (arb value certainly outside).
+
+    Every call must check at least `least` of its pairs (the rest fall outside the
+    function's domain), so the count each test contributes does not depend on which
+    process ran the module's other tests."""
     ctx.prec = 200
     lo, hi = enclosure
     lo = np.broadcast_to(lo, arg_boxes[0][0].shape)
     hi = np.broadcast_to(hi, arg_boxes[0][0].shape)
     bad = []
+    checked = 0
     n_points = len(arg_points[0])
     for j in range(n_points):
         cols = [p[j].tolist() for p in arg_points]
@@ -129,6 +141,8 @@ def check(enclosure, reference, arg_boxes, arg_points):
                 continue
             if (L != -math.inf and v < L) or (H != math.inf and v > H):
                 bad.append((xs, L, H, v))
+            checked += 1
+    assert checked >= least * n_points * lo.size, (checked, n_points * lo.size)
     return bad
 
 
@@ -378,10 +392,13 @@ def test_a_wrong_enclosure_is_caught():
     assert bad
 
 
-def test_enough_pairs_were_checked():
-    # runs last in this module (pytest keeps file order): the total over all primitives
-    if PAIRS["count"] == 0:
-        pytest.skip("run with the whole module to count pairs")
+def test_enough_pairs_were_checked(request):
+    # runs last in this module (pytest keeps file order): the total over all primitives,
+    # meaningful only when this process ran every test of the module (pytest-xdist may
+    # split them; each call of check() then still asserts its own share)
+    others = {name for name in globals() if name.startswith("test_")} - {request.node.name, "test_many_more_pairs"}
+    if not others <= RAN:
+        pytest.skip("run with the whole module in one process to count pairs")
     assert PAIRS["count"] >= 1_000_000, PAIRS["count"]
 
 
