@@ -13,12 +13,16 @@ a(s, b) = |f(s, b)| / P(b), P(b) = max_s |f(s, b)|.  A "d:i" leaf has P >= |f(s_
   a(z + w) >= 1 - K w^2 / 2, K = max |f_ss| / P_lo:
   a >= align_enter once |w| <= w_enter.  w' = sat(-(gain/2) sin w) takes at most
   (2 / gain) log(1 / (tan(theta / 2) tan(w1 / 2))) + pi / cap from |w0| <= pi - theta to |w1|; DONE likewise.
-- Count: the phi bands [l_i, l_i+1] (l_0 = done_phi, the last phi_top, width w_i) have rates r_i, drifts L_i and slopes
-  rho_i >= L / r on every leaf meeting them.  Along DRIVE |da/dphi| <= L / r of the current leaf, so a complete DRIVE
-  phase (a falls by gap = align_enter - align_leave, ending in STEER) inside band i lowers phi by >= gap / rho_i
-  (it lasts >= gap / L_i); DRIVE spends at most w_i / r_i in band i, and phi never rises, so at most one phase
-  crosses each inner edge: m = sum_i floor(w_i rho_i / gap) + (bands - 1) complete phases, N = 2 m + 2 switches,
-  T = sum_i w_i / r_i + (m + 1) T_steer + T_done.
+- Count: the phi bands [l_i, l_i+1] (l_0 = done_phi, the last phi_top) each carry a coordinate x_i: phi itself
+  (width w_i = l_i+1 - l_i, the leaf's rate r of -d/dt phi) or y = log(beta / gamma^k) (phi^k = 1 / (1 + e^y), so the
+  band is y in [y(l_i+1), y(l_i)], width w_i >= log(psi(l_i) / psi(l_i+1)) with psi(l) = 1 / l^k - 1, l_i+1 < 1, and
+  the leaf's rate r_y of d/dt y).  Band i has rate r_i, drift L_i and slope rho_i >= L / r in its coordinate on every
+  leaf meeting it.  Along DRIVE |da/dx_i| <= L / r of the current leaf, so a complete DRIVE phase (a falls by
+  gap = align_enter - align_leave, ending in STEER) inside band i moves x_i by >= gap / rho_i (it lasts >= gap / L_i);
+  DRIVE spends at most w_i / r_i in band i, and phi never rises (y never falls), so at most one phase crosses each
+  inner edge: m = sum_i floor(w_i rho_i / gap) + (bands - 1) complete phases, N = 2 m + 2 switches,
+  T = sum_i w_i / r_i + (m + 1) T_steer + T_done.  (Where gamma^k >> beta phi is flat, 1 - phi ~ beta / (k gamma^k),
+  and the rate of phi is as small as 1 - phi; the rate of y is not: there the y bands keep N and T small.)
 
 E is the union of the boxes of the listed zeros (Krawczyk re-checked: one critical point each, of index >= 1,
 never a minimum) grown by eta.  The claim: from every (s, b), b in B outside E with phi(b) <= phi_top, the
@@ -40,6 +44,7 @@ re-derived on all of it (a claim over B, exactly as in navigation).  Without the
 
 from __future__ import annotations
 
+from bisect import bisect_left, bisect_right
 from fractions import Fraction
 
 from certify.kernel.balls import DomainError, Tape, env
@@ -58,7 +63,8 @@ DEFAULTS = {"align_enter": Fraction(99, 100), "align_leave": Fraction(9, 10), "d
             "nest_tol": Fraction(1, 10000)}
 MAX_BANDS, MAX_PROBES = 256, 1024
 PROVED_KEYS = {"domain", "tree", "probes", "zeros", "eta", "pieces", "bands", "rates", "drifts", "slopes", "w_enter",
-               "theta", "steer_time", "done_time", "N", "T", "phi_top"}
+               "theta", "steer_time", "done_time", "N", "T", "phi_top", "coords"}
+COORDS = ("phi", "log")  # a band's coordinate: phi, or y = log(beta / gamma^k)
 
 
 def thresholds(spec) -> dict[str, Fraction]:
@@ -84,13 +90,26 @@ def rotation_bound(gain: Fraction, cap: Fraction, theta: Fraction, tan_half_targ
     return _hi(Tape([t], ()).run({})[0])
 
 
-def progress_bounds(edges, rates, slopes, gap: Fraction, steer: Fraction, done: Fraction) -> tuple[int, int, Fraction]:
-    """(m, N, T) from the bands: m complete DRIVE phases, N = 2 m + 2 switches, T the time (exact)."""
+def band_width(lo: Fraction, hi: Fraction, coord: str, k: int) -> Fraction:
+    """An upper bound of the width of the band lo <= phi <= hi in its coordinate: hi - lo for phi; for y =
+    log(beta / gamma^k), log(psi(lo) / psi(hi)) with psi(l) = 1 / l^k - 1 (needs 0 < lo < hi < 1)."""
+    if coord == "phi":
+        return hi - lo
+    if not 0 < lo < hi < 1:
+        raise CertError("progress", f"a log band needs 0 < lo < hi < 1 (the band [{lo}, {hi}])")
+    p_lo, p_hi = lo ** k, hi ** k
+    ratio = (1 - p_lo) * p_hi / (p_lo * (1 - p_hi))
+    return _hi(Tape([call("log", num(ratio))], ()).run({})[0])
+
+
+def progress_bounds(widths, rates, slopes, gap: Fraction, steer: Fraction, done: Fraction) -> tuple[int, int, Fraction]:
+    """(m, N, T) from the bands' widths (each in the band's coordinate), rates and slopes: m complete DRIVE phases,
+    N = 2 m + 2 switches, T the time (exact)."""
     m = len(rates) - 1
     t_drive = Fraction(0)
-    for lo, hi, r, rho in zip(edges, edges[1:], rates, slopes):
-        m += int((hi - lo) * rho // gap)
-        t_drive += (hi - lo) / r
+    for w, r, rho in zip(widths, rates, slopes):
+        m += int(w * rho // gap)
+        t_drive += w / r
     return m, 2 * m + 2, t_drive + (m + 1) * steer + done
 
 
@@ -148,6 +167,10 @@ def check_progress(cert: dict, spec) -> str:
     if edges[0] != th["done_phi"] or edges[-1] != phi_top or any(a >= b for a, b in zip(edges, edges[1:])):
         raise CertError("progress", "bands must rise strictly from done_phi to phi_top")
     rates, drifts, slopes = (_numbers(ev, key, len(edges) - 1) for key in ("rates", "drifts", "slopes"))
+    coords = ev["coords"]
+    if not isinstance(coords, list) or len(coords) != len(edges) - 1 or any(c not in COORDS for c in coords):
+        raise CertError("format", f"coords: expected a list of {len(edges) - 1} of {COORDS}")
+    widths = [band_width(lo, hi, c, spec.k) for lo, hi, c in zip(edges, edges[1:], coords)]
     if any(r <= 0 for r in rates) or any(x < 0 for x in drifts + slopes):
         raise CertError("progress", "every band rate must be > 0, every drift and slope >= 0")
     root = box(ev["domain"], n, "domain")
@@ -175,13 +198,15 @@ def check_progress(cert: dict, spec) -> str:
             else:
                 if idx >= len(probes):
                     raise CertError("tree", f"no probe {idx}")
-                rate, drift, k_leaf, lower, upper, _, _ = tool.drive(leaf, probes[idx])
+                rate_phi, drift, k_leaf, lower, upper, _, _, rate_y = tool.drive(leaf, probes[idx])
                 curvature = max(curvature, k_leaf)
-                for i in range(len(rates)):
-                    if lower <= powers[i + 1] and upper >= powers[i] and (
-                            rates[i] > rate or drifts[i] < drift or slopes[i] * rate < drift):
-                        raise CertError("progress", f"band {i}: rate {rates[i]} > {float(rate):.6g}, drift {drifts[i]} "
-                                        f"< {float(drift):.6g} or slope {slopes[i]} < L / r re-derived on this leaf")
+                # the bands meeting [lower, upper]: powers[i] <= upper and powers[i + 1] >= lower
+                for i in range(max(bisect_left(powers, lower) - 1, 0), min(bisect_right(powers, upper), len(rates))):
+                    rate = rate_phi if coords[i] == "phi" else rate_y
+                    if rates[i] > rate or drifts[i] < drift or slopes[i] * rate < drift:
+                        raise CertError("progress", f"band {i} ({coords[i]}): rate {rates[i]} > {float(rate):.6g}, "
+                                        f"drift {drifts[i]} < {float(drift):.6g} or slope {slopes[i]} < L / r "
+                                        "re-derived on this leaf")
         except CertError as err:
             raise CertError(err.rule, f"leaf {pos} ({kind}{'' if idx is None else f':{idx}'}): {err}") from None
         except DomainError as err:
@@ -200,12 +225,22 @@ def check_progress(cert: dict, spec) -> str:
     if claimed[0] < steer or claimed[1] < done:
         raise CertError("progress", f"steer_time or done_time below the re-derived bounds {float(steer):.6g}, "
                         f"{float(done):.6g}")
-    _, big_n, big_t = progress_bounds(edges, rates, slopes, gap, claimed[0], claimed[1])
+    _, big_n, big_t = progress_bounds(widths, rates, slopes, gap, claimed[0], claimed[1])
     N = integer(ev["N"], 0, 2 ** 62, "N")
     T = rational(ev["T"], "T")
     if N < big_n or T < big_t:
         raise CertError("progress", f"N = {N}, T = {float(T):.6g} below the bounds {big_n}, {float(big_t):.6g} "
                         "that follow from the bands")
     return (f"N = {N} switches, T = {float(T):.6g} from every start {top_text(phi_top)}outside E (eta = {eta}, {len(zeros)} critical "
-            f"points) unless a STEER/DONE phase starts within theta = {theta} of its antipode; r = "
-            f"{float(min(rates)):.4g}, L = {float(max(drifts)):.4g}, {len(rebuilt)} leaves")
+            f"points) unless a STEER/DONE phase starts within theta = {theta} of its antipode; {rate_text(rates, coords)}, "
+            f"L = {float(max(drifts)):.4g}, {len(rebuilt)} leaves")
+
+
+def rate_text(rates, coords) -> str:
+    """"r = 0.0123" (the least rate of the phi bands) and "r_y = 0.5" (of the log bands), those present."""
+    parts = []
+    for coord, name in (("phi", "r"), ("log", "r_y")):
+        mine = [r for r, c in zip(rates, coords) if c == coord]
+        if mine:
+            parts.append(f"{name} = {float(min(mine)):.4g}")
+    return ", ".join(parts)

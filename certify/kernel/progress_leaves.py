@@ -2,8 +2,13 @@
 
 On a leaf (a box of B) the evaluator bounds phi^k = gamma^k / (gamma^k + beta) over the leaf and B (each e_j >= 0
 there), and on a drive leaf with probe heading s_i: the DRIVE rate r (a lower bound of -d/dt phi where the alignment
-a >= align_leave), the alignment drift L (an upper bound of |d/dt a|), the curvature K = max |f_ss| / P_lo and P_lo, a
-lower bound of |f(s_i, b)| = |N(b) . c(s_i, b)|; every bound rounded outward (outward, BITS).
+a >= align_leave), the rate r_y (a lower bound of d/dt y there, y = log(beta / gamma^k), which rises as phi falls:
+phi^k = 1 / (1 + e^y)), the alignment drift L (an upper bound of |d/dt a|), the curvature K = max |f_ss| / P_lo and
+P_lo, a lower bound of |f(s_i, b)| = |N(b) . c(s_i, b)|; every bound rounded outward (outward, BITS).
+
+Why r_y: grad y = grad(beta) / beta - k grad(gamma) / gamma = -N / (gamma beta), so under DRIVE (b' = c v,
+v = -gain p / (1 + |p|), p of the sign of f) d/dt y = -pi_log v = gain |pi_log| |p| / (1 + |p|), pi_log = f / (gamma beta):
+scale-free where phi is flat (phi close to 1 far from d when gamma^k >> beta), where the rate of phi is not.
 """
 
 from __future__ import annotations
@@ -104,8 +109,10 @@ class Leaves:
             beta_hi = outward(beta_hi * max(hi, Fraction(0)), True)
         (g_lo, g_hi), k = ranges[self.m], self.spec.k
         g_lo = max(g_lo, Fraction(0))
-        lower = outward(g_lo ** k / (g_lo ** k + beta_hi), False) if g_lo > 0 else Fraction(0)
-        upper = outward(g_hi ** k / (g_hi ** k + beta_lo), True) if g_hi > 0 else Fraction(0)
+        # phi^k = 1 / (1 + psi), psi = beta / gamma^k: psi is rounded (to BITS bits, in the safe direction), not
+        # phi^k, so a phi^k within 2^-BITS of 1 (phi flat far from d, large k) keeps its distance from 1
+        lower = 1 / (1 + outward(beta_hi / g_lo ** k, True)) if g_lo > 0 else Fraction(0)
+        upper = 1 / (1 + outward(beta_lo / g_hi ** k, False)) if g_hi > 0 else Fraction(0)
         return lower, upper, [beta_lo, beta_hi, g_lo, g_hi]
 
     def contact_bound(self, leaf, probe: Fraction, normal, dn, field: Tape) -> tuple[Fraction, Fraction]:
@@ -128,7 +135,8 @@ class Leaves:
         return _hi(value) if up else _lo(value)
 
     def drive(self, leaf, probe: Fraction, levels=None, phik=None, tight=None) -> tuple[Fraction, ...]:
-        """(rate, drift, K, phi^k lower, phi^k upper, P_lo, |f(probe, centre)| upper) on a "d" leaf, probe s = probe.
+        """(rate, drift, K, phi^k lower, phi^k upper, P_lo, |f(probe, centre)| upper, rate_y) on a "d" leaf, probe
+        s = probe.
 
         Away from the boundary (every e_j within a factor 2 on the leaf) f is taken as pi_log = g . c (well
         conditioned), pi = h f with h = phi (1 - phi^k) / k = gamma beta / (k W^(1 + 1/k)); else f = N . c.
@@ -159,14 +167,17 @@ class Leaves:
         pow_hi = self._power(outward(g_hi ** k + beta_hi, True), True)
         pow_lo = self._power(outward(g_lo ** k + beta_lo, False), False)
         big_f, p_hi = self.lam * p_lo, None  # p_hi: an upper bound of |p| over S x leaf (None: none)
-        if interior:
+        if interior:  # f = pi_log
             h_lo, h_hi = g_lo * beta_lo / (k * pow_hi), g_hi * beta_hi / (k * pow_lo)
             x = big_f if self.log else h_lo * big_f  # |p| >= x where a >= align_leave
-            rate = self.gain * h_lo * big_f * x / (1 + x)
+            rate_y = self.gain * big_f * x / (1 + x)
+            rate = h_lo * rate_y  # pi = h pi_log
             p_hi = f_hi if self.log else h_hi * f_hi
-        else:
+        else:  # f = N . c = k W^(1 + 1/k) pi = gamma beta pi_log
             d_hi = g_hi * beta_hi if self.log else k * pow_hi  # |p| / (1 + |p|) = |f| / (|f| + D)
-            rate = self.gain * big_f * big_f / (k * pow_hi * (big_f + d_hi))
+            share = big_f / (big_f + d_hi)
+            rate = self.gain * big_f * share / (k * pow_hi)
+            rate_y = self.gain * big_f * share / (g_hi * beta_hi) if beta_hi > 0 else Fraction(0)
             if not self.log:
                 p_hi = f_hi / (k * pow_lo)
         # |v| = gain |p| / (1 + |p|) <= gain p_hi / (1 + p_hi): DRIVE is slow where pi is small
@@ -174,4 +185,4 @@ class Leaves:
         s_max = _abs_hi(self.u1.run(env(("v",), ((-v_max, v_max),)))[0])
         drift = (_abs_hi(f_s) * s_max + 2 * moving * v_max) / p_lo
         return (outward(rate, False), outward(drift, True), outward(_abs_hi(f_ss) / p_lo, True), lower, upper, p_lo,
-                at_centre)
+                at_centre, outward(rate_y, False))

@@ -28,6 +28,7 @@ from certify.verdict import Evidence
 
 PROBES = 128          # probe headings j 2 pi / PROBES (rational approximations)
 BANDS = 64            # phi bands: geometric in phi from done_phi to 1/2, then in 1 - phi
+FLAT_EDGES = 64       # at most this many more edges 1 - 2^-j where phi is flat (1 - phi tiny far from d, large k)
 THETA = Fraction(1, 100)  # the excluded neighbourhood of the antipode of a STEER or DONE target
 ETA_SHARE = 16        # eta = (largest side of the root box) / ETA_SHARE
 MAX_SIDE_SHARE = 8    # drive leaves are at most (root side) / MAX_SIDE_SHARE wide (tighter drifts)
@@ -40,6 +41,7 @@ MAX_NODES = 60_000    # boxes the tree may visit (a count: the same work on ever
 PHI_TOP = Fraction(1)  # the first phi_top tried (1: no exception at the top of phi)
 TOP_STEPS = tuple(range(7, 0, -1))  # then 1 - 2^-j for these j in turn, where a leaf near phi = 1 fails
 # (on necklace3 j = 10 exhausts 20,000 boxes; j = 7 closes the tree in ~51,000)
+N_MAX = 2 ** 62       # the certificate format's bound on N (certify.kernel.progress)
 CPU_SHARE = 20.0      # the CPU-time safety cap is --seconds times this: MAX_NODES bounds the work, not the clock
                       # (necklace3: search ~450 CPU-s, kernel re-check ~190 CPU-s, both under the cap)
 
@@ -63,9 +65,12 @@ def _up(x: Fraction, digits: int = 8) -> Fraction:
     return Fraction(math.ceil(x * scale)) / scale
 
 
-def _band_edges(done_phi: Fraction, phi_top: Fraction = Fraction(1)) -> list[Fraction]:
-    """Geometric in phi from done_phi to 1/2, then geometric in 1 - phi up to 1 - 1e-6, then 1; with phi_top < 1
-    the edges below phi_top, then phi_top."""
+def _band_edges(done_phi: Fraction, phi_top: Fraction = Fraction(1), flat: Fraction | None = None,
+                k: int = 1) -> list[Fraction]:
+    """Geometric in phi from done_phi to 1/2, then geometric in 1 - phi up to 1 - 1e-6, then 1 - 2^-j (j = 20, 24,
+    ..., at most FLAT_EDGES of them) until phi^k > flat (the largest upper bound of phi^k below 1 over the drive
+    leaves: the last band then meets only leaves next to the boundary), then 1; with phi_top < 1 the edges below
+    phi_top, then phi_top."""
     half = BANDS // 2
     points = [float(done_phi) ** (1 - i / half) * 0.5 ** (i / half) for i in range(half + 1)]
     points += [1 - 0.5 ** (1 - i / half) * 1e-6 ** (i / half) for i in range(1, half + 1)]
@@ -74,6 +79,10 @@ def _band_edges(done_phi: Fraction, phi_top: Fraction = Fraction(1)) -> list[Fra
         q = Fraction(x).limit_denominator(10 ** 9)
         if q > edges[-1] and q < 1:
             edges.append(q)
+    for j in range(20, 20 + 4 * FLAT_EDGES, 4):
+        if flat is None or edges[-1] ** k > flat:
+            break
+        edges.append(1 - Fraction(1, 2 ** j))
     return [e for e in edges if e < phi_top] + [phi_top]
 
 
@@ -253,14 +262,36 @@ class _Tree:
                 stack += [node.kids[1], node.kids[0]]
         return out
 
-    def bands(self, edges, powers):
-        """Per band: (rate, drift, slope) from the drive leaves meeting it, or None for an empty band."""
+    def edges(self, done_phi: Fraction) -> list[Fraction]:
+        """The band edges for the current leaves (the flat part of phi ends past the largest phi^k below 1)."""
+        flat = max((node.values[4] for node in self.leaves() if node.values is not None and node.values[4] < 1),
+                   default=None)
+        return _band_edges(done_phi, self.phi_top, flat, self.spec.k)
+
+    def bands(self, edges, powers, gap: Fraction):
+        """Per band: (coordinate, rate, drift, slope, width) from the drive leaves meeting it, in the coordinate
+        (phi, or y = log(beta / gamma^k) below phi = 1) that gives the fewer DRIVE phases, then the shorter time;
+        None for an empty band.  Rates are rounded down and drifts, slopes and widths up, as the certificate states
+        them."""
+        from certify.kernel.progress import band_width
+
         drive = [node.values for node in self.leaves() if node.values is not None]
         out = []
         for i in range(len(edges) - 1):
             meet = [v for v in drive if v[3] <= powers[i + 1] and v[4] >= powers[i]]
-            out.append((min(v[0] for v in meet), max(v[1] for v in meet), max(v[1] / v[0] for v in meet))
-                       if meet else None)
+            if not meet:
+                out.append(None)
+                continue
+            drift, best = _up(max(v[1] for v in meet)), None
+            for coord, at in (("phi", 0), ("log", 7)):
+                if coord == "log" and (edges[i + 1] >= 1 or any(v[7] <= 0 for v in meet)):
+                    continue
+                rate, slope = _down(min(v[at] for v in meet)), _up(max(v[1] / v[at] for v in meet))
+                width = band_width(edges[i], edges[i + 1], coord, self.spec.k)
+                score = (int(width * slope // gap), width / rate)
+                if best is None or score < best[0]:
+                    best = (score, (coord, rate, drift, slope, width))
+            out.append(best[1])
         return out
 
     def refine(self, done_phi: Fraction, gap: Fraction, steer: float) -> str | None:
@@ -269,11 +300,10 @@ class _Tree:
         for _ in range(REFINE_ROUNDS):
             if self.nodes >= REFINE_BOXES:
                 return None
-            edges = _band_edges(done_phi, self.phi_top)
+            edges = self.edges(done_phi)
             powers = [e ** self.spec.k for e in edges]
-            stats = self.bands(edges, powers)
-            cost = [0.0 if b is None else float((hi - lo) * (b[2] / gap + steer * b[2] / gap + 1 / b[0]))
-                    for lo, hi, b in zip(edges, edges[1:], stats)]
+            stats = self.bands(edges, powers, gap)
+            cost = [0.0 if b is None else float(b[4] * (b[3] / gap + steer * b[3] / gap + 1 / b[1])) for b in stats]
             total = sum(cost)
             marked = []
             for node in self.leaves():
@@ -281,8 +311,9 @@ class _Tree:
                 if v is None or max(hi - lo for lo, hi in node.box) < self.side / 2 ** 20:
                     continue
                 for i, b in enumerate(stats):
+                    rate = None if b is None else v[0] if b[0] == "phi" else v[7]
                     if b is not None and cost[i] > total / 50 and v[3] <= powers[i + 1] and v[4] >= powers[i] and (
-                            v[1] / v[0] >= b[2] / 4 or v[0] <= 4 * b[0]):
+                            v[1] >= rate * b[3] / 4 or rate <= 4 * b[1]):
                         marked.append(node)
                         break
             if not marked:
@@ -302,7 +333,7 @@ def search_progress(system, ctx: SearchContext = SearchContext()) -> Evidence:
     from certify.kernel import PRECISION
     from certify.kernel.balls import DomainError
     from certify.kernel.boxes import CertError
-    from certify.kernel.progress import Leaves, progress_bounds, rotation_bound, thresholds, top_text
+    from certify.kernel.progress import Leaves, progress_bounds, rate_text, rotation_bound, thresholds, top_text
     from certify.kernel.spec import read_spec
     from certify.obligations.navigation import search_morse
 
@@ -320,13 +351,13 @@ def search_progress(system, ctx: SearchContext = SearchContext()) -> Evidence:
     with flint_ctx.workprec(PRECISION):
         try:
             return _search(system, spec, morse.certificate, budget, t0, Leaves, progress_bounds, rotation_bound,
-                           thresholds, top_text)
+                           thresholds, top_text, rate_text)
         except (CertError, DomainError) as err:
             return _unknown(f"the closed loop is not bounded: {err}")
 
 
 def _search(system, spec, morse, budget, t0, Leaves, progress_bounds, rotation_bound, thresholds,
-            top_text) -> Evidence:
+            top_text, rate_text) -> Evidence:
     from certify.kernel.boxes import box
     from certify.kernel.calculus import call, num
 
@@ -358,12 +389,14 @@ def _search(system, spec, morse, budget, t0, Leaves, progress_bounds, rotation_b
     if stopped:
         return _unknown(f"no certificate: {stopped}", detail)
     phi_top = tree.phi_top
-    edges = _band_edges(th["done_phi"], phi_top)
+    edges = tree.edges(th["done_phi"])
     powers = [e ** spec.k for e in edges]
-    stats = tree.bands(edges, powers)
-    rates = [Fraction(1) if b is None else _down(b[0]) for b in stats]
-    drifts = [Fraction(0) if b is None else _up(b[1]) for b in stats]
-    slopes = [Fraction(0) if b is None else _up(b[2]) for b in stats]
+    stats = tree.bands(edges, powers, gap)
+    coords = ["phi" if b is None else b[0] for b in stats]
+    rates = [Fraction(1) if b is None else b[1] for b in stats]
+    drifts = [Fraction(0) if b is None else b[2] for b in stats]
+    slopes = [Fraction(0) if b is None else b[3] for b in stats]
+    widths = [edges[i + 1] - edges[i] if b is None else b[4] for i, b in enumerate(stats)]
     curvature = max((node.values[2] for node in tree.leaves() if node.values is not None), default=Fraction(0))
     w_enter = _down(Fraction(math.sqrt(2 * float(1 - th["align_enter"]) / max(float(curvature), 1e-300))), 6)
     w_enter = min(w_enter, Fraction(1, 2))
@@ -373,16 +406,23 @@ def _search(system, spec, morse, budget, t0, Leaves, progress_bounds, rotation_b
     steer = _up(rotation_bound(spec.gain("steer_gain"), cap, THETA, call("tan", num(w_enter / 2))))
     tol = th["nest_tol"]
     done = _up(rotation_bound(spec.gain("nest_gain"), cap, THETA, call("sqrt", num(tol / (1 - tol)))))
-    m, big_n, big_t = progress_bounds(edges, rates, slopes, gap, steer, done)
+    m, big_n, big_t = progress_bounds(widths, rates, slopes, gap, steer, done)
     big_t = _up(big_t)
+    if big_n > N_MAX:
+        return _unknown(f"the bounds are too large to state: N = {big_n} switches exceeds {N_MAX} (the least band "
+                        f"rate is {float(min(rates)):.3g} in its coordinate)", detail)
     cert = {"domain": morse["domain"], "tree": tree.serialise(), "probes": [str(p) for p in tree.probes],
             "zeros": zeros, "eta": str(eta), "pieces": 1, "bands": [str(e) for e in edges],
             "rates": [str(r) for r in rates], "drifts": [str(d) for d in drifts], "slopes": [str(x) for x in slopes],
+            "coords": coords,
             "w_enter": str(w_enter),
             "theta": str(THETA), "steer_time": str(steer), "done_time": str(done), "N": big_n, "T": str(big_t),
             "phi_top": str(phi_top)}
-    r, ell = min(rates), max(drifts)
-    detail.update({"N": big_n, "T": float(big_t), "r": float(r), "L": float(ell), "theta": float(THETA),
+    ell = max(drifts)
+    phi_rates, log_rates = ([r for r, c in zip(rates, coords) if c == x] for x in ("phi", "log"))
+    detail.update({"N": big_n, "T": float(big_t), "r": float(min(phi_rates, default=0)),
+                   "r_y": float(min(log_rates, default=0)), "log_bands": len(log_rates), "L": float(ell),
+                   "theta": float(THETA),
                    "w_enter": float(w_enter), "steer_time": float(steer), "done_time": float(done),
                    "drive_phases": m, "critical_points_excluded": len(zeros)})
     top = "" if phi_top == 1 else (f"; phi_top = {float(phi_top)} < 1 because the search found near phi = 1: "
@@ -390,7 +430,7 @@ def _search(system, spec, morse, budget, t0, Leaves, progress_bounds, rotation_b
     return Evidence("interval", "PROVED",
                     f"at most N = {big_n} switches and time T = {float(big_t):.4g} from every start "
                     f"{top_text(phi_top)}outside E "
-                    f"(eta = {float(eta):.3g} about {len(zeros)} critical point(s)); r = {float(r):.3g}, "
+                    f"(eta = {float(eta):.3g} about {len(zeros)} critical point(s)); {rate_text(rates, coords)}, "
                     f"L = {float(ell):.3g}; excluded: STEER/DONE starts within theta = {float(THETA)} of the "
                     "antipode of the target" + top, certificate=cert, detail=detail)
 

@@ -17,7 +17,7 @@ import certify.obligations.progress as progress
 from certify.api import load_spec
 from certify.certificates import envelope
 from certify.kernel import check_certificate
-from certify.kernel.progress import outward, progress_bounds
+from certify.kernel.progress import band_width, outward, progress_bounds
 from tests.conftest import coarse_progress
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -92,8 +92,8 @@ def test_the_small_certificate_is_accepted_with_finite_bounds(small):
     assert "N = " in verdict.reason and "eta" in verdict.reason
     facts = ev.detail
     assert facts["N"] == cert["evidence"]["N"] and facts["critical_points_excluded"] == 1
-    assert all(key in facts for key in ("N", "T", "eta", "r", "L"))
-    assert 0 < facts["r"] and facts["L"] < float("inf") and facts["T"] < float("inf")
+    assert all(key in facts for key in ("N", "T", "eta", "r", "r_y", "L"))
+    assert 0 < max(facts["r"], facts["r_y"]) and facts["L"] < float("inf") and facts["T"] < float("inf")
 
 
 TAMPERS = {
@@ -110,6 +110,10 @@ TAMPERS = {
     "E box moved": ("krawczyk", lambda ev: ev["zeros"][0].__setitem__("box", {
         side: [str(Fraction(x) + Fraction(1, 2)) for x in ev["zeros"][0]["box"][side]] for side in ("lo", "hi")})),
     "band edge moved": ("progress", lambda ev: ev["bands"].__setitem__(0, str(Fraction(ev["bands"][0]) * 2))),
+    "log band up to phi = 1": ("progress", lambda ev: ev["coords"].__setitem__(-1, "log")),
+    "unknown coordinate": ("format", lambda ev: ev["coords"].__setitem__(0, "psi")),
+    "coordinate missing": ("format", lambda ev: ev["coords"].pop()),
+    "coords absent": ("format", lambda ev: ev.pop("coords")),
 }
 
 
@@ -141,12 +145,29 @@ def test_a_minimum_in_E_is_rejected(small):
 
 def test_the_count_follows_the_bands():
     """progress_bounds: m = sum floor(w rho / gap) + (bands - 1), N = 2 m + 2, T = sum w / r + (m + 1) Ts + Td."""
-    edges = [Fraction(1, 100), Fraction(1, 2), Fraction(1)]
-    m, n, t = progress_bounds(edges, [Fraction(1, 10), Fraction(1, 20)], [Fraction(3), Fraction(5)], Fraction(1, 10),
+    widths = [Fraction(49, 100), Fraction(1, 2)]
+    m, n, t = progress_bounds(widths, [Fraction(1, 10), Fraction(1, 20)], [Fraction(3), Fraction(5)], Fraction(1, 10),
                               Fraction(2), Fraction(3))
     assert m == int(Fraction(49, 100) * 3 / Fraction(1, 10)) + int(Fraction(1, 2) * 5 / Fraction(1, 10)) + 1
     assert n == 2 * m + 2
     assert t == Fraction(49, 100) * 10 + Fraction(1, 2) * 20 + (m + 1) * 2 + 3
+
+
+def test_a_log_band_width_bounds_the_change_of_y():
+    """band_width(lo, hi, "log", k) >= log(psi(lo) / psi(hi)), psi(l) = 1 / l^k - 1, computed here in mpmath at 60
+    digits, and within 1e-13 of it; where phi is flat (1 - phi ~ 2^-40) as well as in the middle of (0, 1)."""
+    import mpmath
+
+    mpmath.mp.dps = 60
+    for lo, hi, k in ((Fraction(1, 10), Fraction(1, 2), 3), (1 - Fraction(1, 2 ** 40), 1 - Fraction(1, 2 ** 44), 24),
+                      (Fraction(1, 1000), Fraction(2, 1000), 8)):
+        def psi(x):
+            return 1 / mpmath.mpf(x.numerator) ** k * mpmath.mpf(x.denominator) ** k - 1
+        exact = mpmath.log(psi(lo) / psi(hi))
+        width = band_width(lo, hi, "log", k)
+        assert mpmath.mpf(width.numerator) / width.denominator >= exact
+        assert mpmath.mpf(width.numerator) / width.denominator - exact < 1e-13
+    assert band_width(Fraction(1, 4), Fraction(3, 4), "phi", 5) == Fraction(1, 2)
 
 
 def test_outward_rounding_is_directed():

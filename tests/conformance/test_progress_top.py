@@ -68,6 +68,7 @@ def test_the_topped_certificate_states_phi_top(topped):
 
 def _raise_top(ev):
     ev["phi_top"] = ev["bands"][-1] = "1"
+    ev["coords"][-1] = "phi"  # a log band may not reach phi = 1: this tamper is for the "h" leaves to reject
 
 
 def _h_on_a_low_leaf(ev):
