@@ -161,7 +161,7 @@ def test_a_log_band_width_bounds_the_change_of_y():
     mpmath.mp.dps = 60
     for lo, hi, k in ((Fraction(1, 10), Fraction(1, 2), 3), (1 - Fraction(1, 2 ** 40), 1 - Fraction(1, 2 ** 44), 24),
                       (Fraction(1, 1000), Fraction(2, 1000), 8)):
-        def psi(x):
+        def psi(x, k=k):
             return 1 / mpmath.mpf(x.numerator) ** k * mpmath.mpf(x.denominator) ** k - 1
         exact = mpmath.log(psi(lo) / psi(hi))
         width = band_width(lo, hi, "log", k)
@@ -227,3 +227,22 @@ def test_outward_agrees_with_its_definition():
         scaled = x / Fraction(2) ** shift
         assert outward(x, False) == (scaled.numerator // scaled.denominator) * Fraction(2) ** shift
         assert outward(x, True) == -((-scaled.numerator) // scaled.denominator) * Fraction(2) ** shift
+
+
+def test_phi_k_bounds_keep_their_distance_from_one():
+    """Where gamma^k >> beta (k = 24, phi^k within 2^-64 of 1) the bounds of phi^k on a small box stay below 1 and
+    enclose the exact value gamma^k / (gamma^k + beta) at its corners (rationals, computed here)."""
+    from certify.kernel.progress import Leaves
+    from certify.kernel.spec import read_spec
+
+    spec = read_spec(ONE_DISK.replace("k = 3", "k = 24").encode())
+    tool = Leaves(spec, Fraction(9, 10))
+    lo, hi = (Fraction(-3, 2), Fraction(-299, 200)), (Fraction(1), Fraction(201, 200))
+    lower, upper, _ = tool.phik((lo, hi))
+    assert upper < 1 and 1 - upper > Fraction(1, 10 ** 22)
+    for x in lo:
+        for y in hi:
+            gamma = (x - 1) ** 2 + y ** 2
+            beta = (4 - x ** 2 - y ** 2) * ((x + Fraction(3, 5)) ** 2 + y ** 2 - Fraction(4, 25))
+            exact = gamma ** 24 / (gamma ** 24 + beta)
+            assert 1 - exact < Fraction(1, 2 ** 64) and lower <= exact <= upper
