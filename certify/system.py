@@ -123,6 +123,13 @@ class System:
     def steer_periodic(self) -> tuple[bool, ...]:
         return (self.steering_space == "circle",) * len(self.steer_syms)
 
+    @cached_property
+    def proved(self) -> dict:
+        """Evidence of searches that PROVED, by (obligation id, box budget): automaton.progress reuses the zeros of
+        navigation.morse.  A search is deterministic given its box budget (the CPU cap only stops it), so a reused
+        PROVED result is the one a second search would give, and the kernel re-checks whatever uses it."""
+        return {}
+
     # the navigation function's ingredients ------------------------------------
     @cached_property
     def beta(self) -> sympy.Expr:

@@ -283,8 +283,20 @@ def _run_morse(system, maps, seams, budget, progress, t0):
 
 
 def search_morse(system, ctx: SearchContext = SearchContext()) -> Evidence:
-    """navigation.morse: the complete list of zeros of N in B, certified, with indices."""
-    budget, progress = ctx.budget or Budget(), ctx.progress
+    """navigation.morse: the complete list of zeros of N in B, certified, with indices (a PROVED result is kept in
+    system.proved for automaton.progress, which needs the same zeros)."""
+    budget = ctx.budget or Budget()
+    key = ("navigation.morse", budget.max_boxes)
+    if key in system.proved:
+        return system.proved[key]
+    evidence = _search_morse(system, ctx, budget)
+    if evidence.claim == "PROVED":
+        system.proved[key] = evidence
+    return evidence
+
+
+def _search_morse(system, ctx: SearchContext, budget) -> Evidence:
+    progress = ctx.progress
     t0 = time.process_time()
     why = _precondition(system)
     if why:
