@@ -7,7 +7,13 @@ bounds and their kernel re-checks per spec, about two CPU seconds each).  Printe
 process, of the worker processes (getrusage of the reaped children) and of the items as the
 workers measured them, and whether the verdicts and certificate bytes equal those of the
 local executor in this process.  The machine may be shared: the wall ratio says how much
-the second worker helped here and now; the CPU figures say how much work was done.
+the second worker helped here and now; the CPU figures say how much work was done.  Two
+baselines measured in the same run: the same sweep on the local process pool of two workers
+(the same items, no Dask), and the machine's own ceiling: a fixed pure-Python task (exact
+rational arithmetic, as in the kernel) run twice one after the other against twice at once in
+two processes, with each copy's CPU seconds alone and side by side (on two vCPUs that share a
+physical core, or a host that is busy, the copies run slower side by side and no executor can
+reach 2x).
 
     python benchmarks/bench_sweep.py [--quick] [--hypotheses] [--disks M]
         --quick: 6 specs; --hypotheses: every obligation but automaton.progress (the fourteen hypotheses, about
@@ -31,6 +37,32 @@ ONLY = ("navigation.destination", "navigation.boundary", "navigation.morse")
 def _children_cpu() -> float:
     r = resource.getrusage(resource.RUSAGE_CHILDREN)
     return r.ru_utime + r.ru_stime
+
+
+def _task(n: int = 60_000) -> float:
+    """A fixed CPU-bound task (exact rational arithmetic, like the kernel's); returns its CPU seconds."""
+    from fractions import Fraction
+
+    start, x = time.process_time(), Fraction(1, 3)
+    for i in range(1, n):
+        x = (x * x + Fraction(1, i)) / (x + 1)
+        x = Fraction(x.numerator % (1 << 64), (x.denominator % (1 << 64)) or 1)
+    return time.process_time() - start
+
+
+def machine_ceiling() -> dict:
+    """Wall seconds of two copies of _task one after the other and at once (two processes), and per-copy CPU."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(max_workers=2) as pool:
+        list(pool.map(_task, [1000, 1000]))  # start both processes
+        wall = time.perf_counter()
+        alone = [pool.submit(_task).result() for _ in range(2)]
+        serial = time.perf_counter() - wall
+        wall = time.perf_counter()
+        together = list(pool.map(_task, [60_000, 60_000]))
+        parallel = time.perf_counter() - wall
+    return {"serial": serial, "parallel": parallel, "alone": sum(alone) / 2, "together": sum(together) / 2}
 
 
 def run(project: Path, kind: str, workers: int, ks, radii, only=ONLY, disks: int = 2) -> dict:
@@ -69,9 +101,10 @@ def main(argv: list[str]) -> int:
     n = len(ks) * len(radii)
     with tempfile.TemporaryDirectory() as tmp:
         runs = {}
-        for label, kind, workers in (("local, in this process", "local", 1), ("dask, 1 worker", "dask", 1),
-                                     ("dask, 2 workers", "dask", 2)):
+        for label, kind, workers in (("local, in this process", "local", 1), ("local pool, 2 workers", "local", 2),
+                                     ("dask, 1 worker", "dask", 1), ("dask, 2 workers", "dask", 2)):
             runs[label] = run(Path(tmp) / label.replace(" ", "_").replace(",", ""), kind, workers, ks, radii, only, disks)
+    ceiling = machine_ceiling()
     base = runs["local, in this process"]
     print(f"certify sweep of {n} specs ({disks} disks: navigation.k in {ks} x disks[0].radius in {radii}), "
           f"obligations {', '.join(only)}")
@@ -84,6 +117,11 @@ def main(argv: list[str]) -> int:
     one, two = runs["dask, 1 worker"], runs["dask, 2 workers"]
     print(f"wall speed-up, 2 workers over 1: {one['wall'] / two['wall']:.2f}x "
           f"(items CPU {one['items_cpu']:.1f} s vs {two['items_cpu']:.1f} s: the same work)")
+    pool = runs["local pool, 2 workers"]
+    print(f"baseline, the local process pool of 2 workers over this process: {base['wall'] / pool['wall']:.2f}x wall")
+    print(f"machine ceiling (a fixed task twice, one after the other vs at once in two processes): "
+          f"{ceiling['serial'] / ceiling['parallel']:.2f}x wall; CPU per copy {ceiling['alone']:.2f} s alone, "
+          f"{ceiling['together']:.2f} s side by side ({ceiling['together'] / ceiling['alone']:.2f}x)")
     verdicts = sorted({v for vs in base["verdicts"].values() for v in vs})
     print(f"verdicts: {verdicts}; {len(base['bytes'])} certificate files compared byte for byte")
     ok = all(r["verdicts"] == base["verdicts"] and r["bytes"] == base["bytes"] for r in runs.values())
