@@ -37,36 +37,17 @@ from certify.kernel.balls import (
     DomainError,
     Tape,
     bounds,
-    box_value,
     env,
-    iv_add,
     iv_mul,
     iv_sum,
     to_fmpq,
 )
 from certify.kernel.boxes import CertError, box, contains_point, inside, integer, keys, leaves, matrix, vector
 from certify.kernel.calculus import add, collapse, derivative, free_vars, mul, num, periodic, simplify, sub, substitute
-from certify.kernel.contact_separated import _det
 from certify.kernel.domain import TWO_PI, check_domain, turns
+from certify.kernel.linear import det, krawczyk_inside
 
 MAX_CELLS, MAX_BRANCHES, MAX_PARTS, SHIFTS = 100_000, 16, 8, range(-2, 3)
-
-
-def krawczyk_inside(m, y, fm, dfx, x) -> int | None:
-    """None when K = m - Y F(m) + (I - Y DF(X)) (X - m) lies inside the interior of X, else the first
-    coordinate where it does not (F(m): fm[j], DF(X): dfx[l][j] = d F_l / d x_j, exact intervals)."""
-    k = len(m)
-    for a in range(k):
-        total = to_fmpq(m[a])
-        for b in range(k):
-            coeff = fmpq(int(a == b))
-            for c in range(k):
-                coeff = iv_add(coeff, -iv_mul(to_fmpq(y[a][c]), dfx[c][b]))
-            total = iv_add(iv_add(total, -iv_mul(to_fmpq(y[a][b]), fm[b])),
-                           iv_mul(coeff, box_value(x[b][0] - m[b], x[b][1] - m[b])))
-        if not (bounds(total)[0] > to_fmpq(x[a][0]) and bounds(total)[1] < to_fmpq(x[a][1])):
-            return a
-    return None
 
 
 def negative_definite(h, p) -> bool:
@@ -74,7 +55,7 @@ def negative_definite(h, p) -> bool:
     a negative diagonal strictly dominating each row (Gershgorin), and P is invertible (det P != 0)."""
     k = len(h)
     if p is not None:
-        if _det(p) == 0:
+        if det(p) == 0:
             return False
         h = [[iv_sum(iv_mul(to_fmpq(p[a][i]), iv_mul(h[a][b], to_fmpq(p[b][j]))) for a in range(k) for b in range(k))
               for j in range(k)] for i in range(k)]

@@ -18,13 +18,12 @@ excluded and the tree may cover the whole free space (a superset of B).
 
 from __future__ import annotations
 
-from fractions import Fraction
-
 from flint import fmpq
 
 from certify.kernel.balls import ENCLOSE, PI, SMOOTH, Tape, bounds, box_value, env, lower_abs, to_fmpq
 from certify.kernel.boxes import CertError, integer, is_int, rational
 from certify.kernel.calculus import add, collapse, derivative, free_vars, mul, num, simplify, substitute
+from certify.kernel.linear import det
 
 SIGMA = "@s"
 
@@ -45,22 +44,6 @@ def transform_map(spec, transform):
     return ys, to_y
 
 
-def _det(rows) -> Fraction:
-    """The exact determinant of a square integer matrix (Gaussian elimination over the rationals)."""
-    a, det = [[Fraction(x) for x in r] for r in rows], Fraction(1)
-    for col in range(len(a)):
-        pivot = next((r for r in range(col, len(a)) if a[r][col] != 0), None)
-        if pivot is None:
-            return Fraction(0)
-        if pivot != col:
-            a[col], a[pivot], det = a[pivot], a[col], -det
-        det *= a[col][col]
-        for r in range(col + 1, len(a)):
-            f = a[r][col] / a[col][col]
-            a[r] = [x - f * y for x, y in zip(a[r], a[col])]
-    return det
-
-
 def check_transform(spec, transform) -> None:
     """None, or an integer n x n matrix T with det = +-1 on a torus: y in a box with every side longer than
     2 pi then reaches every point b = T y of the torus (modulo 2 pi), as T maps Z^n onto Z^n."""
@@ -70,7 +53,7 @@ def check_transform(spec, transform) -> None:
     if not (isinstance(transform, list) and len(transform) == n and all(
             isinstance(r, list) and len(r) == n and all(is_int(x) for x in r) for r in transform)):
         raise CertError("format", f"transform: expected a {n}x{n} integer matrix")
-    if not spec.periodic or abs(_det(transform)) != 1:
+    if not spec.periodic or abs(det(transform)) != 1:
         raise CertError("domain", "a transform b = T y needs a torus and an integer T with det = +-1")
 
 

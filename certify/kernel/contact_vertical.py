@@ -13,11 +13,10 @@ it is singular, neither definite nor (dim S = 1) with pi D_s^2 pi < 0.  Smooth C
 
 from __future__ import annotations
 
-from flint import fmpq
-
-from certify.kernel.balls import ENCLOSE, SMOOTH, DomainError, bounds, box_value, env, iv_add, iv_mul, nonzero, to_fmpq
+from certify.kernel.balls import ENCLOSE, SMOOTH, DomainError, env, nonzero
 from certify.kernel.boxes import CertError, box, contains_point, integer, keys, matrix, rational, vector
 from certify.kernel.calculus import derivative, simplify
+from certify.kernel.linear import krawczyk_inside
 from certify.kernel.navigation import navigation_field
 
 
@@ -59,16 +58,10 @@ def check_vertical(cert: dict, spec) -> str:
         dn = field.DN.run(over, ENCLOSE)
     except DomainError as err:
         raise CertError("vertical", f"domain error on the box: {err}") from None
-    for a, ia in enumerate(others):
-        # K_a = m_a - sum_b Y_ab N_(b)(m) + sum_b (delta_ab - sum_l Y_al DN_(l)(b)(X)) (X_b - m_b)
-        k = to_fmpq(m[a])
-        for b, ib in enumerate(others):
-            coeff = fmpq(int(a == b))
-            for l, il in enumerate(others):
-                coeff = iv_add(coeff, -iv_mul(y[a][l], dn[il * n + ib]))
-            k = iv_add(iv_add(k, -iv_mul(y[a][b], nm[ib])), iv_mul(coeff, box_value(x[b][0] - m[b], x[b][1] - m[b])))
-        if not (bounds(k)[0] > to_fmpq(x[a][0]) and bounds(k)[1] < to_fmpq(x[a][1])):
-            raise CertError("krawczyk", f"K is not inside the interior of the box (coordinate {spec.body[ia]})")
+    # Krawczyk for F = (N_i)_{i != v} in the coordinates other than v, b_v = height fixed
+    bad = krawczyk_inside(m, y, [nm[i] for i in others], [[dn[il * n + ib] for ib in others] for il in others], x)
+    if bad is not None:
+        raise CertError("krawczyk", f"K is not inside the interior of the box (coordinate {spec.body[others[bad]]})")
     where = ", ".join(f"{spec.body[j]} in [{float(lo):.6g}, {float(hi):.6g}]" for j, (lo, hi) in zip(others, x))
     return (f"some b* with {where}, {spec.body[v]} = {height} has dphi(b*) parallel to e_{spec.body[v]} and nonzero, "
             f"and c_{spec.body[v]} does not depend on {spec.steering[i]}: D_{spec.steering[i]} pi(., b*) = 0, so "

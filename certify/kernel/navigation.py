@@ -23,7 +23,6 @@ from certify.kernel.balls import (
     iv_add,
     iv_mul,
     nonzero,
-    to_fmpq,
 )
 from certify.kernel.boxes import (
     CertError,
@@ -40,6 +39,7 @@ from certify.kernel.boxes import (
 from certify.kernel.calculus import add, derivative, div, mul, nonnegative, num, sub
 from certify.kernel.component import check_component, check_path
 from certify.kernel.domain import TWO_PI, _disjoint, check_domain, inside_translate, point_in_box
+from certify.kernel.linear import krawczyk_inside
 from certify.kernel.poly import inertia
 from certify.kernel.slopes import slope_fails, slope_tape
 
@@ -218,16 +218,9 @@ def check_zero(field: Field, spec, z: Zero, q: int) -> tuple[str, bool]:
         nm, dn = field.N.run(_point(spec, z.m)), field.DN.run(over)
     except DomainError as err:
         raise CertError("krawczyk", f"zero {q}: domain error: {err}") from None
-    for i in range(n):
-        # K_i = m_i - sum_j Y_ij N_j(m) + sum_j (delta_ij - sum_l Y_il DN_lj(X)) (X_j - m_j), exactly
-        k_i = z.m[i]
-        for j in range(n):
-            coeff = fmpq(int(i == j))
-            for l in range(n):
-                coeff = iv_add(coeff, -iv_mul(z.Y[i][l], dn[l * n + j]))
-            k_i = iv_add(iv_add(k_i, -iv_mul(z.Y[i][j], nm[j])), iv_mul(coeff, box_value(*(e - z.m[j] for e in z.box[j]))))
-        if not (bounds(k_i)[0] > to_fmpq(z.box[i][0]) and bounds(k_i)[1] < to_fmpq(z.box[i][1])):
-            raise CertError("krawczyk", f"zero {q}: K is not inside the interior of its box (coordinate {i})")
+    bad = krawczyk_inside(z.m, z.Y, nm, [dn[l * n:(l + 1) * n] for l in range(n)], z.box)
+    if bad is not None:
+        raise CertError("krawczyk", f"zero {q}: K is not inside the interior of its box (coordinate {bad})")
     member: list[list] = []  # the midpoint of DN(box) intersected with its transpose: a symmetric member
     for i in range(n):
         member.append([])
