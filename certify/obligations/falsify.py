@@ -132,7 +132,8 @@ def falsify_smooth_cover(system, ctx: SearchContext) -> Evidence:
     if pts is None or pts.shape[1] == 0:
         return _no_box() if system.body_box is None else Evidence("sampling", None, "no interior sample")
     if len(system.steer_syms) != 1:
-        return Evidence("sampling", None, "smooth contact cover is implemented for one steering coordinate")
+        return Evidence("sampling", None, f"no sampling pass for dim S = {len(system.steer_syms)} (its falsifier "
+                        "samples one steering coordinate); the cover_n proof search decides")
     ns = system.numeric
     g = ns.g(pts)
     s_star, best, _ = ns.contact_max(pts, g=g)

@@ -85,16 +85,17 @@ def _unknown(reason: str, detail: dict | None = None) -> Evidence:
                     detail=detail or {})
 
 
-# Work estimate of building N and DN symbolically: (operations of the entries and gamma) x (M + 1)^2 x (dim B)^2
-# (DN differentiates products of all entries).  About 0.1 ms per unit here: past the cap, sympy's differentiation
-# and lowering alone would take minutes, outside any box budget, so the search is not started.
-MAX_MAP_WORK = 1_500_000
+# Work estimate of building N and DN (certify.engines.interval.critical_map: grad beta and its derivatives from
+# prefix and suffix products, so linear in M): (operations of the entries and gamma) x (M + 1) x (dim B)^2.
+# About 0.012 ms per unit here (a 32-disk sphere world: 44,880 units, 0.55 CPU-s): past the cap the differentiation
+# and lowering alone would take about a minute, outside any box budget, so the search is not started.
+MAX_MAP_WORK = 4_000_000
 
 
 def map_work(system) -> int:
     """A deterministic estimate of the work to build N = k beta grad(gamma) - gamma grad(beta) and DN."""
     ops = sum(int(e.count_ops()) + 1 for e in system.obstacles) + int(system.gamma.count_ops()) + 1
-    return ops * (len(system.obstacles) + 1) ** 2 * len(system.body_syms) ** 2
+    return ops * (len(system.obstacles) + 1) * len(system.body_syms) ** 2
 
 
 def _precondition(system) -> str | None:
