@@ -14,9 +14,9 @@ import numpy as np
 import sympy
 
 from certify.engines.certificate_numbers import dyadic
+from certify.engines.interval.critical_map import critical_program
 from certify.engines.subdivision import Deadline
 from certify.expr.numeric import run
-from certify.expr.program import Program
 from certify.obligations.contact_flat import kernel_accepts
 from certify.verdict import Evidence, Witness
 
@@ -61,7 +61,7 @@ def refute_vertical(system, deadline: Deadline | None = None):
     pairs, n = locked_pairs(system), len(system.body_syms)
     if not pairs or n < 2 or system.body_box is None or getattr(system, "component", None):
         return None
-    crit = Program.from_sympy(list(system.critical_map) + [system.gamma] + list(system.obstacles), system.body_syms)
+    crit = critical_program(system, "Nge")  # N, gamma, the entries: shared products, linear in M
     box = [(float(a), float(b)) for a, b in system.body_box]
     for i, v in pairs:
         others = [j for j in range(n) if j != v]
