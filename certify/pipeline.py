@@ -54,7 +54,7 @@ def run_system(system, options: RunOptions) -> list[Result]:
     for oid in ids:
         if options.progress:
             options.progress(system.name, oid)
-        start = time.perf_counter()
+        start = time.process_time()  # an obligation's seconds are CPU seconds of this process, like its budget
         results.append(_run_one(system, oid, options, start))
     return results
 
@@ -132,11 +132,11 @@ def _decide(system, oid, tried: list[Evidence], options, start, cpu_start: float
     facts = {}
     for ev in tried:
         facts.update(ev.detail)
-    return Result(oid, Verdict.UNKNOWN, method, "; ".join(reasons), time.perf_counter() - start, facts=facts)
+    return Result(oid, Verdict.UNKNOWN, method, "; ".join(reasons), time.process_time() - start, facts=facts)
 
 
 def _result(oid, verdict, ev: Evidence, detail, start, witness=None, certificate=None, methods=()) -> Result:
-    return Result(oid, verdict, ev.method, detail, time.perf_counter() - start, witness=witness,
+    return Result(oid, verdict, ev.method, detail, time.process_time() - start, witness=witness,
                   certificate=certificate, methods=methods or (ev.method,), facts=dict(ev.detail))
 
 

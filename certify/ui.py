@@ -87,7 +87,7 @@ def print_table(system, results) -> None:
     table.add_column("obligation")
     table.add_column("verdict")
     table.add_column("method")
-    table.add_column("seconds", justify="right")
+    table.add_column("CPU s", justify="right")
     table.add_column("detail", overflow="fold")
     for r in results:
         color = COLORS[r.verdict.value]
