@@ -58,7 +58,15 @@ class Field:
 
 
 def navigation_field(spec) -> Field:
-    """N = k beta grad(gamma) - gamma grad(beta), grad(beta) = sum_j prod_{l != j} e_l grad(e_j).
+    """N = k beta grad(gamma) - gamma grad(beta) and its Jacobian DN (field_nodes), as tapes."""
+    field, jac = field_nodes(spec)
+    return Field(len(spec.entries), len(spec.body), Tape(list(spec.entries) + [spec.gamma], spec.body),
+                 Tape(field, spec.body), Tape(jac, spec.body), nonnegative(spec.gamma), slope_tape(spec))
+
+
+def field_nodes(spec) -> tuple[list, list]:
+    """(N, DN row by row) as trees: N = k beta grad(gamma) - gamma grad(beta), grad(beta) = sum_j prod_{l != j}
+    e_l grad(e_j).
 
     prod_{l != j} e_l = (e_0 ... e_{j-1}) (e_{j+1} ... e_{m-1}): shared prefix and suffix products, so the
     tape of N grows like the number of entries M, not M^2."""
@@ -74,9 +82,7 @@ def navigation_field(spec) -> Field:
             term = mul(mul(prefix[j], suffix[m - 1 - j]), derivative(e, name))
             dbeta = term if dbeta is None else add(dbeta, term)
         field.append(sub(mul(mul(num(spec.k), beta), derivative(spec.gamma, name)), mul(spec.gamma, dbeta)))
-    jac = [derivative(f, name) for f in field for name in spec.body]
-    return Field(len(entries), len(spec.body), Tape(list(entries) + [spec.gamma], spec.body),
-                 Tape(field, spec.body), Tape(jac, spec.body), nonnegative(spec.gamma), slope_tape(spec))
+    return field, [derivative(f, name) for f in field for name in spec.body]
 
 
 def log_gradient(spec) -> list:

@@ -47,7 +47,7 @@ from __future__ import annotations
 from bisect import bisect_left, bisect_right
 from fractions import Fraction
 
-from certify.kernel.balls import DomainError, Tape, env
+from certify.kernel.balls import DomainError, Tape
 from certify.kernel.boxes import CertError, box, evidence, integer, leaves, rational
 from certify.kernel.calculus import add, call, div, mul, num
 from certify.kernel.component import check_component
@@ -182,7 +182,7 @@ def check_progress(cert: dict, spec) -> str:
     for pos, (leaf, kind, idx) in enumerate(rebuilt):
         try:
             if kind == "o":
-                if not (idx < len(spec.entries) and tool.levels.run(env(spec.body, leaf), which=(idx,))[0] < 0):
+                if not (idx < len(spec.entries) and tool.outside(leaf, (idx,)) == idx):
                     raise CertError("tree", f"e_{idx} is not certified < 0")
             elif kind == "e":
                 if not (idx < len(grown) and inside_translate(leaf, grown[idx], spec.periodic)):

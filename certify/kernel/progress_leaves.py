@@ -6,6 +6,13 @@ a >= align_leave), the rate r_y (a lower bound of d/dt y there, y = log(beta / g
 phi^k = 1 / (1 + e^y)), the alignment drift L (an upper bound of |d/dt a|), the curvature K = max |f_ss| / P_lo and
 P_lo, a lower bound of |f(s_i, b)| = |N(b) . c(s_i, b)|; every bound rounded outward (outward, BITS).
 
+Evaluation: every tape of a leaf runs as a compiled arb ball program first (Tape.balls, 128 bits, products of wide
+balls by their endpoints), each output ball read as the interval of its bounds rounded outward to BITS bits; where a
+ball evaluation raises DomainError (a domain it cannot decide, a non-finite value) that step of the leaf runs exactly
+(Tape.run) instead.  Balls are rigorous (arbcode.py), so every number is a bound all the same; the rule depends on
+the leaf alone (never on BALLS, a search shortcut or the machine), so the search and the kernel, which share this
+class, derive the same numbers.  fast=False (tests) evaluates everything exactly.
+
 Why r_y: grad y = grad(beta) / beta - k grad(gamma) / gamma = -N / (gamma beta), so under DRIVE (b' = c v,
 v = -gain p / (1 + |p|), p of the sign of f) d/dt y = -pi_log v = gain |pi_log| |p| / (1 + |p|), pi_log = f / (gamma beta):
 scale-free where phi is flat (phi close to 1 far from d when gamma^k >> beta), where the rate of phi is not.
@@ -15,23 +22,27 @@ from __future__ import annotations
 
 from fractions import Fraction
 
-from flint import fmpq
+from flint import arb, ctx, fmpq
 
+from certify.kernel.arbcode import BITS as BITS_BALL
+from certify.kernel.arbcode import _mul as ball_mul
+from certify.kernel.arbcode import ball
 from certify.kernel.balls import (
+    ENCLOSE,
     SMOOTH,
+    DomainError,
     Tape,
+    ball_env,
     bounds,
     box_value,
     env,
     iv_add,
     iv_mul,
-    iv_sum,
-    lower_abs,
 )
 from certify.kernel.boxes import CertError
 from certify.kernel.calculus import derivative, num, power
 from certify.kernel.complete import steering_range
-from certify.kernel.navigation import log_gradient, navigation_field
+from certify.kernel.navigation import field_nodes, log_gradient
 from certify.kernel.plans import _drive
 
 
@@ -57,39 +68,76 @@ def outward(x: Fraction, up: bool) -> Fraction:
     return Fraction(whole << shift) if shift >= 0 else Fraction(whole, 1 << -shift)
 
 
+def _end(end: arb, up: bool) -> Fraction:
+    """An exact arb endpoint (a dyadic man 2^exp) rounded to BITS significant bits, up or down."""
+    man, exp = (int(x) for x in end.man_exp())
+    shift = man.bit_length() - BITS
+    if shift > 0:
+        man, exp = (-((-man) >> shift) if up else man >> shift), exp + shift
+    return Fraction(man << exp) if exp >= 0 else Fraction(man, 1 << -exp)
+
+
+def _ends(v: arb) -> tuple[arb, arb]:
+    if not v.is_finite():
+        raise DomainError("a value that is not finite")
+    return v.lower(), v.upper()
+
+
 def _frac(v: fmpq, up: bool) -> Fraction:
     return outward(Fraction(int(v.p), int(v.q)), up)
 
 
 def _hi(v) -> Fraction:
-    return _frac(bounds(v)[1], True)
+    """An upper bound of v (a point, an interval or a ball), rounded up to BITS bits."""
+    return _end(_ends(v)[1], True) if isinstance(v, arb) else _frac(bounds(v)[1], True)
 
 
 def _lo(v) -> Fraction:
-    return _frac(bounds(v)[0], False)
+    """A lower bound of v, rounded down to BITS bits."""
+    return _end(_ends(v)[0], False) if isinstance(v, arb) else _frac(bounds(v)[0], False)
 
 
 def _abs_hi(v) -> Fraction:
-    lo, hi = bounds(v)
-    return _frac(max(-lo, hi), True)
+    """An upper bound of |v|, rounded up to BITS bits."""
+    return max(-_lo(v), _hi(v))
+
+
+def _abs_lo(v) -> Fraction:
+    """A lower bound of |v| (0 when v may vanish), rounded down to BITS bits."""
+    lo, hi = _lo(v), _hi(v)
+    return lo if lo > 0 else -hi if hi < 0 else Fraction(0)
+
+
+def _add(a, b):
+    return a + b if isinstance(a, arb) else iv_add(a, b)
+
+
+def _mul(a, b):
+    return ball_mul(a, b) if isinstance(a, arb) else iv_mul(a, b)
 
 
 def dot(xs, ys):
-    """sum_j xs_j ys_j in interval arithmetic."""
-    return iv_sum(iv_mul(x, y) for x, y in zip(xs, ys))
+    """sum_j xs_j ys_j in interval arithmetic (or in ball arithmetic for balls, wide products by endpoints)."""
+    total = None
+    for x, y in zip(xs, ys):
+        term = _mul(x, y)
+        total = term if total is None else _add(total, term)
+    return fmpq(0) if total is None else total
 
 
 class Leaves:
     """The kernel's numbers on a leaf: the range of phi^k, and on a "d" leaf rate, drift, curvature K, P_lo."""
 
-    def __init__(self, spec, lam: Fraction):
-        self.spec, self.lam, self.m, self.n = spec, lam, len(spec.entries), len(spec.body)
-        self.field = navigation_field(spec)
-        self.levels = self.field.levels
+    def __init__(self, spec, lam: Fraction, fast: bool = True):
+        self.spec, self.lam, self.m, self.n, self.fast = spec, lam, len(spec.entries), len(spec.body), fast
+        self.levels = Tape(list(spec.entries) + [spec.gamma], spec.body)
+        # the field and its Jacobian in one tape (shared subexpressions), by the form: g = grad log(gamma^k / beta)
+        # away from the boundary (interior), else N; outputs [f_0..f_n-1, D_0 f_0, D_1 f_0, ...]
+        normal, jac = field_nodes(spec)
         self.headings = heading_tape(spec)
         grads = log_gradient(spec)
-        self.g = Tape(grads, spec.body)
-        self.dg = Tape([derivative(g, name) for g in grads for name in spec.body], spec.body)
+        self.fields = {False: Tape(normal + jac, spec.body),
+                       True: Tape(grads + [derivative(g, name) for g in grads for name in spec.body], spec.body)}
         self.gain = spec.gain("drive_gain")
         self.log = spec.plans().get("projection", "log") == "log"
         self.root = Tape([power(("var", "w"), num(1 + Fraction(1, spec.k)))], ("w",))
@@ -97,12 +145,36 @@ class Leaves:
         self.s_range = steering_range(spec)[0]
         self.names = (spec.steering[0],) + spec.body
 
-    def phik(self, leaf, levels=None) -> tuple[Fraction, Fraction, list]:
+    def evaluate(self, tape: Tape, names, values, which=None, mode: int = SMOOTH, fast: bool = True) -> list:
+        """The outputs `which` of tape over values (name -> (lo, hi) or a point): balls (arb, BITS_BALL bits,
+        wide products by their endpoints) when fast (and self.fast), else exact (intervals.py); DomainError where
+        the chosen evaluation raises it."""
+        if fast and self.fast:
+            return tape.balls(ball_env(names, values), mode, which, True)
+        return tape.run(env(names, values), mode, which)
+
+    def _tapes(self, tape: Tape, names, values, which=None, mode: int = SMOOTH) -> list:
+        """evaluate, balls first, exactly where the balls raise DomainError."""
+        try:
+            return self.evaluate(tape, names, values, which, mode)
+        except DomainError:
+            return self.evaluate(tape, names, values, which, mode, False)
+
+    def level_ranges(self, leaf) -> list[tuple[Fraction, Fraction]]:
+        """(lower, upper) bounds of e_1..e_m, gamma over the leaf, each smooth there (SMOOTH)."""
+        return [(_lo(v), _hi(v)) for v in self._tapes(self.levels, self.spec.body, leaf)]
+
+    def outside(self, leaf, which=None) -> int | None:
+        """The first j (of which, default all) with e_j certified < 0 on the leaf (ENCLOSE), else None."""
+        which = range(self.m) if which is None else which
+        values = self._tapes(self.levels, self.spec.body, leaf, tuple(which), ENCLOSE)
+        return next((j for j, v in zip(which, values) if v < 0), None)
+
+    def phik(self, leaf, ranges=None) -> tuple[Fraction, Fraction, list]:
         """(lower, upper) bounds of phi^k = gamma^k / (gamma^k + beta) over the leaf and B (each e_j >= 0 there),
-        with [beta_lo, beta_hi, gamma_lo, gamma_hi]; gamma and the e_j smooth on the leaf."""
-        if levels is None:
-            levels = self.levels.run(env(self.spec.body, leaf), SMOOTH)
-        ranges = [(_lo(v), _hi(v)) for v in levels]
+        with [beta_lo, beta_hi, gamma_lo, gamma_hi]; ranges: level_ranges(leaf), computed when absent."""
+        if ranges is None:
+            ranges = self.level_ranges(leaf)
         beta_lo, beta_hi = Fraction(1), Fraction(1)
         for lo, hi in ranges[:self.m]:
             beta_lo = outward(beta_lo * max(lo, Fraction(0)), False)
@@ -115,55 +187,67 @@ class Leaves:
         upper = 1 / (1 + outward(beta_lo / g_hi ** k, False)) if g_hi > 0 else Fraction(0)
         return lower, upper, [beta_lo, beta_hi, g_lo, g_hi]
 
-    def contact_bound(self, leaf, probe: Fraction, normal, dn, field: Tape) -> tuple[Fraction, Fraction]:
+    def contact_bound(self, leaf, probe: Fraction, normal, dn, field: Tape, fast: bool = True) -> tuple[Fraction, Fraction]:
         """(lower bound of |f(probe, b)| over the leaf, upper bound of |f(probe, m)| at its centre m): the better of
         the direct enclosure and the mean-value form f(m) + sum_i D_bi f(probe, leaf) (b_i - m_i) (f smooth)."""
         n, names = self.n, self.names
-        h = self.headings.run(env(names, ((probe, probe),) + tuple(leaf)), SMOOTH)
+        h = self.evaluate(self.headings, names, ((probe, probe),) + tuple(leaf), fast=fast)
         centre = tuple((lo + hi) / 2 for lo, hi in leaf)
-        f_m = dot(field.run(env(self.spec.body, centre), SMOOTH),
-                  self.headings.run(env(names, (probe,) + centre), SMOOTH, range(n)))
+        f_m = dot(self.evaluate(field, self.spec.body, centre, range(n), fast=fast),
+                  self.evaluate(self.headings, names, (probe,) + centre, range(n), fast=fast))
         form = f_m
         for i in range(n):
-            f_bi = iv_add(dot([dn[j * n + i] for j in range(n)], h[:n]), dot(normal, h[3 * n + i * n:3 * n + (i + 1) * n]))
-            form = iv_add(form, iv_mul(f_bi, box_value(leaf[i][0] - centre[i], leaf[i][1] - centre[i])))
-        return _frac(max(lower_abs(dot(normal, h[:n])), lower_abs(form)), False), _abs_hi(f_m)
+            f_bi = _add(dot([dn[j * n + i] for j in range(n)], h[:n]), dot(normal, h[3 * n + i * n:3 * n + (i + 1) * n]))
+            offset = (ball if isinstance(f_bi, arb) else box_value)(leaf[i][0] - centre[i], leaf[i][1] - centre[i])
+            form = _add(form, _mul(f_bi, offset))
+        return max(_abs_lo(dot(normal, h[:n])), _abs_lo(form)), _abs_hi(f_m)
 
     def _power(self, w: Fraction, up: bool) -> Fraction:
         """A bound of w^(1 + 1/k)."""
         value = self.root.run(env(("w",), ((w, w),)))[0]
         return _hi(value) if up else _lo(value)
 
-    def drive(self, leaf, probe: Fraction, levels=None, phik=None, tight=None) -> tuple[Fraction, ...]:
+    def _fields(self, leaf, probe: Fraction, interior: bool, tight, fast: bool) -> tuple[Fraction, ...]:
+        """(P_lo, |f(probe, centre)| upper, |f_s|, |f_ss|, |f| upper over S x leaf, sum_i |D_bi f| |c_i|): from the
+        field (g or N) and its Jacobian over the leaf (CertError unless P_lo > 0, or with tight below it)."""
+        field, n = self.fields[interior], self.n
+        both = self.evaluate(field, self.spec.body, leaf, fast=fast)
+        normal, dn = both[:n], both[n:]
+        p_lo, at_centre = self.contact_bound(leaf, probe, normal, dn, field, fast)
+        if not p_lo > 0:
+            raise CertError("tree", "|f(probe, b)| is not certified > 0 on a drive leaf")
+        if tight is not None and p_lo < tight * at_centre:
+            raise CertError("tree", "P_lo below tight |f(probe, centre)|")
+        h = self.evaluate(self.headings, self.names, (self.s_range,) + tuple(leaf), fast=fast)
+        c, c_s, c_ss = h[:n], h[n:2 * n], h[2 * n:3 * n]
+        moving = Fraction(0)  # sum_i |D_bi f| |c_i|, D_bi f = sum_j D_i normal_j c_j + normal_j D_bi c_j
+        for i in range(n):
+            f_bi = _add(dot([dn[j * n + i] for j in range(n)], c), dot(normal, h[3 * n + i * n:3 * n + (i + 1) * n]))
+            moving += _abs_hi(f_bi) * _abs_hi(c[i])
+        return p_lo, at_centre, _abs_hi(dot(normal, c_s)), _abs_hi(dot(normal, c_ss)), _abs_hi(dot(normal, c)), moving
+
+    def drive(self, leaf, probe: Fraction, ranges=None, phik=None, tight=None) -> tuple[Fraction, ...]:
         """(rate, drift, K, phi^k lower, phi^k upper, P_lo, |f(probe, centre)| upper, rate_y) on a "d" leaf, probe
         s = probe.
 
         Away from the boundary (every e_j within a factor 2 on the leaf) f is taken as pi_log = g . c (well
         conditioned), pi = h f with h = phi (1 - phi^k) / k = gamma beta / (k W^(1 + 1/k)); else f = N . c.
-        levels and phik, when given, are this leaf's SMOOTH levels and phik(leaf, levels); with `tight` (a search's
-        shortcut, never the kernel's) CertError as soon as P_lo < tight |f(probe, centre)|."""
-        if levels is None:
-            levels = self.levels.run(env(self.spec.body, leaf), SMOOTH)
-        lower, upper, (beta_lo, beta_hi, g_lo, g_hi) = self.phik(leaf, levels) if phik is None else phik
+        ranges and phik, when given, are level_ranges(leaf) and phik(leaf, ranges); with `tight` (a search's
+        shortcut, never the kernel's) CertError as soon as P_lo < tight |f(probe, centre)|.  The fields run on balls,
+        all of them exactly where a ball evaluation raises DomainError (whether or not tight is given)."""
+        if ranges is None:
+            ranges = self.level_ranges(leaf)
+        lower, upper, (beta_lo, beta_hi, g_lo, g_hi) = self.phik(leaf, ranges) if phik is None else phik
         if not g_lo > 0:
             raise CertError("tree", "gamma is not certified > 0 on a drive leaf")
         # the log form where every e_j varies by less than half its size on the leaf (away from the boundary)
-        interior = all(2 * _lo(e) >= _hi(e) > 0 for e in levels[:self.m])
-        n, k, over = self.n, self.spec.k, env(self.spec.body, leaf)
-        field, dfield = (self.g, self.dg) if interior else (self.field.N, self.field.DN)
-        normal, dn = field.run(over, SMOOTH), dfield.run(over, SMOOTH)
-        p_lo, at_centre = self.contact_bound(leaf, probe, normal, dn, field)
-        if not p_lo > 0:
-            raise CertError("tree", "|f(probe, b)| is not certified > 0 on a drive leaf")
-        if tight is not None and p_lo < tight * at_centre:
-            raise CertError("tree", "P_lo below tight |f(probe, centre)|")
-        h = self.headings.run(env(self.names, (self.s_range,) + tuple(leaf)), SMOOTH)
-        c, c_s, c_ss = h[:n], h[n:2 * n], h[2 * n:3 * n]
-        f_s, f_ss, f_hi = dot(normal, c_s), dot(normal, c_ss), _abs_hi(dot(normal, c))
-        moving = Fraction(0)  # sum_i |D_bi f| |c_i|, D_bi f = sum_j D_i normal_j c_j + normal_j D_bi c_j
-        for i in range(n):
-            f_bi = iv_add(dot([dn[j * n + i] for j in range(n)], c), dot(normal, h[3 * n + i * n:3 * n + (i + 1) * n]))
-            moving += _abs_hi(f_bi) * _abs_hi(c[i])
+        interior = all(2 * lo >= hi > 0 for lo, hi in ranges[:self.m])
+        k = self.spec.k
+        with ctx.workprec(BITS_BALL):  # the ball sums at a fixed precision, whatever the caller's
+            try:
+                p_lo, at_centre, f_s, f_ss, f_hi, moving = self._fields(leaf, probe, interior, tight, True)
+            except DomainError:
+                p_lo, at_centre, f_s, f_ss, f_hi, moving = self._fields(leaf, probe, interior, tight, False)
         pow_hi = self._power(outward(g_hi ** k + beta_hi, True), True)
         pow_lo = self._power(outward(g_lo ** k + beta_lo, False), False)
         big_f, p_hi = self.lam * p_lo, None  # p_hi: an upper bound of |p| over S x leaf (None: none)
@@ -183,6 +267,6 @@ class Leaves:
         # |v| = gain |p| / (1 + |p|) <= gain p_hi / (1 + p_hi): DRIVE is slow where pi is small
         v_max = self.gain if p_hi is None else outward(self.gain * p_hi / (1 + p_hi), True)
         s_max = _abs_hi(self.u1.run(env(("v",), ((-v_max, v_max),)))[0])
-        drift = (_abs_hi(f_s) * s_max + 2 * moving * v_max) / p_lo
-        return (outward(rate, False), outward(drift, True), outward(_abs_hi(f_ss) / p_lo, True), lower, upper, p_lo,
+        drift = (f_s * s_max + 2 * moving * v_max) / p_lo
+        return (outward(rate, False), outward(drift, True), outward(f_ss / p_lo, True), lower, upper, p_lo,
                 at_centre, outward(rate_y, False))

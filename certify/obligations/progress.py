@@ -152,7 +152,7 @@ class _Tree:
         return {1: 0, 2: 1, 4: 2}.get(int(self.comps.mask[node.coarse]), -1)  # mask: bit c for class c
 
     def _tag(self, node: _Node, width_ok: bool, fine: bool):
-        from certify.kernel.balls import SMOOTH, DomainError, env
+        from certify.kernel.balls import DomainError
         from certify.kernel.boxes import CertError
         from certify.kernel.domain import inside_translate
 
@@ -161,20 +161,19 @@ class _Tree:
         if cls == 2:
             return "c"
         try:
-            levels = tool.levels.run(env(spec.body, leaf))
+            j = tool.outside(leaf)
         except DomainError:
             return None
-        for j in range(len(spec.entries)):
-            if levels[j] < 0:
-                return f"o:{j}"
+        if j is not None:
+            return f"o:{j}"
         if cls != 1:
             return None  # a leaf of B here might meet a "c" leaf
         for i, g in enumerate(self.grown):
             if inside_translate(leaf, g, spec.periodic):
                 return f"e:{i}"
         try:
-            levels = tool.levels.run(env(spec.body, leaf), SMOOTH)
-            phik = node.phik = tool.phik(leaf, levels)
+            ranges = tool.level_ranges(leaf)
+            phik = node.phik = tool.phik(leaf, ranges)
             if phik[1] <= self.powers[0]:
                 return "g"
             if phik[0] > self.phi_top ** spec.k:
@@ -182,7 +181,7 @@ class _Tree:
             if not width_ok:
                 return None
             idx = self._probe(leaf)
-            values = tool.drive(leaf, self.probes[idx], levels, phik, None if fine else TIGHT)
+            values = tool.drive(leaf, self.probes[idx], ranges, phik, None if fine else TIGHT)
         except (CertError, DomainError):
             return None
         node.values = values

@@ -1,0 +1,173 @@
+"""The progress leaf numbers on balls (Leaves, the default) and exactly (Leaves(..., fast=False)): both rigorous.
+
+For a three-disk sphere world (test_progress's one-disk world with two more disks), on random leaves of B, the
+test evaluates phi^k, N, g = grad log(gamma^k / beta) and f = N . c (or g . c) at many points of each leaf with
+python-flint arb at 320 bits, straight from the disk geometry (not through the kernel's tapes), and checks that
+every bound of both paths holds there: the range of phi^k, P_lo <= |f(probe, b)|, |f(probe, centre)| <= the
+centre bound, |f_ss(s, b)| <= K P_lo for every heading s.  The two paths agree up to rounding (relative 1e-2 on
+rate, r_y and P_lo); a ball evaluation that raises DomainError is replaced by the exact one (the same numbers as
+fast=False); the "o:j" test agrees with the exact one.
+"""
+
+from __future__ import annotations
+
+import random
+from fractions import Fraction
+
+import pytest
+from flint import arb, ctx, fmpq
+
+import certify.kernel.balls as balls
+from certify.kernel.balls import DomainError
+from certify.kernel.boxes import CertError
+from certify.kernel.progress import Leaves, thresholds
+from certify.kernel.spec import read_spec
+from tests.conformance.test_progress import ONE_DISK
+
+R0, DEST, K = Fraction(2), (Fraction(1), Fraction(0)), 3
+DISKS = [((Fraction(-3, 5), Fraction(0)), Fraction(2, 5)), ((Fraction(3, 10), Fraction(9, 10)), Fraction(1, 4)),
+         ((Fraction(1, 5), Fraction(-1)), Fraction(3, 10))]
+DISK_TEXT = ", ".join(f"{{ center = [{float(c[0])}, {float(c[1])}], radius = {float(r)} }}" for c, r in DISKS)
+SPEC = ONE_DISK.replace("disks = [{ center = [-0.6, 0.0], radius = 0.4 }]", f"disks = [{DISK_TEXT}]")
+assert DISK_TEXT in SPEC
+PREC = 320
+HEADINGS = [Fraction(j, 8) for j in range(51)]  # 0 .. 6.25 rad
+
+
+def _q(x: Fraction) -> arb:
+    return arb(fmpq(x.numerator, x.denominator))
+
+
+def _entries(x: Fraction, y: Fraction) -> list[Fraction]:
+    return [R0 ** 2 - x * x - y * y] + [(x - c[0]) ** 2 + (y - c[1]) ** 2 - r * r for c, r in DISKS]
+
+
+def _truth(x: Fraction, y: Fraction):
+    """(phi^k, N, g) at (x, y) in arb (PREC bits), from the geometry: e_0 = R^2 - |b|^2, e_i = |b - c_i|^2 - r_i^2,
+    gamma = |b - d|^2, N = k beta grad(gamma) - gamma grad(beta), g = k grad(gamma) / gamma - sum_j grad(e_j) / e_j."""
+    bx, by = _q(x), _q(y)
+    e = [_q(R0 ** 2) - bx * bx - by * by] + [(bx - _q(c[0])) ** 2 + (by - _q(c[1])) ** 2 - _q(r * r) for c, r in DISKS]
+    de = [(-2 * bx, -2 * by)] + [(2 * (bx - _q(c[0])), 2 * (by - _q(c[1]))) for c, _ in DISKS]
+    gamma = (bx - _q(DEST[0])) ** 2 + (by - _q(DEST[1])) ** 2
+    dgamma = (2 * (bx - _q(DEST[0])), 2 * (by - _q(DEST[1])))
+    beta = arb(1)
+    for v in e:
+        beta *= v
+    dbeta = []
+    for i in range(2):
+        total = arb(0)
+        for j in range(len(e)):
+            rest = arb(1)
+            for m, v in enumerate(e):
+                if m != j:
+                    rest *= v
+            total += rest * de[j][i]
+        dbeta.append(total)
+    big_n = [K * beta * dgamma[i] - gamma * dbeta[i] for i in range(2)]
+    g = None
+    if all(v > 0 for v in e) and gamma > 0:
+        g = [K * dgamma[i] / gamma - sum((de[j][i] / e[j] for j in range(len(e))), arb(0)) for i in range(2)]
+    return gamma ** K / (gamma ** K + beta), big_n, g
+
+
+def _leaves(count: int, seed: int):
+    rng, out = random.Random(seed), []
+    while len(out) < count:
+        side = Fraction(1, rng.choice([8, 16, 64]))
+        x, y = Fraction(rng.randint(-64, 63), 32), Fraction(rng.randint(-64, 63), 32)
+        out.append(((x, x + side), (y, y + side)))
+    return out
+
+
+def _points(leaf, rng, count: int = 24):
+    (x0, x1), (y0, y1) = leaf
+    pts = [(x0, y0), (x0, y1), (x1, y0), (x1, y1), ((x0 + x1) / 2, (y0 + y1) / 2)]
+    pts += [(x0 + (x1 - x0) * Fraction(rng.randint(0, 256), 256), y0 + (y1 - y0) * Fraction(rng.randint(0, 256), 256))
+            for _ in range(count)]
+    return [p for p in pts if all(v >= 0 for v in _entries(*p))]  # points of B
+
+
+@pytest.fixture(scope="module")
+def tools():
+    spec = read_spec(SPEC.encode())
+    lam = thresholds(spec)["align_leave"]
+    return spec, Leaves(spec, lam), Leaves(spec, lam, fast=False)
+
+
+def _drive_or_none(tool, leaf, probe):
+    try:
+        return tool.drive(leaf, probe)
+    except (CertError, DomainError):
+        return None
+
+
+def _heading(s: Fraction):
+    return _q(s).cos(), _q(s).sin()
+
+
+def test_both_paths_bound_the_sampled_truth(tools):
+    spec, fast, exact = tools
+    rng, checked, drives = random.Random(7), 0, 0
+    with ctx.workprec(PREC):
+        for leaf in _leaves(90, 3):
+            points = _points(leaf, rng)
+            if not points:
+                continue
+            truth = {p: _truth(*p) for p in points}
+            ranges = fast.level_ranges(leaf)
+            interior = all(2 * lo >= hi > 0 for lo, hi in ranges[:len(spec.entries)])
+            for tool in (fast, exact):
+                lower, upper, _ = tool.phik(leaf)
+                for p in points:
+                    value = truth[p][0]
+                    assert _q(lower) <= value and value <= _q(upper), (leaf, p, lower, upper, value)
+                    checked += 1
+            probe = Fraction(rng.randint(0, 50), 8)
+            values = [_drive_or_none(tool, leaf, probe) for tool in (fast, exact)]
+            cp, sp = _heading(probe)
+            for got in values:
+                if got is None:
+                    continue
+                drives += 1
+                k_leaf, lower, upper, p_lo, at_centre = got[2], got[3], got[4], got[5], got[6]
+                for p in points:
+                    phik, big_n, g = truth[p]
+                    assert _q(lower) <= phik and phik <= _q(upper)
+                    field = g if interior else big_n
+                    assert field is not None
+                    f_probe = field[0] * cp + field[1] * sp
+                    assert _q(p_lo) <= abs(f_probe), (leaf, p, p_lo, f_probe)
+                    for s in HEADINGS:  # f_ss = -f for c = (cos s, sin s)
+                        cs, ss = _heading(s)
+                        assert abs(field[0] * cs + field[1] * ss) <= _q(k_leaf) * _q(p_lo)
+                centre = ((leaf[0][0] + leaf[0][1]) / 2, (leaf[1][0] + leaf[1][1]) / 2)
+                _, big_n, g = _truth(*centre)
+                field = g if interior else big_n
+                assert abs(field[0] * cp + field[1] * sp) <= _q(at_centre)
+            if all(v is not None for v in values):  # the two paths agree up to rounding
+                for i in (0, 5, 7):
+                    a, b = values[0][i], values[1][i]
+                    assert abs(a - b) <= abs(b) / 100, (leaf, i, float(a), float(b))
+    assert checked > 1000 and drives > 40, (checked, drives)
+
+
+def test_a_ball_domain_error_falls_back_to_the_exact_numbers(tools, monkeypatch):
+    spec, fast, exact = tools
+    leaves = [leaf for leaf in _leaves(40, 11) if _drive_or_none(exact, leaf, Fraction(1, 4)) is not None][:6]
+    assert leaves
+    want = [(exact.phik(leaf), exact.drive(leaf, Fraction(1, 4))) for leaf in leaves]
+
+    def refuse(*args, **kwargs):
+        raise DomainError("a ball that cannot decide a domain")
+
+    monkeypatch.setattr(balls.Tape, "balls", refuse)
+    assert [(fast.phik(leaf), fast.drive(leaf, Fraction(1, 4))) for leaf in leaves] == want
+
+
+def test_outside_agrees_with_the_exact_test(tools):
+    spec, fast, exact = tools
+    inside_disk = ((Fraction(-5, 8), Fraction(-9, 16)), (Fraction(-1, 16), Fraction(0)))  # inside disk 1: e_1 < 0
+    assert fast.outside(inside_disk) == exact.outside(inside_disk) == 1
+    assert fast.outside(inside_disk, (0,)) is None
+    for leaf in _leaves(60, 5):
+        assert fast.outside(leaf) == exact.outside(leaf), leaf
