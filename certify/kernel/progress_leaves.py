@@ -6,12 +6,15 @@ a >= align_leave), the rate r_y (a lower bound of d/dt y there, y = log(beta / g
 phi^k = 1 / (1 + e^y)), the alignment drift L (an upper bound of |d/dt a|), the curvature K = max |f_ss| / P_lo and
 P_lo, a lower bound of |f(s_i, b)| = |N(b) . c(s_i, b)|; every bound rounded outward (outward, BITS).
 
-Evaluation: every tape of a leaf runs as a compiled arb ball program first (Tape.balls, 128 bits, products of wide
-balls by their endpoints), each output ball read as the interval of its bounds rounded outward to BITS bits; where a
-ball evaluation raises DomainError (a domain it cannot decide, a non-finite value) that step of the leaf runs exactly
-(Tape.run) instead.  Balls are rigorous (arbcode.py), so every number is a bound all the same; the rule depends on
-the leaf alone (never on BALLS, a search shortcut or the machine), so the search and the kernel, which share this
-class, derive the same numbers.  fast=False (tests) evaluates everything exactly.
+Evaluation: every tape of a leaf (levels, the field with its Jacobian, the headings) runs as a compiled arb ball
+program (Tape.balls, BITS_BALL = 128 bits, products of wide balls by their endpoints); the dot products and the
+mean-value form combine the balls (the same products), and each number is read from a ball's bounds rounded outward
+to BITS bits (phi^k's beta and psi likewise from ball products of the level bounds).  Where a ball evaluation raises
+DomainError (a domain it cannot decide, a non-finite value) that step of the leaf (the levels, or the fields and
+the contact bound together) runs exactly (Tape.run, intervals.py) instead.  Balls are rigorous (arbcode.py), so every
+number is a bound all the same; the rule depends on the leaf alone (not on BALLS, a search shortcut or the machine),
+so the search and the kernel, which share this class, derive the same numbers.  fast=False (tests) runs every tape
+exactly.
 
 Why r_y: grad y = grad(beta) / beta - k grad(gamma) / gamma = -N / (gamma beta), so under DRIVE (b' = c v,
 v = -gain p / (1 + |p|), p of the sign of f) d/dt y = -pi_log v = gain |pi_log| |p| / (1 + |p|), pi_log = f / (gamma beta):
@@ -81,6 +84,11 @@ def _ends(v: arb) -> tuple[arb, arb]:
     if not v.is_finite():
         raise DomainError("a value that is not finite")
     return v.lower(), v.upper()
+
+
+def _ball(x: Fraction) -> arb:
+    """The ball of a rational (exact when x is a dyadic of at most the working precision)."""
+    return arb(fmpq(x.numerator, x.denominator))
 
 
 def _frac(v: fmpq, up: bool) -> Fraction:
@@ -175,16 +183,17 @@ class Leaves:
         with [beta_lo, beta_hi, gamma_lo, gamma_hi]; ranges: level_ranges(leaf), computed when absent."""
         if ranges is None:
             ranges = self.level_ranges(leaf)
-        beta_lo, beta_hi = Fraction(1), Fraction(1)
-        for lo, hi in ranges[:self.m]:
-            beta_lo = outward(beta_lo * max(lo, Fraction(0)), False)
-            beta_hi = outward(beta_hi * max(hi, Fraction(0)), True)
         (g_lo, g_hi), k = ranges[self.m], self.spec.k
         g_lo = max(g_lo, Fraction(0))
-        # phi^k = 1 / (1 + psi), psi = beta / gamma^k: psi is rounded (to BITS bits, in the safe direction), not
-        # phi^k, so a phi^k within 2^-BITS of 1 (phi flat far from d, large k) keeps its distance from 1
-        lower = 1 / (1 + outward(beta_hi / g_lo ** k, True)) if g_lo > 0 else Fraction(0)
-        upper = 1 / (1 + outward(beta_lo / g_hi ** k, False)) if g_hi > 0 else Fraction(0)
+        with ctx.workprec(BITS_BALL):  # products of exact endpoints as balls, each read in the safe direction
+            b_lo, b_hi = arb(1), arb(1)
+            for lo, hi in ranges[:self.m]:
+                b_lo, b_hi = b_lo * _ball(max(lo, Fraction(0))), b_hi * _ball(max(hi, Fraction(0)))
+            beta_lo, beta_hi = max(_lo(b_lo), Fraction(0)), _hi(b_hi)
+            # phi^k = 1 / (1 + psi), psi = beta / gamma^k: psi is rounded (to BITS bits, in the safe direction),
+            # not phi^k, so a phi^k within 2^-BITS of 1 (phi flat far from d, large k) keeps its distance from 1
+            lower = 1 / (1 + _hi(_ball(beta_hi) / _ball(g_lo) ** k)) if g_lo > 0 else Fraction(0)
+            upper = 1 / (1 + max(_lo(_ball(beta_lo) / _ball(g_hi) ** k), Fraction(0))) if g_hi > 0 else Fraction(0)
         return lower, upper, [beta_lo, beta_hi, g_lo, g_hi]
 
     def contact_bound(self, leaf, probe: Fraction, normal, dn, field: Tape, fast: bool = True) -> tuple[Fraction, Fraction]:
