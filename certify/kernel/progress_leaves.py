@@ -7,14 +7,14 @@ phi^k = 1 / (1 + e^y)), the alignment drift L (an upper bound of |d/dt a|), the 
 P_lo, a lower bound of |f(s_i, b)| = |N(b) . c(s_i, b)|; every bound rounded outward (outward, BITS).
 
 Evaluation: every tape of a leaf (levels, the field with its Jacobian, the headings) runs as a compiled arb ball
-program (Tape.balls, BITS_BALL = 128 bits, products of wide balls by their endpoints); the dot products and the
-mean-value form combine the balls (the same products), and each number is read from a ball's bounds rounded outward
-to BITS bits (phi^k's beta and psi likewise from ball products of the level bounds).  Where a ball evaluation raises
-DomainError (a domain it cannot decide, a non-finite value) that step of the leaf (the levels, or the fields and
-the contact bound together) runs exactly (Tape.run, intervals.py) instead.  Balls are rigorous (arbcode.py), so every
-number is a bound all the same; the rule depends on the leaf alone (not on BALLS, a search shortcut or the machine),
-so the search and the kernel, which share this class, derive the same numbers.  fast=False (tests) runs every tape
-exactly.
+program (Tape.balls, BITS_BALL = 128 bits; N and DN near the boundary with products of wide balls by their
+endpoints); the dot products and the mean-value form combine the balls (wide products by endpoints), and each
+number is read from a ball's bounds rounded outward to BITS bits (phi^k's beta and psi likewise from ball products
+of the level bounds).  Where a ball evaluation raises DomainError (a domain it cannot decide, a non-finite value)
+that step of the leaf (the levels, or the fields and the contact bound together) runs exactly (Tape.run,
+intervals.py) instead.  Balls are rigorous (arbcode.py), so every number is a bound all the same; the rule depends
+on the leaf alone (not on BALLS, a search shortcut or the machine), so the search and the kernel, which share this
+class, derive the same numbers.  fast=False (tests) runs every tape exactly.
 
 Why r_y: grad y = grad(beta) / beta - k grad(gamma) / gamma = -N / (gamma beta), so under DRIVE (b' = c v,
 v = -gain p / (1 + |p|), p of the sign of f) d/dt y = -pi_log v = gain |pi_log| |p| / (1 + |p|), pi_log = f / (gamma beta):
@@ -153,12 +153,13 @@ class Leaves:
         self.s_range = steering_range(spec)[0]
         self.names = (spec.steering[0],) + spec.body
 
-    def evaluate(self, tape: Tape, names, values, which=None, mode: int = SMOOTH, fast: bool = True) -> list:
-        """The outputs `which` of tape over values (name -> (lo, hi) or a point): balls (arb, BITS_BALL bits,
-        wide products by their endpoints) when fast (and self.fast), else exact (intervals.py); DomainError where
-        the chosen evaluation raises it."""
+    def evaluate(self, tape: Tape, names, values, which=None, mode: int = SMOOTH, fast: bool = True,
+                 endpoints: bool = False) -> list:
+        """The outputs `which` of tape over values (name -> (lo, hi) or a point): balls (arb, BITS_BALL bits;
+        endpoints: products of wide balls by their endpoints) when fast (and self.fast), else exact (intervals.py); DomainError
+        where the chosen evaluation raises it."""
         if fast and self.fast:
-            return tape.balls(ball_env(names, values), mode, which, True)
+            return tape.balls(ball_env(names, values), mode, which, endpoints)
         return tape.run(env(names, values), mode, which)
 
     def _tapes(self, tape: Tape, names, values, which=None, mode: int = SMOOTH) -> list:
@@ -220,7 +221,8 @@ class Leaves:
         """(P_lo, |f(probe, centre)| upper, |f_s|, |f_ss|, |f| upper over S x leaf, sum_i |D_bi f| |c_i|): from the
         field (g or N) and its Jacobian over the leaf (CertError unless P_lo > 0, or with tight below it)."""
         field, n = self.fields[interior], self.n
-        both = self.evaluate(field, self.spec.body, leaf, fast=fast)
+        # N is a sum of products of all e_j but one, wide near the boundary: there products by endpoints
+        both = self.evaluate(field, self.spec.body, leaf, fast=fast, endpoints=not interior)
         normal, dn = both[:n], both[n:]
         p_lo, at_centre = self.contact_bound(leaf, probe, normal, dn, field, fast)
         if not p_lo > 0:
