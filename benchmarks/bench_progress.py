@@ -3,9 +3,9 @@
 Run:  python benchmarks/bench_progress.py [--systems unicycle beads necklace3]
 
 Per system, CPU seconds (time.process_time) of: the navigation.morse search, the automaton.progress search
-(which runs the morse search first, for the critical points), and the kernel re-check of each certificate; the
-leaves of each tree, the certified N, T and phi_top (necklace3: below 1); and the ratios progress / morse,
-measured in the same run.  Figures, not assertions.
+(which runs the morse search first, for the critical points: each on a fresh System, so none is reused), and
+the kernel re-check of each certificate; the leaves of each tree, the certified N, T and phi_top (necklace3:
+below 1); and the ratios progress / morse, measured in the same run.  Figures, not assertions.
 """
 
 from __future__ import annotations
@@ -33,11 +33,11 @@ def measure(name: str) -> dict:
     from certify.obligations.progress import search_progress
 
     spec = ROOT / "systems" / f"{name}.toml"
-    system = load_spec(spec)
     spec_bytes = spec.read_bytes()
     out = {}
     for oid, search in (("navigation.morse", search_morse), ("automaton.progress", search_progress)):
-        ev, seconds = _cpu(lambda search=search: search(system))
+        system = load_spec(spec)  # a fresh System: progress would reuse the morse search of the same one
+        ev, seconds = _cpu(lambda search=search, system=system: search(system))
         cert = envelope(system, oid, ev.claim or "PROVED", ev.method, ev.certificate or {}, ROOT)
         with ctx.workprec(128):
             verdict, check = _cpu(lambda cert=cert: check_certificate(cert, spec_bytes))

@@ -50,6 +50,7 @@ def _context(options, cpu_start: float, cap: float | None = None) -> SearchConte
 
 def run_system(system, options: RunOptions) -> list[Result]:
     ids = options.only or IDS
+    system.proved.clear()  # searches are shared within this run only (its budgets), never across runs
     results = []
     for oid in ids:
         if options.progress:

@@ -1,6 +1,7 @@
 """The kernel's linear algebra over boxes: Krawczyk's inclusion test and the exact determinant.
 
-Krawczyk (one zero in a box).  For F: R^k -> R^k C^1 on a box X, a point m in X and any real matrix Y, let
+Krawczyk (one zero in a box).  For F: R^k -> R^k C^1 on a box X, a point m in X (each caller checks that) and any
+real matrix Y, let
 K = m - Y F(m) + (I - Y DF(X)) (X - m), with DF(X) an interval enclosure of the Jacobian over X.  If K lies in the
 interior of X, then F has exactly one zero in X (and DF is nonsingular there).  Here every product and sum is
 exact interval arithmetic (intervals.py), so K is an enclosure of the true set.  Used for the critical points of

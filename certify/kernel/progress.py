@@ -102,6 +102,12 @@ def band_width(lo: Fraction, hi: Fraction, coord: str, k: int) -> Fraction:
     return _hi(Tape([call("log", num(ratio))], ()).run({})[0])
 
 
+def meeting(powers, lower: Fraction, upper: Fraction) -> range:
+    """The bands i (between powers[i] and powers[i + 1], rising) that meet [lower, upper]: exactly those with
+    powers[i] <= upper and powers[i + 1] >= lower."""
+    return range(max(bisect_left(powers, lower) - 1, 0), min(bisect_right(powers, upper), len(powers) - 1))
+
+
 def progress_bounds(widths, rates, slopes, gap: Fraction, steer: Fraction, done: Fraction) -> tuple[int, int, Fraction]:
     """(m, N, T) from the bands' widths (each in the band's coordinate), rates and slopes: m complete DRIVE phases,
     N = 2 m + 2 switches, T the time (exact)."""
@@ -182,7 +188,8 @@ def check_progress(cert: dict, spec) -> str:
     for pos, (leaf, kind, idx) in enumerate(rebuilt):
         try:
             if kind == "o":
-                if not (idx < len(spec.entries) and tool.outside(leaf, (idx,)) == idx):
+                # the first e_j certified < 0 over all entries (the search's own test, so the same fallback)
+                if not (idx < len(spec.entries) and tool.outside(leaf) == idx):
                     raise CertError("tree", f"e_{idx} is not certified < 0")
             elif kind == "e":
                 if not (idx < len(grown) and inside_translate(leaf, grown[idx], spec.periodic)):
@@ -200,8 +207,7 @@ def check_progress(cert: dict, spec) -> str:
                     raise CertError("tree", f"no probe {idx}")
                 rate_phi, drift, k_leaf, lower, upper, _, _, rate_y = tool.drive(leaf, probes[idx])
                 curvature = max(curvature, k_leaf)
-                # the bands meeting [lower, upper]: powers[i] <= upper and powers[i + 1] >= lower
-                for i in range(max(bisect_left(powers, lower) - 1, 0), min(bisect_right(powers, upper), len(rates))):
+                for i in meeting(powers, lower, upper):
                     rate = rate_phi if coords[i] == "phi" else rate_y
                     if rates[i] > rate or drifts[i] < drift or slopes[i] * rate < drift:
                         raise CertError("progress", f"band {i} ({coords[i]}): rate {rates[i]} > {float(rate):.6g}, "

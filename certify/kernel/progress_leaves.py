@@ -159,7 +159,8 @@ class Leaves:
         endpoints: products of wide balls by their endpoints) when fast (and self.fast), else exact (intervals.py); DomainError
         where the chosen evaluation raises it."""
         if fast and self.fast:
-            return tape.balls(ball_env(names, values), mode, which, endpoints)
+            with ctx.workprec(BITS_BALL):  # the same balls whatever the caller's precision
+                return tape.balls(ball_env(names, values), mode, which, endpoints)
         return tape.run(env(names, values), mode, which)
 
     def _tapes(self, tape: Tape, names, values, which=None, mode: int = SMOOTH) -> list:

@@ -15,6 +15,7 @@ so no leaf of B meets a "c" leaf and the spurious critical points of the other c
 
 from __future__ import annotations
 
+import copy
 import math
 import time
 from fractions import Fraction
@@ -362,7 +363,7 @@ def _search(system, spec, morse, budget, t0, Leaves, progress_bounds, rotation_b
 
     th = thresholds(spec)
     n = len(spec.body)
-    zeros = [z for z in morse["zeros"] if z["index"] != 0]
+    zeros = [copy.deepcopy(z) for z in morse["zeros"] if z["index"] != 0]  # not shared with navigation.morse's
     root = box(morse["domain"], n, "domain")
     side = max(hi - lo for lo, hi in root)
     eta = Fraction(2) ** -math.ceil(math.log2(ETA_SHARE / side))  # a power of 2, below 1 or not (large workspaces)
@@ -410,7 +411,7 @@ def _search(system, spec, morse, budget, t0, Leaves, progress_bounds, rotation_b
     if big_n > N_MAX:
         return _unknown(f"the bounds are too large to state: N = {big_n} switches exceeds {N_MAX} (the least band "
                         f"rate is {float(min(rates)):.3g} in its coordinate)", detail)
-    cert = {"domain": morse["domain"], "tree": tree.serialise(), "probes": [str(p) for p in tree.probes],
+    cert = {"domain": copy.deepcopy(morse["domain"]), "tree": tree.serialise(), "probes": [str(p) for p in tree.probes],
             "zeros": zeros, "eta": str(eta), "pieces": 1, "bands": [str(e) for e in edges],
             "rates": [str(r) for r in rates], "drifts": [str(d) for d in drifts], "slopes": [str(x) for x in slopes],
             "coords": coords,

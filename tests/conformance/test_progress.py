@@ -111,10 +111,20 @@ TAMPERS = {
         side: [str(Fraction(x) + Fraction(1, 2)) for x in ev["zeros"][0]["box"][side]] for side in ("lo", "hi")})),
     "band edge moved": ("progress", lambda ev: ev["bands"].__setitem__(0, str(Fraction(ev["bands"][0]) * 2))),
     "log band up to phi = 1": ("progress", lambda ev: ev["coords"].__setitem__(-1, "log")),
+    "log-band rate raised": ("progress", lambda ev: _in_log_band(ev, "rates", min, 2)),
+    "log-band slope lowered": ("progress", lambda ev: _in_log_band(ev, "slopes", max, Fraction(1, 2))),
+    "log band recast as phi": ("progress", lambda ev: ev["coords"].__setitem__(ev["coords"].index("log"), "phi")),
     "unknown coordinate": ("format", lambda ev: ev["coords"].__setitem__(0, "psi")),
     "coordinate missing": ("format", lambda ev: ev["coords"].pop()),
     "coords absent": ("format", lambda ev: ev.pop("coords")),
 }
+
+
+def _in_log_band(ev, key, pick, factor):
+    """Scale the least rate (or greatest slope) among the log bands by factor."""
+    logs = [i for i, c in enumerate(ev["coords"]) if c == "log"]
+    i = pick(logs, key=lambda j: Fraction(ev[key][j]))
+    ev[key][i] = str(Fraction(ev[key][i]) * factor)
 
 
 def _i(ev, key):
@@ -168,6 +178,24 @@ def test_a_log_band_width_bounds_the_change_of_y():
         assert mpmath.mpf(width.numerator) / width.denominator >= exact
         assert mpmath.mpf(width.numerator) / width.denominator - exact < 1e-13
     assert band_width(Fraction(1, 4), Fraction(3, 4), "phi", 5) == Fraction(1, 2)
+
+
+def test_the_bands_met_by_a_leaf_are_exactly_those_it_meets():
+    """meeting(powers, lower, upper) against the predicate powers[i] <= upper and powers[i + 1] >= lower, with
+    ranges inside, outside, and with ends on the edges (a band skipped would be unsound)."""
+    import random
+
+    from certify.kernel.progress import meeting
+
+    rng = random.Random(3)
+    for _ in range(3000):
+        powers = sorted({Fraction(rng.randint(0, 40), 40) for _ in range(rng.randint(2, 9))})
+        if len(powers) < 2:
+            continue
+        pool = powers + [Fraction(rng.randint(-4, 44), 40) for _ in range(4)]
+        lower, upper = sorted(rng.sample(pool, 2)) if rng.random() < 0.9 else (pool[0], pool[0])
+        want = [i for i in range(len(powers) - 1) if powers[i] <= upper and powers[i + 1] >= lower]
+        assert list(meeting(powers, lower, upper)) == want, (powers, lower, upper)
 
 
 def test_outward_rounding_is_directed():
