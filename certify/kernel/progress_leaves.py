@@ -57,6 +57,9 @@ def heading_tape(spec) -> Tape:
     return Tape(nodes, (s,) + spec.body)
 
 
+INTERIOR = 4  # f = g . c where every e_j stays within this factor on the leaf (all > 0), else N . c: any factor is
+# sound (g = N / (gamma beta) is smooth where every e_j > 0); 4 was chosen over 2 and 8 on sphere worlds (M = 12:
+# 29% fewer boxes than 2 for 8% more N; 8 doubled N)
 BITS = 64  # kernel-side bounds are rounded outward to this many bits, so the exact arithmetic stays small
 
 
@@ -242,7 +245,7 @@ class Leaves:
         """(rate, drift, K, phi^k lower, phi^k upper, P_lo, |f(probe, centre)| upper, rate_y) on a "d" leaf, probe
         s = probe.
 
-        Away from the boundary (every e_j within a factor 2 on the leaf) f is taken as pi_log = g . c (well
+        Away from the boundary (every e_j within a factor 4 on the leaf) f is taken as pi_log = g . c (well
         conditioned), pi = h f with h = phi (1 - phi^k) / k = gamma beta / (k W^(1 + 1/k)); else f = N . c.
         ranges and phik, when given, are level_ranges(leaf) and phik(leaf, ranges); with `tight` (a search's
         shortcut, never the kernel's) CertError as soon as P_lo < tight |f(probe, centre)|.  The fields run on balls,
@@ -252,8 +255,8 @@ class Leaves:
         lower, upper, (beta_lo, beta_hi, g_lo, g_hi) = self.phik(leaf, ranges) if phik is None else phik
         if not g_lo > 0:
             raise CertError("tree", "gamma is not certified > 0 on a drive leaf")
-        # the log form where every e_j varies by less than half its size on the leaf (away from the boundary)
-        interior = all(2 * lo >= hi > 0 for lo, hi in ranges[:self.m])
+        # the log form where every e_j stays within a factor INTERIOR on the leaf (away from the boundary)
+        interior = all(INTERIOR * lo >= hi > 0 for lo, hi in ranges[:self.m])
         k = self.spec.k
         with ctx.workprec(BITS_BALL):  # the ball sums at a fixed precision, whatever the caller's
             try:

@@ -21,6 +21,7 @@ import certify.kernel.balls as balls
 from certify.kernel.balls import DomainError
 from certify.kernel.boxes import CertError
 from certify.kernel.progress import Leaves, thresholds
+from certify.kernel.progress_leaves import INTERIOR
 from certify.kernel.spec import read_spec
 from tests.conformance.test_progress import ONE_DISK
 
@@ -115,7 +116,7 @@ def test_both_paths_bound_the_sampled_truth(tools):
                 continue
             truth = {p: _truth(*p) for p in points}
             ranges = fast.level_ranges(leaf)
-            interior = all(2 * lo >= hi > 0 for lo, hi in ranges[:len(spec.entries)])
+            interior = all(INTERIOR * lo >= hi > 0 for lo, hi in ranges[:len(spec.entries)])
             for tool in (fast, exact):
                 lower, upper, _ = tool.phik(leaf)
                 for p in points:
