@@ -64,6 +64,7 @@ DEFAULTS = {"align_enter": Fraction(99, 100), "align_leave": Fraction(9, 10), "d
 MAX_BANDS, MAX_PROBES = 256, 1024
 PROVED_KEYS = {"domain", "tree", "probes", "zeros", "eta", "pieces", "bands", "rates", "drifts", "slopes", "w_enter",
                "theta", "steer_time", "done_time", "N", "T", "phi_top", "coords"}
+MAX_N = 2 ** 62  # the format's bound on N
 COORDS = ("phi", "log")  # a band's coordinate: phi, or y = log(beta / gamma^k)
 
 
@@ -232,7 +233,7 @@ def check_progress(cert: dict, spec) -> str:
         raise CertError("progress", f"steer_time or done_time below the re-derived bounds {float(steer):.6g}, "
                         f"{float(done):.6g}")
     _, big_n, big_t = progress_bounds(widths, rates, slopes, gap, claimed[0], claimed[1])
-    N = integer(ev["N"], 0, 2 ** 62, "N")
+    N = integer(ev["N"], 0, MAX_N, "N")
     T = rational(ev["T"], "T")
     if N < big_n or T < big_t:
         raise CertError("progress", f"N = {N}, T = {float(T):.6g} below the bounds {big_n}, {float(big_t):.6g} "

@@ -89,11 +89,6 @@ def _ends(v: arb) -> tuple[arb, arb]:
     return v.lower(), v.upper()
 
 
-def _ball(x: Fraction) -> arb:
-    """The ball of a rational (exact when x is a dyadic of at most the working precision)."""
-    return arb(fmpq(x.numerator, x.denominator))
-
-
 def _frac(v: fmpq, up: bool) -> Fraction:
     return outward(Fraction(int(v.p), int(v.q)), up)
 
@@ -193,12 +188,13 @@ class Leaves:
         with ctx.workprec(BITS_BALL):  # products of exact endpoints as balls, each read in the safe direction
             b_lo, b_hi = arb(1), arb(1)
             for lo, hi in ranges[:self.m]:
-                b_lo, b_hi = b_lo * _ball(max(lo, Fraction(0))), b_hi * _ball(max(hi, Fraction(0)))
+                lo, hi = max(lo, Fraction(0)), max(hi, Fraction(0))
+                b_lo, b_hi = b_lo * ball(lo, lo), b_hi * ball(hi, hi)
             beta_lo, beta_hi = max(_lo(b_lo), Fraction(0)), _hi(b_hi)
             # phi^k = 1 / (1 + psi), psi = beta / gamma^k: psi is rounded (to BITS bits, in the safe direction),
             # not phi^k, so a phi^k within 2^-BITS of 1 (phi flat far from d, large k) keeps its distance from 1
-            lower = 1 / (1 + _hi(_ball(beta_hi) / _ball(g_lo) ** k)) if g_lo > 0 else Fraction(0)
-            upper = 1 / (1 + max(_lo(_ball(beta_lo) / _ball(g_hi) ** k), Fraction(0))) if g_hi > 0 else Fraction(0)
+            lower = 1 / (1 + _hi(ball(beta_hi, beta_hi) / ball(g_lo, g_lo) ** k)) if g_lo > 0 else Fraction(0)
+            upper = 1 / (1 + max(_lo(ball(beta_lo, beta_lo) / ball(g_hi, g_hi) ** k), Fraction(0))) if g_hi > 0 else Fraction(0)
         return lower, upper, [beta_lo, beta_hi, g_lo, g_hi]
 
     def contact_bound(self, leaf, probe: Fraction, normal, dn, field: Tape, fast: bool = True) -> tuple[Fraction, Fraction]:

@@ -42,7 +42,6 @@ MAX_NODES = 60_000    # boxes the tree may visit (a count: the same work on ever
 PHI_TOP = Fraction(1)  # the first phi_top tried (1: no exception at the top of phi)
 TOP_STEPS = tuple(range(7, 0, -1))  # then 1 - 2^-j for these j in turn, where a leaf near phi = 1 fails
 # (on necklace3 j = 10 exhausts 20,000 boxes; j = 7 closes the tree in ~51,000)
-N_MAX = 2 ** 62       # the certificate format's bound on N (certify.kernel.progress)
 CPU_SHARE = 20.0      # the CPU-time safety cap is --seconds times this: MAX_NODES bounds the work, not the clock
                       # (necklace3: search ~450 CPU-s, kernel re-check ~190 CPU-s, both under the cap)
 
@@ -273,12 +272,15 @@ class _Tree:
         (phi, or y = log(beta / gamma^k) below phi = 1) that gives the fewer DRIVE phases, then the shorter time;
         None for an empty band.  Rates are rounded down and drifts, slopes and widths up, as the certificate states
         them."""
-        from certify.kernel.progress import band_width
+        from certify.kernel.progress import band_width, meeting
 
-        drive = [node.values for node in self.leaves() if node.values is not None]
+        meets: list[list] = [[] for _ in range(len(edges) - 1)]
+        for node in self.leaves():
+            if node.values is not None:
+                for i in meeting(powers, node.values[3], node.values[4]):
+                    meets[i].append(node.values)
         out = []
-        for i in range(len(edges) - 1):
-            meet = [v for v in drive if v[3] <= powers[i + 1] and v[4] >= powers[i]]
+        for i, meet in enumerate(meets):
             if not meet:
                 out.append(None)
                 continue
@@ -297,6 +299,8 @@ class _Tree:
     def refine(self, done_phi: Fraction, gap: Fraction, steer: float) -> str | None:
         """Split the drive leaves that set a band's rate or slope where that band weighs in N or T (the bands up to
         the current phi_top, which a round may lower)."""
+        from certify.kernel.progress import meeting
+
         for _ in range(REFINE_ROUNDS):
             if self.nodes >= REFINE_BOXES:
                 return None
@@ -310,10 +314,10 @@ class _Tree:
                 v = node.values
                 if v is None or max(hi - lo for lo, hi in node.box) < self.side / 2 ** 20:
                     continue
-                for i, b in enumerate(stats):
+                for i in meeting(powers, v[3], v[4]):
+                    b = stats[i]
                     rate = None if b is None else v[0] if b[0] == "phi" else v[7]
-                    if b is not None and cost[i] > total / 50 and v[3] <= powers[i + 1] and v[4] >= powers[i] and (
-                            v[1] >= rate * b[3] / 4 or rate <= 4 * b[1]):
+                    if b is not None and cost[i] > total / 50 and (v[1] >= rate * b[3] / 4 or rate <= 4 * b[1]):
                         marked.append(node)
                         break
             if not marked:
@@ -360,6 +364,7 @@ def _search(system, spec, morse, budget, t0, Leaves, progress_bounds, rotation_b
             top_text, rate_text) -> Evidence:
     from certify.kernel.boxes import box
     from certify.kernel.calculus import call, num
+    from certify.kernel.progress import MAX_N
 
     th = thresholds(spec)
     n = len(spec.body)
@@ -408,8 +413,8 @@ def _search(system, spec, morse, budget, t0, Leaves, progress_bounds, rotation_b
     done = _up(rotation_bound(spec.gain("nest_gain"), cap, THETA, call("sqrt", num(tol / (1 - tol)))))
     m, big_n, big_t = progress_bounds(widths, rates, slopes, gap, steer, done)
     big_t = _up(big_t)
-    if big_n > N_MAX:
-        return _unknown(f"the bounds are too large to state: N = {big_n} switches exceeds {N_MAX} (the least band "
+    if big_n > MAX_N:
+        return _unknown(f"the bounds are too large to state: N = {big_n} switches exceeds {MAX_N} (the least band "
                         f"rate is {float(min(rates)):.3g} in its coordinate)", detail)
     cert = {"domain": copy.deepcopy(morse["domain"]), "tree": tree.serialise(), "probes": [str(p) for p in tree.probes],
             "zeros": zeros, "eta": str(eta), "pieces": 1, "bands": [str(e) for e in edges],
