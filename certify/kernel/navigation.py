@@ -85,6 +85,34 @@ def field_nodes(spec) -> tuple[list, list]:
     return field, [derivative(f, name) for f in field for name in spec.body]
 
 
+def partial_field(spec, near: tuple[int, ...]) -> list:
+    """N / prod_{j not in near} e_j = k B grad(gamma) - gamma (grad(B) + B sum_{j not in near} grad(e_j) / e_j),
+    B = prod_{j in near} e_j (grad(B) by prefix and suffix products as in field_nodes): a positive multiple of N
+    where every e_j outside `near` is > 0; with every entry near, the tree of field_nodes' N itself."""
+    entries, k = spec.entries, spec.k
+    close = [entries[j] for j in near]
+    far = [e for j, e in enumerate(entries) if j not in near]
+    prefix, suffix = [num(1)], [num(1)]
+    for j in range(len(close)):
+        prefix.append(mul(prefix[-1], close[j]))
+        suffix.append(mul(suffix[-1], close[len(close) - 1 - j]))
+    part = prefix[len(close)]
+    field = []
+    for name in spec.body:
+        dpart = None
+        for j, e in enumerate(close):
+            term = mul(mul(prefix[j], suffix[len(close) - 1 - j]), derivative(e, name))
+            dpart = term if dpart is None else add(dpart, term)
+        dpart = num(0) if dpart is None else dpart
+        logs = None
+        for e in far:
+            term = div(derivative(e, name), e)
+            logs = term if logs is None else add(logs, term)
+        bracket = dpart if logs is None else add(dpart, mul(part, logs))
+        field.append(sub(mul(mul(num(k), part), derivative(spec.gamma, name)), mul(spec.gamma, bracket)))
+    return field
+
+
 def log_gradient(spec) -> list:
     """g = grad log(gamma^k / beta) = k grad(gamma) / gamma - sum_j grad(e_j) / e_j; dphi = h g, h > 0 where gamma > 0."""
     grads = []

@@ -1,12 +1,15 @@
 """automaton.progress: certified bounds N (mode switches) and T (time) for the closed loop as the spec configures it.
 
-Notation: f(s, b) = N(b) . c(s, b), N = k beta grad(gamma) - gamma grad(beta), W = gamma^k + beta.  In int B with
-gamma > 0, pi = f / (k W^(1 + 1/k)) and pi_log = f / (gamma beta): positive multiples of f, so the alignment is
-a(s, b) = |f(s, b)| / P(b), P(b) = max_s |f(s, b)|.  A "d:i" leaf has P >= |f(s_i, b)| >= P_lo > 0 (probe s_i).
+Notation: N = k beta grad(gamma) - gamma grad(beta), W = gamma^k + beta; on a leaf f(s, b) = N(b) . c(s, b) / F(b),
+F the product of the e_j within a factor 4 on the leaf (each > 0 there; progress_leaves states the forms, F = 1 when
+none is, and f = g . c = pi_log when all are).  In int B with gamma > 0, pi = F f / (k W^(1 + 1/k)) and pi_log =
+N . c / (gamma beta): positive multiples of f, so the alignment is a(s, b) = |f(s, b)| / P(b), P(b) = max_s |f(s, b)|
+whatever the positive factor.  A "d:i" leaf has P >= |f(s_i, b)| >= P_lo > 0 (probe s_i).
 
 - Rate: DRIVE sets delta = v = -drive_gain p / (1 + |p|) (plan.drive.realizes re-derived here), so with
-  a >= align_leave = lam and F = lam P_lo: -d/dt phi = gain |pi| |p| / (1 + |p|) >= gain F^2 / (k W^(1+1/k) (F + D)),
-  D = gamma beta ("log") or k W^(1+1/k) ("phi"), every quantity bounded over the leaf and B (each e_j >= 0).
+  a >= align_leave = lam: |pi| >= X_phi and |pi_log| >= X_log from |f| >= lam P_lo, so -d/dt phi = gain |pi| |p| /
+  (1 + |p|) >= gain X_phi X_p / (1 + X_p) and d/dt y >= gain X_log X_p / (1 + X_p), X_p the bound of the projection's
+  p (pi_log for "log", pi for "phi"), every quantity bounded over the leaf and B (each e_j >= 0).
 - Drift: |d/dt a| <= (|f_s| |u1(v)| + 2 sum_i |f_bi| |c_i| |v|) / P_lo (s over S; P is a max over s, Lipschitz),
   |v| <= gain p_hi / (1 + p_hi) with p_hi >= |p| over S and the leaf (slow where pi is small, near saddles).
 - STEER (b fixed) steers to z_mu(b) in C_phi(b), a maximiser z of |f(., b)| (paper 4.1.2): f_s(z) = 0, so

@@ -4,7 +4,15 @@ On a leaf (a box of B) the evaluator bounds phi^k = gamma^k / (gamma^k + beta) o
 there), and on a drive leaf with probe heading s_i: the DRIVE rate r (a lower bound of -d/dt phi where the alignment
 a >= align_leave), the rate r_y (a lower bound of d/dt y there, y = log(beta / gamma^k), which rises as phi falls:
 phi^k = 1 / (1 + e^y)), the alignment drift L (an upper bound of |d/dt a|), the curvature K = max |f_ss| / P_lo and
-P_lo, a lower bound of |f(s_i, b)| = |N(b) . c(s_i, b)|; every bound rounded outward (outward, BITS).
+P_lo, a lower bound of |f(s_i, b)|; every bound rounded outward (outward, BITS).
+
+The form of f on a leaf, from its level ranges alone: the entries e_j within a factor INTERIOR on the leaf (all > 0)
+are far, the others near.  With none near f = pi_log = g . c (g = grad log(gamma^k / beta)); else f = N . c / F, F the
+product of the far e_j (navigation.partial_field: N / F = k B grad(gamma) - gamma (grad(B) + B sum_far grad(e_j) / e_j),
+B the product of the near e_j; with none far, N . c itself).  Each is a positive multiple of N . c on the leaf, so
+the alignment, the drift and K are those of the automaton; pi_log = f / (gamma B) and pi = F f / (k W^(1 + 1/k))
+bound the rates with F between the products of the far entries' bounds (F cancels from pi_log: next to one wall
+the rate of y does not pay for the width of the other entries' products).
 
 Evaluation: every tape of a leaf (levels, the field with its Jacobian, the headings) runs as a compiled arb ball
 program (Tape.balls, BITS_BALL = 128 bits; N and DN near the boundary with products of wide balls by their
@@ -17,7 +25,7 @@ on the leaf alone (not on BALLS, a search shortcut or the machine), so the searc
 class, derive the same numbers.  fast=False (tests) runs every tape exactly.
 
 Why r_y: grad y = grad(beta) / beta - k grad(gamma) / gamma = -N / (gamma beta), so under DRIVE (b' = c v,
-v = -gain p / (1 + |p|), p of the sign of f) d/dt y = -pi_log v = gain |pi_log| |p| / (1 + |p|), pi_log = f / (gamma beta):
+v = -gain p / (1 + |p|), p of the sign of f) d/dt y = -pi_log v = gain |pi_log| |p| / (1 + |p|), pi_log = N . c / (gamma beta):
 scale-free where phi is flat (phi close to 1 far from d when gamma^k >> beta), where the rate of phi is not.
 """
 
@@ -45,7 +53,7 @@ from certify.kernel.balls import (
 from certify.kernel.boxes import CertError
 from certify.kernel.calculus import derivative, num, power
 from certify.kernel.complete import steering_range
-from certify.kernel.navigation import field_nodes, log_gradient
+from certify.kernel.navigation import log_gradient, partial_field
 from certify.kernel.plans import _drive
 
 
@@ -137,19 +145,28 @@ class Leaves:
     def __init__(self, spec, lam: Fraction, fast: bool = True):
         self.spec, self.lam, self.m, self.n, self.fast = spec, lam, len(spec.entries), len(spec.body), fast
         self.levels = Tape(list(spec.entries) + [spec.gamma], spec.body)
-        # the field and its Jacobian in one tape (shared subexpressions), by the form: g = grad log(gamma^k / beta)
-        # away from the boundary (interior), else N; outputs [f_0..f_n-1, D_0 f_0, D_1 f_0, ...]
-        normal, jac = field_nodes(spec)
+        # the field and its Jacobian in one tape (shared subexpressions), by the form (field()): outputs
+        # [f_0..f_n-1, D_0 f_0, D_1 f_0, ...]
         self.headings = heading_tape(spec)
         grads = log_gradient(spec)
-        self.fields = {False: Tape(normal + jac, spec.body),
-                       True: Tape(grads + [derivative(g, name) for g in grads for name in spec.body], spec.body)}
+        self.fields: dict[tuple[int, ...], Tape] = {(): Tape(grads + [derivative(g, name) for g in grads for name in spec.body], spec.body)}
         self.gain = spec.gain("drive_gain")
         self.log = spec.plans().get("projection", "log") == "log"
         self.root = Tape([power(("var", "w"), num(1 + Fraction(1, spec.k)))], ("w",))
         self.u1 = Tape([_drive(spec)[1]], ("v",))
         self.s_range = steering_range(spec)[0]
         self.names = (spec.steering[0],) + spec.body
+
+    def field(self, near: tuple[int, ...]) -> Tape:
+        """The tape of the field and its Jacobian for the entries `near` (not within a factor INTERIOR on the leaf):
+        g = grad log(gamma^k / beta) when none is, else N / prod_{j not in near} e_j (navigation.partial_field; N
+        itself when every entry is near), built once per set."""
+        tape = self.fields.get(near)
+        if tape is None:
+            normal = partial_field(self.spec, near)
+            tape = self.fields[near] = Tape(normal + [derivative(f, name) for f in normal for name in self.spec.body],
+                                            self.spec.body)
+        return tape
 
     def evaluate(self, tape: Tape, names, values, which=None, mode: int = SMOOTH, fast: bool = True,
                  endpoints: bool = False) -> list:
@@ -177,6 +194,19 @@ class Leaves:
         which = range(self.m) if which is None else which
         values = self._tapes(self.levels, self.spec.body, leaf, tuple(which), ENCLOSE)
         return next((j for j, v in zip(which, values) if v < 0), None)
+
+    def outside_and_ranges(self, leaf) -> tuple[int | None, list | None]:
+        """(outside(leaf), level_ranges(leaf)) from one ball evaluation where the SMOOTH balls evaluate (the ENCLOSE
+        balls of outside are then the same operations on the same balls, so the same answer), else (outside(leaf),
+        None): a search's shortcut; DomainError where outside raises it."""
+        if self.fast:
+            try:
+                values = self.evaluate(self.levels, self.spec.body, leaf, None, SMOOTH)
+            except DomainError:
+                values = None
+            if values is not None:
+                return next((j for j in range(self.m) if values[j] < 0), None), [(_lo(v), _hi(v)) for v in values]
+        return self.outside(leaf), None
 
     def phik(self, leaf, ranges=None) -> tuple[Fraction, Fraction, list]:
         """(lower, upper) bounds of phi^k = gamma^k / (gamma^k + beta) over the leaf and B (each e_j >= 0 there),
@@ -217,12 +247,13 @@ class Leaves:
         value = self.root.run(env(("w",), ((w, w),)))[0]
         return _hi(value) if up else _lo(value)
 
-    def _fields(self, leaf, probe: Fraction, interior: bool, tight, fast: bool) -> tuple[Fraction, ...]:
+    def _fields(self, leaf, probe: Fraction, near: tuple[int, ...], tight, fast: bool) -> tuple[Fraction, ...]:
         """(P_lo, |f(probe, centre)| upper, |f_s|, |f_ss|, |f| upper over S x leaf, sum_i |D_bi f| |c_i|): from the
-        field (g or N) and its Jacobian over the leaf (CertError unless P_lo > 0, or with tight below it)."""
-        field, n = self.fields[interior], self.n
-        # N is a sum of products of all e_j but one, wide near the boundary: there products by endpoints
-        both = self.evaluate(field, self.spec.body, leaf, fast=fast, endpoints=not interior)
+        field of the form (field(near)) and its Jacobian over the leaf (CertError unless P_lo > 0, or with tight
+        below it)."""
+        field, n = self.field(near), self.n
+        # N's products of the near e_j are wide next to the boundary: there products by endpoints
+        both = self.evaluate(field, self.spec.body, leaf, fast=fast, endpoints=bool(near))
         normal, dn = both[:n], both[n:]
         p_lo, at_centre = self.contact_bound(leaf, probe, normal, dn, field, fast)
         if not p_lo > 0:
@@ -241,8 +272,10 @@ class Leaves:
         """(rate, drift, K, phi^k lower, phi^k upper, P_lo, |f(probe, centre)| upper, rate_y) on a "d" leaf, probe
         s = probe.
 
-        Away from the boundary (every e_j within a factor 4 on the leaf) f is taken as pi_log = g . c (well
-        conditioned), pi = h f with h = phi (1 - phi^k) / k = gamma beta / (k W^(1 + 1/k)); else f = N . c.
+        Away from the boundary (every e_j within a factor INTERIOR on the leaf) f is taken as pi_log = g . c (well
+        conditioned), pi = h f with h = phi (1 - phi^k) / k = gamma beta / (k W^(1 + 1/k)); else f = N . c / F with
+        F = prod e_j over the entries within that factor (the far ones: each > 0 on the leaf), so N . c = F f with
+        F between the products of their lower and upper bounds (F = 1 when no entry is far).
         ranges and phik, when given, are level_ranges(leaf) and phik(leaf, ranges); with `tight` (a search's
         shortcut, never the kernel's) CertError as soon as P_lo < tight |f(probe, centre)|.  The fields run on balls,
         all of them exactly where a ball evaluation raises DomainError (whether or not tight is given)."""
@@ -251,30 +284,42 @@ class Leaves:
         lower, upper, (beta_lo, beta_hi, g_lo, g_hi) = self.phik(leaf, ranges) if phik is None else phik
         if not g_lo > 0:
             raise CertError("tree", "gamma is not certified > 0 on a drive leaf")
-        # the log form where every e_j stays within a factor INTERIOR on the leaf (away from the boundary)
-        interior = all(INTERIOR * lo >= hi > 0 for lo, hi in ranges[:self.m])
+        # the log form where every e_j stays within a factor INTERIOR on the leaf (away from the boundary), else
+        # the near e_j in N's products and the far ones in the log form
+        near = tuple(j for j, (lo, hi) in enumerate(ranges[:self.m]) if not INTERIOR * lo >= hi > 0)
+        interior = not near
         k = self.spec.k
         with ctx.workprec(BITS_BALL):  # the ball sums at a fixed precision, whatever the caller's
             try:
-                p_lo, at_centre, f_s, f_ss, f_hi, moving = self._fields(leaf, probe, interior, tight, True)
+                p_lo, at_centre, f_s, f_ss, f_hi, moving = self._fields(leaf, probe, near, tight, True)
             except DomainError:
-                p_lo, at_centre, f_s, f_ss, f_hi, moving = self._fields(leaf, probe, interior, tight, False)
+                p_lo, at_centre, f_s, f_ss, f_hi, moving = self._fields(leaf, probe, near, tight, False)
         pow_hi = self._power(outward(g_hi ** k + beta_hi, True), True)
         pow_lo = self._power(outward(g_lo ** k + beta_lo, False), False)
-        big_f, p_hi = self.lam * p_lo, None  # p_hi: an upper bound of |p| over S x leaf (None: none)
-        if interior:  # f = pi_log
-            h_lo, h_hi = g_lo * beta_lo / (k * pow_hi), g_hi * beta_hi / (k * pow_lo)
-            x = big_f if self.log else h_lo * big_f  # |p| >= x where a >= align_leave
-            rate_y = self.gain * big_f * x / (1 + x)
-            rate = h_lo * rate_y  # pi = h pi_log
-            p_hi = f_hi if self.log else h_hi * f_hi
-        else:  # f = N . c = k W^(1 + 1/k) pi = gamma beta pi_log
-            d_hi = g_hi * beta_hi if self.log else k * pow_hi  # |p| / (1 + |p|) = |f| / (|f| + D)
-            share = big_f / (big_f + d_hi)
-            rate = self.gain * big_f * share / (k * pow_hi)
-            rate_y = self.gain * big_f * share / (g_hi * beta_hi) if beta_hi > 0 else Fraction(0)
-            if not self.log:
-                p_hi = f_hi / (k * pow_lo)
+        # F = prod of the far e_j, B_near = prod of the near ones (each >= 0 over the leaf and B): N . c = F f
+        far_lo, far_hi, near_lo, near_hi = Fraction(1), Fraction(1), Fraction(1), Fraction(1)
+        for j, (lo, hi) in enumerate(ranges[:self.m]):
+            if j in near:
+                lo, hi = max(lo, Fraction(0)), max(hi, Fraction(0))
+                near_lo, near_hi = outward(near_lo * lo, False), outward(near_hi * hi, True)
+            else:
+                far_lo, far_hi = outward(far_lo * lo, False), outward(far_hi * hi, True)
+        pi_log_hi: Fraction | None  # an upper bound of |pi_log| over S x leaf (None: none)
+        if interior:  # f = pi_log, pi = h pi_log
+            x_log = self.lam * p_lo  # |pi_log| >= x_log where a >= align_leave
+            x_phi = g_lo * beta_lo / (k * pow_hi) * x_log  # |pi| >= x_phi there
+            pi_log_hi, pi_hi = f_hi, g_hi * beta_hi / (k * pow_lo) * f_hi
+        else:  # pi_log = N . c / (gamma beta) = f / (gamma B_near), pi = F f / (k W^(1 + 1/k))
+            if not near_hi > 0:
+                raise CertError("tree", "the near entries are not certified > 0 anywhere on a drive leaf")
+            x_log = self.lam * p_lo / (g_hi * near_hi)
+            x_phi = self.lam * far_lo * p_lo / (k * pow_hi)
+            pi_log_hi = f_hi / (g_lo * near_lo) if near_lo > 0 else None
+            pi_hi = far_hi * f_hi / (k * pow_lo)
+        # -d/dt phi = gain |pi| |p| / (1 + |p|), d/dt y = gain |pi_log| |p| / (1 + |p|), p = pi_log or pi
+        x_p, p_hi = (x_log, pi_log_hi) if self.log else (x_phi, pi_hi)  # p_hi >= |p| over S x leaf (None: none)
+        share = x_p / (1 + x_p)
+        rate, rate_y = self.gain * x_phi * share, self.gain * x_log * share
         # |v| = gain |p| / (1 + |p|) <= gain p_hi / (1 + p_hi): DRIVE is slow where pi is small
         v_max = self.gain if p_hi is None else outward(self.gain * p_hi / (1 + p_hi), True)
         s_max = _abs_hi(self.u1.run(env(("v",), ((-v_max, v_max),)))[0])

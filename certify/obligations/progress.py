@@ -37,13 +37,16 @@ REFINE_SHARE = 4096   # ... and split while TIGHT fails, down to this share
 REFINE_BOXES = 2500   # no new refinement round past this many boxes (a count: the same work on every machine)
 REFINE_ROUNDS = 6     # rounds of splitting the leaves that set the bands' worst rate or slope
 TIGHT = Fraction(1, 2)  # a drive leaf's lower bound of |f(probe, .)| against its value at the centre
-MAX_NODES = 60_000    # boxes the tree may visit (a count: the same work on every machine; unicycle needs ~5500,
-                      # necklace3 ~51,000 with phi_top = 1 - 2^-7)
+SCREEN_DIMS = 4       # the float screen of a drive leaf looks at its centre and, up to this dim B, its 2^n corners
+FLOAT_BATCH = 31      # nodes whose floats (probe choice and screen) are evaluated together
+SCREEN_SLACK = 1e-9   # ... and passes a corner within this share of |f| of the test (float rounding)
+MAX_NODES = 60_000    # boxes the tree may visit (a count: the same work on every machine; unicycle needs ~4,200,
+                      # necklace3 ~34,500 with phi_top = 1 - 2^-7)
 PHI_TOP = Fraction(1)  # the first phi_top tried (1: no exception at the top of phi)
 TOP_STEPS = tuple(range(7, 0, -1))  # then 1 - 2^-j for these j in turn, where a leaf near phi = 1 fails
-# (on necklace3 j = 10 exhausts 20,000 boxes; j = 7 closes the tree in ~51,000)
+# (on necklace3 j = 10 exhausts 20,000 boxes; j = 7 closes the tree in ~34,500)
 CPU_SHARE = 20.0      # the CPU-time safety cap is --seconds times this: MAX_NODES bounds the work, not the clock
-                      # (necklace3: search ~450 CPU-s, kernel re-check ~190 CPU-s, both under the cap)
+                      # (necklace3: search and kernel re-check ~60 CPU-s together, far under the cap)
 
 
 def _unknown(reason: str, detail: dict | None = None) -> Evidence:
@@ -97,10 +100,10 @@ def _precondition(system) -> str | None:
 class _Node:
     """A box of the tree: a leaf with its tag (and, for "d", the kernel's numbers), or bisected (tag = coordinate)."""
 
-    __slots__ = ("box", "tag", "values", "kids", "coarse", "phik")
+    __slots__ = ("box", "tag", "values", "kids", "coarse", "phik", "floats")
 
     def __init__(self, box, coarse: int = 0):
-        self.box, self.tag, self.values, self.kids, self.phik = box, None, None, (), None
+        self.box, self.tag, self.values, self.kids, self.phik, self.floats = box, None, None, (), None, None
         self.coarse = coarse  # the coarse component node equal to or holding this box (-1: none, a mixed box)
 
 
@@ -130,17 +133,45 @@ class _Tree:
                 return True
         return False
 
-    def _probe(self, leaf) -> int:
-        """The probe heading with the greatest |pi_log| = |f| / |gamma beta| at the leaf's centre (floats; the
-        centre may lie outside B, where g = grad log |gamma^k / beta| still points along N)."""
-        centre = np.array([[float(lo + hi) / 2] for lo, hi in leaf])
-        out = self.plans.body_program(*centre, np.zeros(1))
-        m, n = len(self.spec.entries), len(self.spec.body)
-        de = out[m:m + m * n].reshape(m, n, 1)
+    def _floats(self, nodes: list) -> None:
+        """node.floats for each node: at its centre and, up to SCREEN_DIMS, its 2^n corners, the entries e_j, gamma
+        and pi_log(probe, .) = g . c for every probe heading (floats, one evaluation for all the nodes; the centre
+        may lie outside B, where g = grad log |gamma^k / beta| still points along N)."""
+        n, m = len(self.spec.body), len(self.spec.entries)
+        corners = 2 ** n if n <= SCREEN_DIMS else 0
+        points = []
+        for node in nodes:
+            points.append([float(lo + hi) / 2 for lo, hi in node.box])
+            points += [[float(node.box[i][(c >> i) & 1]) for i in range(n)] for c in range(corners)]
+        pts = np.array(points).T  # (n, points)
+        out = self.plans.body_program(*pts, np.zeros(pts.shape[1]))
+        e, de = out[:m], out[m:m + m * n].reshape(m, n, pts.shape[1])
         with np.errstate(all="ignore"):
-            g = self.spec.k * out[m + m * n + 1:] / out[m + m * n] - np.sum(de / out[:m][:, None, :], axis=0)
-            values = np.abs(self.plans.contact_grid(self.grid[None, :], centre, g))[0]
-        return int(np.argmax(np.where(np.isfinite(values), values, -1.0)))
+            g = self.spec.k * out[m + m * n + 1:] / out[m + m * n] - np.sum(de / e[:, None, :], axis=0)
+            grid = self.plans.contact_grid(np.tile(self.grid, (pts.shape[1], 1)), pts, g)  # (points, probes)
+        step = 1 + corners
+        for i, node in enumerate(nodes):
+            cols = slice(i * step, (i + 1) * step)
+            node.floats = (e[:, cols], out[m + m * n][cols], grid[cols])
+
+    def _probe(self, node: _Node, near: tuple[int, ...], tight) -> tuple[int, bool]:
+        """(the probe heading with the greatest |pi_log| = |f| / |gamma beta| at the leaf's centre, whether the
+        drive leaf may pass), from node.floats.  False when f(probe, .) of the form the kernel takes (g . c with no
+        entry near, else N . c / F = gamma prod_near e_j g . c) changes sign between the centre and a corner or
+        falls below tight |f(centre)| there: the kernel's P_lo, a lower bound of |f| over the leaf, would fail the
+        same test, so the leaf is split without its rigorous evaluation (a shortcut of the search: the tree and the
+        certificate are those of the evaluation, which decides every leaf that is kept)."""
+        e, gamma, grid = node.floats
+        values = np.abs(grid[0])
+        idx = int(np.argmax(np.where(np.isfinite(values), values, -1.0)))
+        f = grid[:, idx]
+        if near:
+            with np.errstate(all="ignore"):
+                f = f * gamma * np.prod(e[list(near)], axis=0)
+        if not np.all(np.isfinite(f)) or f[0] == 0:
+            return idx, True
+        signed, floor = f[1:] * np.sign(f[0]), float(tight or 0) * abs(f[0])
+        return idx, bool(np.all(signed >= floor - SCREEN_SLACK * (np.abs(f[1:]) + abs(f[0]))))
 
     def _class(self, node: _Node) -> int:
         """1 when the box lies in B's coarse leaves (or there is no component key), 2 in another component's, 0
@@ -155,13 +186,14 @@ class _Tree:
         from certify.kernel.balls import DomainError
         from certify.kernel.boxes import CertError
         from certify.kernel.domain import inside_translate
+        from certify.kernel.progress_leaves import INTERIOR
 
         spec, tool, leaf = self.spec, self.tool, node.box
         cls = self._class(node)
         if cls == 2:
             return "c"
         try:
-            j = tool.outside(leaf)
+            j, ranges = tool.outside_and_ranges(leaf)
         except DomainError:
             return None
         if j is not None:
@@ -172,7 +204,7 @@ class _Tree:
             if inside_translate(leaf, g, spec.periodic):
                 return f"e:{i}"
         try:
-            ranges = tool.level_ranges(leaf)
+            ranges = tool.level_ranges(leaf) if ranges is None else ranges
             phik = node.phik = tool.phik(leaf, ranges)
             if phik[1] <= self.powers[0]:
                 return "g"
@@ -180,8 +212,12 @@ class _Tree:
                 return "h"  # above phi_top on all of the leaf: no run from {phi <= phi_top} comes here
             if not width_ok:
                 return None
-            idx = self._probe(leaf)
-            values = tool.drive(leaf, self.probes[idx], ranges, phik, None if fine else TIGHT)
+            tight = None if fine else TIGHT
+            near = tuple(j for j, (lo, hi) in enumerate(ranges[:tool.m]) if not INTERIOR * lo >= hi > 0)
+            idx, may_pass = self._probe(node, near, tight)
+            if not may_pass:
+                return None
+            values = tool.drive(leaf, self.probes[idx], ranges, phik, tight)
         except (CertError, DomainError):
             return None
         node.values = values
@@ -226,6 +262,8 @@ class _Tree:
                 return f"box budget ({min(self.budget.max_boxes, MAX_NODES)}) exhausted"
             if time.process_time() - self.t0 > self.budget.seconds:
                 return f"time cap ({self.budget.seconds:.0f} s) reached"
+            if node.floats is None:  # the floats of this node and of the next ones waiting, in one evaluation
+                self._floats([node] + [x for x in stack[-FLOAT_BATCH:] if x.floats is None])
             width = max(hi - lo for lo, hi in node.box)
             tag = self._tag(node, width <= self.side / MAX_SIDE_SHARE, width <= self.side / REFINE_SHARE)
             if tag is not None:

@@ -4,8 +4,10 @@ For the one-disk world of test_progress (projection "log" and "phi"), on every d
 sampled points b of B in it and headings s with alignment a(s, b) >= align_leave, the test computes in numpy, from
 the disk geometry alone, y = log(beta / gamma^k) and phi = (gamma^k / (gamma^k + beta))^(1/k), their gradients by
 central differences, the DRIVE velocity b' = c(s) v with v = -gain p / (1 + |p|) (p = pi_log = -grad y . c, or
-pi = grad phi . c), and checks d/dt y >= r_y and -d/dt phi >= r on the leaf (the kernel's Leaves.drive), up to
-the finite-difference error.
+pi = grad phi . c), and checks d/dt y >= r_y and -d/dt phi >= r on the leaf (the kernel's Leaves.drive), and that
+the alignment a(s, b) = |grad y . c(s)| / |grad y| (c is a unit vector, so P(b) = max_s |f| is |N| up to the
+positive factor) changes along the flow (s fixed: DRIVE's u1 = 0) no faster than the leaf's drift L, up to the
+finite-difference error.
 """
 
 from __future__ import annotations
@@ -60,9 +62,9 @@ def test_drive_leaf_rates_hold_along_the_flow(tmp_path, projection):
     rng = np.random.default_rng(5)
     headings = np.linspace(0.0, 2 * math.pi, 720, endpoint=False)
     c_all = np.stack([np.cos(headings), np.sin(headings)], axis=1)
-    checked = 0
+    checked = drifts = 0
     for leaf, idx in drive[::3]:
-        rate_phi, _, _, _, _, _, _, rate_y = (float(x) for x in tool.drive(leaf, Fraction(cert["probes"][idx])))
+        rate_phi, drift, _, _, _, _, _, rate_y = (float(x) for x in tool.drive(leaf, Fraction(cert["probes"][idx])))
         lo = np.array([float(a) for a, _ in leaf])
         hi = np.array([float(b) for _, b in leaf])
         for q in lo + (hi - lo) * rng.random((6, 2)):
@@ -79,4 +81,11 @@ def test_drive_leaf_rates_hold_along_the_flow(tmp_path, projection):
                 assert dy >= rate_y * (1 - 1e-5) - 1e-9, (q, s, dy, rate_y)
                 assert -dphi >= rate_phi * (1 - 1e-5) - 1e-12, (q, s, -dphi, rate_phi)
                 checked += 1
-    assert checked > 1000, checked
+                if checked % 16:
+                    continue  # the drift at every 16th (point, heading): two gradients more each
+                step = 1e-5 * c * v / max(abs(v), 1e-12)
+                ahead, back = (abs(_grads(x)[0] @ c) / np.linalg.norm(_grads(x)[0]) for x in (q + step, q - step))
+                da = (ahead - back) / (2e-5) * abs(v)  # d/dt a along b' = c v
+                assert abs(da) <= drift * (1 + 1e-4) + 1e-6, (q, s, da, drift)
+                drifts += 1
+    assert checked > 1000 and drifts >= checked // 16, (checked, drifts)

@@ -1,7 +1,8 @@
 """The progress leaf numbers on balls (Leaves, the default) and exactly (Leaves(..., fast=False)): both rigorous.
 
 For a three-disk sphere world (test_progress's one-disk world with two more disks), on random leaves of B, the
-test evaluates phi^k, N, g = grad log(gamma^k / beta) and f = N . c (or g . c) at many points of each leaf with
+test evaluates phi^k, N, g = grad log(gamma^k / beta) and f = N . c / F (or g . c; F the product of the entries
+within a factor INTERIOR on the leaf) at many points of each leaf with
 python-flint arb at 320 bits, straight from the disk geometry (not through the kernel's tapes), and checks that
 every bound of both paths holds there: the range of phi^k, P_lo <= |f(probe, b)|, |f(probe, centre)| <= the
 centre bound, |f_ss(s, b)| <= K P_lo for every heading s.  The two paths agree up to rounding (relative 1e-2 on
@@ -44,7 +45,7 @@ def _entries(x: Fraction, y: Fraction) -> list[Fraction]:
 
 
 def _truth(x: Fraction, y: Fraction):
-    """(phi^k, N, g) at (x, y) in arb (PREC bits), from the geometry: e_0 = R^2 - |b|^2, e_i = |b - c_i|^2 - r_i^2,
+    """(phi^k, N, g, [e_j]) at (x, y) in arb (PREC bits), from the geometry: e_0 = R^2 - |b|^2, e_i = |b - c_i|^2 - r_i^2,
     gamma = |b - d|^2, N = k beta grad(gamma) - gamma grad(beta), g = k grad(gamma) / gamma - sum_j grad(e_j) / e_j."""
     bx, by = _q(x), _q(y)
     e = [_q(R0 ** 2) - bx * bx - by * by] + [(bx - _q(c[0])) ** 2 + (by - _q(c[1])) ** 2 - _q(r * r) for c, r in DISKS]
@@ -68,7 +69,7 @@ def _truth(x: Fraction, y: Fraction):
     g = None
     if all(v > 0 for v in e) and gamma > 0:
         g = [K * dgamma[i] / gamma - sum((de[j][i] / e[j] for j in range(len(e))), arb(0)) for i in range(2)]
-    return gamma ** K / (gamma ** K + beta), big_n, g
+    return gamma ** K / (gamma ** K + beta), big_n, g, e
 
 
 def _leaves(count: int, seed: int):
@@ -116,7 +117,17 @@ def test_both_paths_bound_the_sampled_truth(tools):
                 continue
             truth = {p: _truth(*p) for p in points}
             ranges = fast.level_ranges(leaf)
-            interior = all(INTERIOR * lo >= hi > 0 for lo, hi in ranges[:len(spec.entries)])
+            far = [j for j, (lo, hi) in enumerate(ranges[:len(spec.entries)]) if INTERIOR * lo >= hi > 0]
+            interior = len(far) == len(spec.entries)
+
+            def form(big_n, g, e, far=far, interior=interior):
+                """f's field on the leaf: g away from the boundary, else N / prod of the far e_j."""
+                if interior:
+                    return g
+                scale = arb(1)
+                for j in far:
+                    scale *= e[j]
+                return [v / scale for v in big_n]
             for tool in (fast, exact):
                 lower, upper, _ = tool.phik(leaf)
                 for p in points:
@@ -132,9 +143,9 @@ def test_both_paths_bound_the_sampled_truth(tools):
                 drives += 1
                 k_leaf, lower, upper, p_lo, at_centre = got[2], got[3], got[4], got[5], got[6]
                 for p in points:
-                    phik, big_n, g = truth[p]
+                    phik, big_n, g, e = truth[p]
                     assert _q(lower) <= phik and phik <= _q(upper)
-                    field = g if interior else big_n
+                    field = form(big_n, g, e)
                     assert field is not None
                     f_probe = field[0] * cp + field[1] * sp
                     assert _q(p_lo) <= abs(f_probe), (leaf, p, p_lo, f_probe)
@@ -142,8 +153,8 @@ def test_both_paths_bound_the_sampled_truth(tools):
                         cs, ss = _heading(s)
                         assert abs(field[0] * cs + field[1] * ss) <= _q(k_leaf) * _q(p_lo)
                 centre = ((leaf[0][0] + leaf[0][1]) / 2, (leaf[1][0] + leaf[1][1]) / 2)
-                _, big_n, g = _truth(*centre)
-                field = g if interior else big_n
+                _, big_n, g, e = _truth(*centre)
+                field = form(big_n, g, e)
                 assert abs(field[0] * cp + field[1] * sp) <= _q(at_centre)
             if all(v is not None for v in values):  # the two paths agree up to rounding
                 for i in (0, 5, 7):
