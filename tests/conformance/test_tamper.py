@@ -16,6 +16,7 @@ import math
 import random
 import re
 import sys
+import tomllib
 from fractions import Fraction
 from pathlib import Path
 
@@ -39,6 +40,16 @@ SEPARATE = ("automaton.progress",)
 RATIONAL = re.compile(r"-?(0|[1-9][0-9]*)(/[1-9][0-9]*)?")
 
 
+def _scalar_steering(spec: Path) -> bool:
+    """True unless the spec declares two or more steering coordinates."""
+    try:
+        doc = tomllib.loads(spec.read_text())
+    except (OSError, ValueError):
+        return True  # the test itself reports a spec it cannot read
+    coords = doc.get("steering", {}).get("coords", [])
+    return not (isinstance(coords, list) and len(coords) >= 2)
+
+
 def _certificates():
     found = []
     for root in (FIXTURES, REPO):
@@ -47,8 +58,10 @@ def _certificates():
                 spec_path = json.loads(path.read_bytes()).get("spec_path")
             except ValueError:
                 spec_path = None
-            if isinstance(spec_path, str) and not path.name.startswith(SEPARATE):
-                # ad hoc sums-of-squares claims have no spec to mutate against
+            if isinstance(spec_path, str) and not path.name.startswith(SEPARATE) and _scalar_steering(root / spec_path):
+                # ad hoc sums-of-squares claims have no spec to mutate against; the evidence oracle models one
+                # steering coordinate (a scalar u1): the dim S >= 2 certificates (systems/geared_unicycle.toml)
+                # (the cover_n form) are tampered in tests/unit/test_contact_cover_n.py
                 found.append((root, path))
     return found
 
