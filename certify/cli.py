@@ -113,6 +113,19 @@ def terminal_options(command):
                         help="No progress on stderr (there is none either when stderr is not a terminal).")(command)
 
 
+def _pieces(executor: str, workers: int, scheduler: str | None):
+    """The entered Executor that grows a search's pieces (None: in this process, one after the other); a usage
+    error (exit 2, nothing run) when the cluster cannot be reached."""
+    if executor == "local" and workers == 1:
+        return None
+    from certify.sweep.executors import Executor, ExecutorError
+
+    try:
+        return Executor(executor, workers, scheduler).__enter__()
+    except ExecutorError as exc:
+        raise UsageFailure(str(exc)) from None
+
+
 RUN_EXIT_CODES = """\b
 Exit codes: 0 every obligation PROVED; 1 something REFUTED; 2 usage or spec
 error (nothing runs, nothing is written); 3 something UNKNOWN and nothing
@@ -127,12 +140,23 @@ REFUTED; 4 internal error."""
 @click.option("--reproducible", is_flag=True, help="Report 0.0 seconds so the JSON bytes depend on spec and seed only.")
 @click.option("--junit", type=click.Path(dir_okay=False), default=None, help="Also write a JUnit XML file.")
 @click.option("--github", is_flag=True, help="Print GitHub workflow-command annotations for failures.")
+@click.option("--executor", type=click.Choice(["local", "dask"]), default="local", show_default=True,
+              help="Where automaton.progress's subtrees are grown: local (this process, or --workers processes) "
+                   "or a dask.distributed cluster; the certificate and verdict are the same, checked here.")
+@click.option("--scheduler", default=None, metavar="ADDRESS",
+              help="Dask scheduler address (tcp://host:8786); without it --executor dask starts a LocalCluster.")
+@click.option("--workers", type=click.IntRange(min=1, max=1024), default=1, show_default=True,
+              help="Worker processes of the local pool or LocalCluster (1 with local: in this process).")
 @terminal_options
-def run(specs, only, as_json, seed, samples, proofs, seconds, max_boxes, reproducible, junit, github):
+def run(specs, only, as_json, seed, samples, proofs, seconds, max_boxes, reproducible, junit, github, executor,
+        scheduler, workers):
     """Check every obligation of each SPEC; PROVED only after the kernel's re-check."""
     _check_ids(only)
+    if scheduler and executor != "dask":
+        raise UsageFailure(f"--scheduler {scheduler}: needs --executor dask")
     systems = _load_all(specs)
     _check_outputs(systems, Path(proofs), junit)
+    pieces = _pieces(executor, workers, scheduler)
     RUN_LOG.reset()
     from certify import pipeline
     from certify.obligations import IDS
@@ -143,11 +167,18 @@ def run(specs, only, as_json, seed, samples, proofs, seconds, max_boxes, reprodu
         for system in systems:
             options = pipeline.RunOptions(samples=samples, seed=seed, proofs=Path(proofs), seconds=seconds,
                                           max_boxes=max_boxes, only=tuple(only), progress=_logged(bar.obligation),
-                                          box_progress=bar.boxes)
-            results = _guard(lambda system=system, options=options: pipeline.run_system(system, options))
+                                          box_progress=bar.boxes, map=None if pieces is None else pieces.map_ordered)
+            try:
+                results = _guard(lambda system=system, options=options: pipeline.run_system(system, options))
+            except BaseException:
+                if pieces is not None:
+                    pieces.__exit__()
+                raise
             RUN_LOG.system_done(system.name, len(results))
             codes.append(pipeline.exit_code(results))
             outputs.append((system, results))
+    if pieces is not None:
+        pieces.__exit__()
     if as_json:
         # one shape for one spec or many: "systems" (one object per spec) and the combined "exit_code"; with one
         # spec the contract's keys (system, spec_sha256, obligations) stand at the top level too

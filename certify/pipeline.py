@@ -32,6 +32,7 @@ class RunOptions:
     write: bool = True
     progress: Callable[[str, str], None] | None = None
     box_progress: Callable | None = None
+    map: Callable | None = None  # where pieces of a search run (certify run --executor): map(fn, items) in order
 
 
 def _cap(options, oid: str) -> float:
@@ -45,7 +46,7 @@ def _context(options, cpu_start: float, cap: float | None = None) -> SearchConte
 
     left = max((options.seconds if cap is None else cap) - (time.process_time() - cpu_start), 0.0)
     return SearchContext(budget=Budget(max_boxes=options.max_boxes, seconds=left), progress=options.box_progress,
-                         seed=options.seed, samples=options.samples)
+                         seed=options.seed, samples=options.samples, map=options.map)
 
 
 def run_system(system, options: RunOptions) -> list[Result]:

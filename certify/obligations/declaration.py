@@ -20,12 +20,14 @@ from dataclasses import dataclass, field
 
 @dataclass(frozen=True)
 class SearchContext:
-    """What every search receives: the budget (boxes and time), a progress callback, the seed, the samples."""
+    """What every search receives: the budget (boxes and time), a progress callback, the seed, the samples, and
+    where independent pieces of a search may run (automaton.progress's subtrees)."""
 
     budget: object | None = None
     progress: Callable | None = None
     seed: int = 0
     samples: int = 20000
+    map: Callable | None = None  # map(fn, payloads) -> results in order, anywhere (an executor); None: here
 
 
 @dataclass(frozen=True)

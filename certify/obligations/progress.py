@@ -38,8 +38,8 @@ REFINE_BOXES = 2500   # no new refinement round past this many boxes (a count: t
 REFINE_ROUNDS = 6     # rounds of splitting the leaves that set the bands' worst rate or slope
 TIGHT = Fraction(1, 2)  # a drive leaf's lower bound of |f(probe, .)| against its value at the centre
 SCREEN_DIMS = 4       # the float screen of a drive leaf looks at its centre and, up to this dim B, its 2^n corners
-FLOAT_BATCH = 31      # nodes whose floats (probe choice and screen) are evaluated together
 SCREEN_SLACK = 1e-9   # ... and passes a corner within this share of |f| of the test (float rounding)
+PIECES = 16           # with an executor (certify run --executor), subtrees below a frontier of this many boxes
 MAX_NODES = 60_000    # boxes the tree may visit (a count: the same work on every machine; unicycle needs ~4,200,
                       # necklace3 ~34,500 with phi_top = 1 - 2^-7)
 PHI_TOP = Fraction(1)  # the first phi_top tried (1: no exception at the top of phi)
@@ -110,7 +110,7 @@ class _Node:
 class _Tree:
     """Depth-first bisection over B with the kernel's leaf evaluator, then rounds of targeted refinement."""
 
-    def __init__(self, system, spec, tool, grown, powers, budget: Budget, t0: float, root, comps=None):
+    def __init__(self, system, spec, tool, grown, powers, budget: Budget, t0: float, root, comps=None, side=None):
         from certify.automaton.plans import TWO_PI, Plans
 
         self.spec, self.tool, self.grown, self.powers, self.comps = spec, tool, grown, powers, comps
@@ -118,7 +118,7 @@ class _Tree:
         self.plans = Plans.from_system(system)
         self.probes = [Fraction(round(j * TWO_PI / PROBES * 2 ** 20), 2 ** 20) for j in range(PROBES)]
         self.grid = np.array([float(p) for p in self.probes])
-        self.root, self.side = _Node(root), max(hi - lo for lo, hi in root)
+        self.root, self.side = _Node(root), max(hi - lo for lo, hi in root) if side is None else side  # B's root
         self.phi_top, self.steps, self.corner = PHI_TOP, list(TOP_STEPS), ""
 
     def lower_top(self, node: _Node, why: str) -> bool:
@@ -239,7 +239,9 @@ class _Tree:
                 "N = 0: no rate r > 0 holds in the band next to phi = 1, and near the corner the alignment turns on "
                 "the scale of the distance to it, so the switches from nearby starts are not bounded)")
 
-    def _split(self, node: _Node) -> None:
+    def _split(self, node: _Node, floats: bool = True) -> None:
+        """Bisect the widest side; the kids' floats in one evaluation (the same pair, so the same floats, whatever
+        the order of the search or where it runs)."""
         leaf = node.box
         d = max(range(len(leaf)), key=lambda i: leaf[i][1] - leaf[i][0])
         lo, hi = leaf[d]
@@ -251,34 +253,89 @@ class _Tree:
             kids = (int(self.comps.left[c]), int(self.comps.right[c])) if self.comps.split_dim[c] == d else (-1, -1)
         node.kids = (_Node(leaf[:d] + ((lo, mid),) + leaf[d + 1:], kids[0]),
                      _Node(leaf[:d] + ((mid, hi),) + leaf[d + 1:], kids[1]))
+        if floats:
+            self._floats([node.kids[1], node.kids[0]])
+
+    def _step(self, node: _Node, stack: list) -> str | None:
+        """Count and classify one node: its tag, or its kids pushed on the stack (or the node itself again, under a
+        lower phi_top); the reason to stop, if any."""
+        self.nodes += 1
+        if self.nodes > min(self.budget.max_boxes, MAX_NODES):
+            return f"box budget ({min(self.budget.max_boxes, MAX_NODES)}) exhausted"
+        if time.process_time() - self.t0 > self.budget.seconds:
+            return f"time cap ({self.budget.seconds:.0f} s) reached"
+        if node.floats is None:  # the root's (a split evaluates its two kids' together)
+            self._floats([node])
+        width = max(hi - lo for lo, hi in node.box)
+        tag = self._tag(node, width <= self.side / MAX_SIDE_SHARE, width <= self.side / REFINE_SHARE)
+        if tag is not None:
+            node.tag = tag
+            return None
+        if width < self.side / 2 ** 30:
+            why = "a leaf became too small: |f| > 0 not certified near " + ", ".join(
+                f"{float(lo + hi) / 2:.4g}" for lo, hi in node.box) + self._corner(node)
+            if self.lower_top(node, why):
+                stack.append(node)  # the same leaf again, under the lower phi_top
+                return None
+            return why
+        self._split(node)
+        stack += list(node.kids)
+        return None
 
     def grow(self, nodes: list) -> str | None:
-        """Classify the nodes, bisecting every one that takes no tag."""
+        """Classify the nodes, bisecting every one that takes no tag (depth first)."""
         stack = list(nodes)
         while stack:
-            node = stack.pop()
-            self.nodes += 1
-            if self.nodes > min(self.budget.max_boxes, MAX_NODES):
-                return f"box budget ({min(self.budget.max_boxes, MAX_NODES)}) exhausted"
-            if time.process_time() - self.t0 > self.budget.seconds:
-                return f"time cap ({self.budget.seconds:.0f} s) reached"
-            if node.floats is None:  # the floats of this node and of the next ones waiting, in one evaluation
-                self._floats([node] + [x for x in stack[-FLOAT_BATCH:] if x.floats is None])
-            width = max(hi - lo for lo, hi in node.box)
-            tag = self._tag(node, width <= self.side / MAX_SIDE_SHARE, width <= self.side / REFINE_SHARE)
-            if tag is not None:
-                node.tag = tag
-                continue
-            if width < self.side / 2 ** 30:
-                why = "a leaf became too small: |f| > 0 not certified near " + ", ".join(
-                    f"{float(lo + hi) / 2:.4g}" for lo, hi in node.box) + self._corner(node)
-                if self.lower_top(node, why):
-                    stack.append(node)  # the same leaf again, under the lower phi_top
-                    continue
+            why = self._step(stack.pop(), stack)
+            if why:
                 return why
-            self._split(node)
-            stack += list(node.kids)
         return None
+
+    def grow_pieces(self, run_map, piece: dict) -> str | None | bool:
+        """grow([root]) with the subtrees below a frontier of >= PIECES untagged boxes grown by run_map(grow_piece,
+        payloads) (anywhere: a process pool, a Dask cluster) and grafted here in order.  A node's tag depends on the
+        node and phi_top alone, so while phi_top stays 1 this is the tree of grow, node for node and byte for byte;
+        False (the caller then runs grow on a fresh tree) when the frontier or a piece lowered phi_top, stopped or
+        failed (a lost worker), or the pieces together exceed the box budget."""
+        from certify.obligations.progress_pieces import grow_piece
+
+        level = [self.root]
+        while level and len(level) < PIECES:
+            below: list = []
+            for node in level:
+                if self._step(node, below) or self.phi_top != PHI_TOP:
+                    return False
+            level = below
+        if not level:
+            return None
+        payloads = [dict(piece, box=node.box, floats=node.floats, side=self.side,
+                         seconds=self.budget.seconds - (time.process_time() - self.t0)) for node in level]
+        try:
+            results = list(run_map(grow_piece, payloads))
+        except Exception:  # noqa: BLE001 - a lost worker or a failed piece: the whole tree is grown here instead
+            return False
+        if any(r["stopped"] or r["lowered"] for r in results) or \
+                self.nodes + sum(r["nodes"] for r in results) > min(self.budget.max_boxes, MAX_NODES):
+            return False
+        for node, result in zip(level, results):
+            self.graft(node, result["tags"], result["values"])
+            self.nodes += result["nodes"]
+        return None
+
+    def graft(self, node: _Node, tags: list, values: list) -> None:
+        """Rebuild the subtree below node from its tags in preorder (a coordinate: bisected; a string: a leaf tag)
+        and the numbers of its drive leaves in the same order (serialise and the drive leaves of grow_piece)."""
+        tags_in, values_in, stack = iter(tags), iter(values), [node]
+        while stack:
+            x = stack.pop()
+            tag = next(tags_in)
+            if isinstance(tag, int):
+                self._split(x, floats=False)
+                stack += [x.kids[1], x.kids[0]]
+            else:
+                x.tag = tag
+                if tag.startswith("d:"):
+                    x.values = next(values_in)
 
     def leaves(self) -> list[_Node]:
         out, stack = [], [self.root]
@@ -393,13 +450,13 @@ def search_progress(system, ctx: SearchContext = SearchContext()) -> Evidence:
     with flint_ctx.workprec(PRECISION):
         try:
             return _search(system, spec, morse.certificate, budget, t0, Leaves, progress_bounds, rotation_bound,
-                           thresholds, top_text, rate_text)
+                           thresholds, top_text, rate_text, ctx.map)
         except (CertError, DomainError) as err:
             return _unknown(f"the closed loop is not bounded: {err}")
 
 
 def _search(system, spec, morse, budget, t0, Leaves, progress_bounds, rotation_bound, thresholds,
-            top_text, rate_text) -> Evidence:
+            top_text, rate_text, run_map=None) -> Evidence:
     from certify.kernel.boxes import box
     from certify.kernel.calculus import call, num
     from certify.kernel.progress import MAX_N
@@ -424,8 +481,15 @@ def _search(system, spec, morse, budget, t0, Leaves, progress_bounds, rotation_b
                            component_width(lo, hi), budget)
         if comps is None:
             return _unknown(_NO_COMPONENT)
-    tree = _Tree(system, spec, tool, grown, [th["done_phi"] ** spec.k], budget, t0, root, comps)
-    stopped = tree.grow([tree.root]) or tree.refine(th["done_phi"], gap, 10.0)
+    powers = [th["done_phi"] ** spec.k]
+    tree = _Tree(system, spec, tool, grown, powers, budget, t0, root, comps)
+    stopped = None if run_map is None or comps is not None else tree.grow_pieces(run_map, {
+        "spec_bytes": Path(system.spec_path).read_bytes(), "spec_name": Path(system.spec_path).name, "grown": grown,
+        "powers": powers, "max_boxes": budget.max_boxes})
+    if run_map is None or comps is not None or stopped is False:  # in this process, depth first from the root
+        tree = _Tree(system, spec, tool, grown, powers, budget, t0, root, comps)
+        stopped = tree.grow([tree.root])
+    stopped = stopped or tree.refine(th["done_phi"], gap, 10.0)
     detail = {"boxes": tree.nodes, "leaves": len(tree.leaves()), "eta": float(eta), "phi_top": float(tree.phi_top)}
     if tree.corner:
         detail["corner"] = tree.corner

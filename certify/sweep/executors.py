@@ -1,7 +1,8 @@
 """Where sweep items run: in this process, a local process pool, or a Dask cluster.
 
-An `Executor` maps `run_item` over the items and yields (index, output) as items finish;
-none decides a verdict (see certify.sweep.assemble).  `dask` sends each item to a
+An `Executor` maps `run_item` over the items and yields (index, output) as items finish, or
+(`map_ordered`) any function over payloads in order, for the pieces of one search; none decides
+a verdict (see certify.sweep.assemble; a search's pieces are proposals the kernel re-checks).  `dask` sends each item to a
 `dask.distributed` scheduler: the one at `--scheduler ADDRESS` (tcp://host:8786, with
 workers started by `dask worker ADDRESS` on machines where certify is installed), or
 without an address a `LocalCluster` of `workers` single-threaded worker processes here.
@@ -48,6 +49,24 @@ class Executor:
                 yield i, run_item(item)
         else:
             yield from self._pool(items)
+
+    def map_ordered(self, fn, payloads: list) -> list:
+        """fn over the payloads, the results in their order: in this process (local, one worker), on a local
+        process pool, or on the Dask cluster (pieces of one search: automaton.progress's subtrees)."""
+        if self.kind == "dask":
+            assert self.client is not None, "enter the executor first"
+            token = secrets.token_hex(4)
+            futures = self.client.map(fn, payloads, key=[f"certify-piece-{token}-{i}" for i in range(len(payloads))])
+            return self.client.gather(futures)
+        if self.workers == 1 or len(payloads) <= 1:
+            return [fn(p) for p in payloads]
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        context = multiprocessing.get_context("forkserver")
+        context.set_forkserver_preload(["certify.obligations.progress_pieces", "certify.obligations.progress"])
+        with ProcessPoolExecutor(max_workers=min(self.workers, len(payloads)), mp_context=context) as pool:
+            return list(pool.map(fn, payloads))
 
     def _pool(self, items: list[Item]) -> Iterator[tuple[int, dict]]:
         import multiprocessing

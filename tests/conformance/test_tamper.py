@@ -55,13 +55,17 @@ def _certificates():
     for root in (FIXTURES, REPO):
         for path in sorted((root / "proofs").glob("*/*.json")):
             try:
-                spec_path = json.loads(path.read_bytes()).get("spec_path")
+                cert = json.loads(path.read_bytes())
             except ValueError:
-                spec_path = None
-            if isinstance(spec_path, str) and not path.name.startswith(SEPARATE) and _scalar_steering(root / spec_path):
+                cert = {}
+            spec_path = cert.get("spec_path")
+            separated = isinstance(cert.get("evidence"), dict) and cert["evidence"].get("form") == "separated"
+            if (isinstance(spec_path, str) and not path.name.startswith(SEPARATE) and not separated
+                    and _scalar_steering(root / spec_path)):
                 # ad hoc sums-of-squares claims have no spec to mutate against; the evidence oracle models one
-                # steering coordinate (a scalar u1): the dim S >= 2 certificates (systems/geared_unicycle.toml)
-                # (the cover_n form) are tampered in tests/unit/test_contact_cover_n.py
+                # steering coordinate (a scalar u1) and the branch form of the cover: the dim S >= 2 certificates
+                # (systems/geared_unicycle.toml, the cover_n form) are tampered in tests/unit/test_contact_cover_n.py,
+                # the separated cover (necklace3) in tests/unit/test_contact_separated.py
                 found.append((root, path))
     return found
 
