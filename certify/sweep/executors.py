@@ -89,8 +89,13 @@ class Executor:
             if self.scheduler:
                 self.client = Client(self.scheduler, timeout=f"{self.connect_seconds}s")
             else:
-                self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
-                                            dashboard_address=None, memory_limit="2GiB")
+                import dask
+
+                # the workers' statistical profiler samples every thread each 10 ms, which costs the items CPU time
+                # and the GIL; a LocalCluster here does without it (a real cluster is configured by its owner)
+                with dask.config.set({"distributed.worker.profile.enabled": False}):
+                    self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
+                                                dashboard_address=None, memory_limit="2GiB")
                 self.client = Client(self.cluster)
         except (OSError, TimeoutError, ValueError) as exc:
             self.__exit__()
