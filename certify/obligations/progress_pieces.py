@@ -16,7 +16,6 @@ import time
 from pathlib import Path
 
 _MADE: dict[str, tuple] = {}  # spec digest -> (System, kernel spec, Leaves): one per worker process and spec
-_HOME: list[str] = []  # this process's folder for the spec files it rebuilds Systems from
 
 
 def _made(spec_bytes: bytes, name: str) -> tuple:
@@ -26,13 +25,12 @@ def _made(spec_bytes: bytes, name: str) -> tuple:
 
     key = hashlib.sha256(spec_bytes).hexdigest()
     if key not in _MADE:
-        if not _HOME:
-            _HOME.append(tempfile.mkdtemp(prefix="certify-pieces-"))
-        path = Path(_HOME[0]) / key[:16] / name
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_bytes(spec_bytes)
+        with tempfile.TemporaryDirectory(prefix="certify-pieces-") as tmp:  # the System keeps no handle on it
+            path = Path(tmp) / name
+            path.write_bytes(spec_bytes)
+            system = load_system(path)
         spec = read_spec(spec_bytes)
-        _MADE[key] = (load_system(path), spec, Leaves(spec, thresholds(spec)["align_leave"]))
+        _MADE[key] = (system, spec, Leaves(spec, thresholds(spec)["align_leave"]))
     return _MADE[key]
 
 
