@@ -7,6 +7,7 @@ UNKNOWN and nothing REFUTED, 4 internal error.
 
 from __future__ import annotations
 
+import contextlib
 import difflib
 import importlib
 import json
@@ -113,11 +114,15 @@ def terminal_options(command):
                         help="No progress on stderr (there is none either when stderr is not a terminal).")(command)
 
 
-def _pieces(executor: str, workers: int, scheduler: str | None):
-    """The entered Executor that grows a search's pieces (None: in this process, one after the other); a usage
-    error (exit 2, nothing run) when the cluster cannot be reached."""
-    if executor == "local" and workers == 1:
-        return None
+def check_scheduler(executor: str, scheduler: str | None) -> None:
+    """--scheduler only with --executor dask (a usage error, before anything is read or run)."""
+    if scheduler and executor != "dask":
+        raise UsageFailure(f"--scheduler {scheduler}: needs --executor dask")
+
+
+def entered_executor(executor: str, workers: int, scheduler: str | None):
+    """The entered Executor of --executor/--workers/--scheduler; a usage error (exit 2, nothing run) when the
+    cluster cannot be reached."""
     from certify.sweep.executors import Executor, ExecutorError
 
     try:
@@ -152,33 +157,28 @@ def run(specs, only, as_json, seed, samples, proofs, seconds, max_boxes, reprodu
         scheduler, workers):
     """Check every obligation of each SPEC; PROVED only after the kernel's re-check."""
     _check_ids(only)
-    if scheduler and executor != "dask":
-        raise UsageFailure(f"--scheduler {scheduler}: needs --executor dask")
+    check_scheduler(executor, scheduler)
     systems = _load_all(specs)
     _check_outputs(systems, Path(proofs), junit)
-    pieces = _pieces(executor, workers, scheduler)
+    # where a search's pieces grow (automaton.progress's subtrees); None: in this process, one after the other
+    pieces = None if executor == "local" and workers == 1 else entered_executor(executor, workers, scheduler)
     RUN_LOG.reset()
     from certify import pipeline
     from certify.obligations import IDS
     from certify.ui import Progress, print_table
 
     outputs, codes = [], []
-    with Progress(enabled=not as_json, total=len(systems) * len(only or IDS)) as bar:
+    with contextlib.ExitStack() as stack, Progress(enabled=not as_json, total=len(systems) * len(only or IDS)) as bar:
+        if pieces is not None:
+            stack.callback(pieces.__exit__)
         for system in systems:
             options = pipeline.RunOptions(samples=samples, seed=seed, proofs=Path(proofs), seconds=seconds,
                                           max_boxes=max_boxes, only=tuple(only), progress=_logged(bar.obligation),
                                           box_progress=bar.boxes, map=None if pieces is None else pieces.map_ordered)
-            try:
-                results = _guard(lambda system=system, options=options: pipeline.run_system(system, options))
-            except BaseException:
-                if pieces is not None:
-                    pieces.__exit__()
-                raise
+            results = _guard(lambda system=system, options=options: pipeline.run_system(system, options))
             RUN_LOG.system_done(system.name, len(results))
             codes.append(pipeline.exit_code(results))
             outputs.append((system, results))
-    if pieces is not None:
-        pieces.__exit__()
     if as_json:
         # one shape for one spec or many: "systems" (one object per spec) and the combined "exit_code"; with one
         # spec the contract's keys (system, spec_sha256, obligations) stand at the top level too

@@ -8,7 +8,16 @@ from pathlib import Path
 
 import click
 
-from certify.cli import UsageFailure, _check_ids, _check_outputs, _guard, engine_options, terminal_options
+from certify.cli import (
+    UsageFailure,
+    _check_ids,
+    _check_outputs,
+    _guard,
+    check_scheduler,
+    engine_options,
+    entered_executor,
+    terminal_options,
+)
 
 SWEEP_EPILOG = """\b
 Grid axes: --grid KEY=V1,V2,... (repeatable; KEY is a spec key such as
@@ -45,12 +54,10 @@ def sweep(specs, grid, grid_file, name, only, executor, scheduler, workers, as_j
     from certify import pipeline
     from certify.spec.errors import SpecError
     from certify.sweep import prepare
-    from certify.sweep.executors import ExecutorError
     from certify.sweep.grid import GridError, axes_from_file, axis_from_option
 
     _check_ids(only)
-    if scheduler and executor != "dask":
-        raise UsageFailure(f"--scheduler {scheduler}: needs --executor dask")
+    check_scheduler(executor, scheduler)
     try:
         axes = [axis_from_option(g) for g in grid] + (axes_from_file(grid_file) if grid_file else [])
         plan = prepare(list(specs), axes, Path(proofs), name)
@@ -66,13 +73,9 @@ def sweep(specs, grid, grid_file, name, only, executor, scheduler, workers, as_j
     options = pipeline.RunOptions(samples=samples, seed=seed, proofs=Path(proofs), seconds=seconds,
                                   max_boxes=max_boxes, only=tuple(only))
     from certify.sweep import run_sweep
-    from certify.sweep.executors import Executor
     from certify.ui import Progress
 
-    try:  # the cluster is reached before anything is written
-        pool = Executor(executor, workers, scheduler).__enter__()
-    except ExecutorError as exc:
-        raise UsageFailure(str(exc)) from None
+    pool = entered_executor(executor, workers, scheduler)  # the cluster is reached before anything is written
     try:
         with Progress(enabled=not as_json, total=len(plan.entries), unit="specs") as bar:
             summary = _guard(lambda: run_sweep(plan, options, pool, progress=lambda done, s: bar.step(s, done)))

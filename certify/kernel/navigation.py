@@ -66,29 +66,16 @@ def navigation_field(spec) -> Field:
 
 def field_nodes(spec) -> tuple[list, list]:
     """(N, DN row by row) as trees: N = k beta grad(gamma) - gamma grad(beta), grad(beta) = sum_j prod_{l != j}
-    e_l grad(e_j).
-
-    prod_{l != j} e_l = (e_0 ... e_{j-1}) (e_{j+1} ... e_{m-1}): shared prefix and suffix products, so the
-    tape of N grows like the number of entries M, not M^2."""
-    entries, field, m = spec.entries, [], len(spec.entries)
-    prefix, suffix = [num(1)], [num(1)]
-    for j in range(m):
-        prefix.append(mul(prefix[-1], entries[j]))
-        suffix.append(mul(suffix[-1], entries[m - 1 - j]))
-    beta = prefix[m]
-    for name in spec.body:
-        dbeta = None
-        for j, e in enumerate(entries):
-            term = mul(mul(prefix[j], suffix[m - 1 - j]), derivative(e, name))
-            dbeta = term if dbeta is None else add(dbeta, term)
-        field.append(sub(mul(mul(num(spec.k), beta), derivative(spec.gamma, name)), mul(spec.gamma, dbeta)))
+    e_l grad(e_j) (partial_field with every entry near)."""
+    field = partial_field(spec, tuple(range(len(spec.entries))))
     return field, [derivative(f, name) for f in field for name in spec.body]
 
 
 def partial_field(spec, near: tuple[int, ...]) -> list:
     """N / prod_{j not in near} e_j = k B grad(gamma) - gamma (grad(B) + B sum_{j not in near} grad(e_j) / e_j),
-    B = prod_{j in near} e_j (grad(B) by prefix and suffix products as in field_nodes): a positive multiple of N
-    where every e_j outside `near` is > 0; with every entry near, the tree of field_nodes' N itself."""
+    B = prod_{j in near} e_j: a positive multiple of N where every e_j outside `near` is > 0 (N itself when every
+    entry is near).  prod_{l != j} e_l = (e_0 ... e_{j-1}) (e_{j+1} ... e_{m-1}): shared prefix and suffix
+    products, so the tape grows like the number of entries M, not M^2."""
     entries, k = spec.entries, spec.k
     close = [entries[j] for j in near]
     far = [e for j, e in enumerate(entries) if j not in near]

@@ -65,9 +65,14 @@ def heading_tape(spec) -> Tape:
     return Tape(nodes, (s,) + spec.body)
 
 
-INTERIOR = 4  # f = g . c where every e_j stays within this factor on the leaf (all > 0), else N . c: any factor is
-# sound (g = N / (gamma beta) is smooth where every e_j > 0); 4 was chosen over 2 and 8 on sphere worlds (M = 12:
-# 29% fewer boxes than 2 for 8% more N; 8 doubled N)
+INTERIOR = 4  # an e_j within this factor on the leaf (all > 0) is far (divided out of f), else near: any factor is
+# sound (e_j > 0 on the leaf is all the forms need); 4 was chosen over 2 and 8 on sphere worlds (M = 12, before the
+# partial form: 29% fewer boxes than 2 for 8% more N; 8 doubled N)
+
+
+def near_entries(ranges, m: int) -> tuple[int, ...]:
+    """The entries j < m not within a factor INTERIOR on the leaf (ranges: level_ranges of the leaf)."""
+    return tuple(j for j, (lo, hi) in enumerate(ranges[:m]) if not INTERIOR * lo >= hi > 0)
 BITS = 64  # kernel-side bounds are rounded outward to this many bits, so the exact arithmetic stays small
 
 
@@ -195,19 +200,6 @@ class Leaves:
         values = self._tapes(self.levels, self.spec.body, leaf, tuple(which), ENCLOSE)
         return next((j for j, v in zip(which, values) if v < 0), None)
 
-    def outside_and_ranges(self, leaf) -> tuple[int | None, list | None]:
-        """(outside(leaf), level_ranges(leaf)) from one ball evaluation where the SMOOTH balls evaluate (the ENCLOSE
-        balls of outside are then the same operations on the same balls, so the same answer), else (outside(leaf),
-        None): a search's shortcut; DomainError where outside raises it."""
-        if self.fast:
-            try:
-                values = self.evaluate(self.levels, self.spec.body, leaf, None, SMOOTH)
-            except DomainError:
-                values = None
-            if values is not None:
-                return next((j for j in range(self.m) if values[j] < 0), None), [(_lo(v), _hi(v)) for v in values]
-        return self.outside(leaf), None
-
     def phik(self, leaf, ranges=None) -> tuple[Fraction, Fraction, list]:
         """(lower, upper) bounds of phi^k = gamma^k / (gamma^k + beta) over the leaf and B (each e_j >= 0 there),
         with [beta_lo, beta_hi, gamma_lo, gamma_hi]; ranges: level_ranges(leaf), computed when absent."""
@@ -286,7 +278,7 @@ class Leaves:
             raise CertError("tree", "gamma is not certified > 0 on a drive leaf")
         # the log form where every e_j stays within a factor INTERIOR on the leaf (away from the boundary), else
         # the near e_j in N's products and the far ones in the log form
-        near = tuple(j for j, (lo, hi) in enumerate(ranges[:self.m]) if not INTERIOR * lo >= hi > 0)
+        near = near_entries(ranges, self.m)
         interior = not near
         k = self.spec.k
         with ctx.workprec(BITS_BALL):  # the ball sums at a fixed precision, whatever the caller's

@@ -134,9 +134,10 @@ class _Tree:
         return False
 
     def _floats(self, nodes: list) -> None:
-        """node.floats for each node: at its centre and, up to SCREEN_DIMS, its 2^n corners, the entries e_j, gamma
-        and pi_log(probe, .) = g . c for every probe heading (floats, one evaluation for all the nodes; the centre
-        may lie outside B, where g = grad log |gamma^k / beta| still points along N)."""
+        """node.floats for each node: the probe heading with the greatest |pi_log| = |g . c| at its centre, and at
+        the centre and (up to SCREEN_DIMS) its 2^n corners pi_log for that probe, gamma and the entries e_j (floats,
+        one evaluation for all the nodes; the centre may lie outside B, where g = grad log |gamma^k / beta| still
+        points along N)."""
         n, m = len(self.spec.body), len(self.spec.entries)
         corners = 2 ** n if n <= SCREEN_DIMS else 0
         points = []
@@ -152,19 +153,17 @@ class _Tree:
         step = 1 + corners
         for i, node in enumerate(nodes):
             cols = slice(i * step, (i + 1) * step)
-            node.floats = (e[:, cols], out[m + m * n][cols], grid[cols])
+            values = np.abs(grid[i * step])  # at the centre
+            idx = int(np.argmax(np.where(np.isfinite(values), values, -1.0)))
+            node.floats = (idx, grid[cols, idx], out[m + m * n][cols], e[:, cols])  # kept small: one probe's values
 
     def _probe(self, node: _Node, near: tuple[int, ...], tight) -> tuple[int, bool]:
-        """(the probe heading with the greatest |pi_log| = |f| / |gamma beta| at the leaf's centre, whether the
-        drive leaf may pass), from node.floats.  False when f(probe, .) of the form the kernel takes (g . c with no
-        entry near, else N . c / F = gamma prod_near e_j g . c) changes sign between the centre and a corner or
-        falls below tight |f(centre)| there: the kernel's P_lo, a lower bound of |f| over the leaf, would fail the
-        same test, so the leaf is split without its rigorous evaluation (a shortcut of the search: the tree and the
-        certificate are those of the evaluation, which decides every leaf that is kept)."""
-        e, gamma, grid = node.floats
-        values = np.abs(grid[0])
-        idx = int(np.argmax(np.where(np.isfinite(values), values, -1.0)))
-        f = grid[:, idx]
+        """(the probe heading of node.floats, whether the drive leaf may pass).  False when f(probe, .) of the form
+        the kernel takes (g . c with no entry near, else N . c / F = gamma prod_near e_j g . c) changes sign between
+        the centre and a corner or falls below tight |f(centre)| there: the kernel's P_lo, a lower bound of |f| over
+        the leaf, would fail the same test, so the leaf is split without its rigorous evaluation (a shortcut of the
+        search: the tree and the certificate are those of the evaluation, which decides every leaf that is kept)."""
+        idx, f, gamma, e = node.floats
         if near:
             with np.errstate(all="ignore"):
                 f = f * gamma * np.prod(e[list(near)], axis=0)
@@ -172,6 +171,23 @@ class _Tree:
             return idx, True
         signed, floor = f[1:] * np.sign(f[0]), float(tight or 0) * abs(f[0])
         return idx, bool(np.all(signed >= floor - SCREEN_SLACK * (np.abs(f[1:]) + abs(f[0]))))
+
+    def _outside_and_ranges(self, leaf) -> tuple[int | None, list | None]:
+        """(tool.outside(leaf), tool.level_ranges(leaf)) from one ball evaluation where the SMOOTH balls evaluate
+        (outside's ENCLOSE balls are then the same operations on the same balls, so the same answer), else
+        (tool.outside(leaf), None); DomainError where outside raises it."""
+        from certify.kernel.balls import SMOOTH, DomainError
+        from certify.kernel.progress_leaves import _hi, _lo
+
+        tool = self.tool
+        if tool.fast:
+            try:
+                values = tool.evaluate(tool.levels, self.spec.body, leaf, None, SMOOTH)
+            except DomainError:
+                values = None
+            if values is not None:
+                return next((j for j in range(tool.m) if values[j] < 0), None), [(_lo(v), _hi(v)) for v in values]
+        return tool.outside(leaf), None
 
     def _class(self, node: _Node) -> int:
         """1 when the box lies in B's coarse leaves (or there is no component key), 2 in another component's, 0
@@ -186,14 +202,14 @@ class _Tree:
         from certify.kernel.balls import DomainError
         from certify.kernel.boxes import CertError
         from certify.kernel.domain import inside_translate
-        from certify.kernel.progress_leaves import INTERIOR
+        from certify.kernel.progress_leaves import near_entries
 
         spec, tool, leaf = self.spec, self.tool, node.box
         cls = self._class(node)
         if cls == 2:
             return "c"
         try:
-            j, ranges = tool.outside_and_ranges(leaf)
+            j, ranges = self._outside_and_ranges(leaf)
         except DomainError:
             return None
         if j is not None:
@@ -213,8 +229,7 @@ class _Tree:
             if not width_ok:
                 return None
             tight = None if fine else TIGHT
-            near = tuple(j for j, (lo, hi) in enumerate(ranges[:tool.m]) if not INTERIOR * lo >= hi > 0)
-            idx, may_pass = self._probe(node, near, tight)
+            idx, may_pass = self._probe(node, near_entries(ranges, tool.m), tight)
             if not may_pass:
                 return None
             values = tool.drive(leaf, self.probes[idx], ranges, phik, tight)

@@ -60,22 +60,13 @@ class Executor:
             return self.client.gather(futures)
         if self.workers == 1 or len(payloads) <= 1:
             return [fn(p) for p in payloads]
-        import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor
-
-        context = multiprocessing.get_context("forkserver")
-        context.set_forkserver_preload(["certify.obligations.progress_pieces", "certify.obligations.progress"])
-        with ProcessPoolExecutor(max_workers=min(self.workers, len(payloads)), mp_context=context) as pool:
+        with _process_pool(min(self.workers, len(payloads)), ["certify.obligations.progress_pieces"]) as pool:
             return list(pool.map(fn, payloads))
 
     def _pool(self, items: list[Item]) -> Iterator[tuple[int, dict]]:
-        import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor, as_completed
+        from concurrent.futures import as_completed
 
-        # a fork server that has imported the pipeline once: workers start fast and share no threads with this one
-        context = multiprocessing.get_context("forkserver")
-        context.set_forkserver_preload(["certify.pipeline", "certify.sweep.items"])
-        with ProcessPoolExecutor(max_workers=min(self.workers, len(items)), mp_context=context) as pool:
+        with _process_pool(min(self.workers, len(items)), ["certify.pipeline", "certify.sweep.items"]) as pool:
             futures = {pool.submit(run_item, item): i for i, item in enumerate(items)}
             for future in as_completed(futures):
                 yield futures[future], _output(future)
@@ -110,6 +101,17 @@ class Executor:
         index = {f.key: i for i, f in enumerate(futures)}
         for future in as_completed(futures):
             yield index[future.key], _output(future)
+
+
+def _process_pool(workers: int, preload: list[str]):
+    """A process pool on a fork server that has imported `preload` once: workers start fast and share no threads
+    with this process."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    context = multiprocessing.get_context("forkserver")
+    context.set_forkserver_preload(preload)
+    return ProcessPoolExecutor(max_workers=workers, mp_context=context)
 
 
 def _output(future) -> dict:
