@@ -152,6 +152,9 @@ def main() -> int:
     parser.add_argument("--obligations", default="", help="comma-separated ids (default: all fifteen); the run "
                         "columns then cover these only, navigation.morse among them")
     args = parser.parse_args()
+    from benchmarks.reference import reference
+
+    unit = reference()
     rows, start = [], time.process_time()
     print(f"{'M':>3} {'k':>3} {'tune s':>7} {'run s':>7} {'engine s':>8} {'kernel s':>8} {'morse s':>8} {'leaves':>7} "
           f"{'bnd leaves':>10} {'kernel/run':>10} {'kernel/morse':>12}  verdicts; slowest obligations (CPU s)")
@@ -174,6 +177,9 @@ def main() -> int:
     print("growth exponents (y ~ M^e, M >= 2): " + ", ".join(
         f"{key} {e:.2f}" if e is not None else f"{key} -" for key, e in fits.items()))
     print(f"total {time.process_time() - start:.0f} CPU s")
+    after = reference()
+    print(f"machine: the fixed task of benchmarks/reference.py took {unit:.2f} CPU s before and {after:.2f} after; "
+          "run s in its units: " + ", ".join(f"M={r['M']} {r['run'] / unit:.1f}" for r in done))
     return 0
 
 

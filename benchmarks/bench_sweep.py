@@ -39,20 +39,11 @@ def _children_cpu() -> float:
     return r.ru_utime + r.ru_stime
 
 
-def _task(n: int = 60_000) -> float:
-    """A fixed CPU-bound task (exact rational arithmetic, like the kernel's); returns its CPU seconds."""
-    from fractions import Fraction
-
-    start, x = time.process_time(), Fraction(1, 3)
-    for i in range(1, n):
-        x = (x * x + Fraction(1, i)) / (x + 1)
-        x = Fraction(x.numerator % (1 << 64), (x.denominator % (1 << 64)) or 1)
-    return time.process_time() - start
-
-
 def machine_ceiling() -> dict:
     """Wall seconds of two copies of _task one after the other and at once (two processes), and per-copy CPU."""
     from concurrent.futures import ProcessPoolExecutor
+
+    from benchmarks.reference import task as _task
 
     with ProcessPoolExecutor(max_workers=2) as pool:
         list(pool.map(_task, [1000, 1000]))  # start both processes

@@ -29,6 +29,8 @@ BITS = 128  # working precision of every ball operation (arb is rigorous at any 
 
 
 def _q(value) -> fmpq:
+    if type(value) is Fraction:  # the common case first (leaf coordinates, level bounds)
+        return fmpq(value.numerator, value.denominator)
     if isinstance(value, fmpq):
         return value
     if not isinstance(value, Fraction):
@@ -92,6 +94,9 @@ def _div(a: arb, b: arb) -> arb:
     return a / b
 
 
+ONE, ZERO = arb(1), arb(0)
+
+
 def _mul_pow(a: arb, n: int) -> arb:
     out, base = arb(1), a
     while n:
@@ -103,7 +108,17 @@ def _mul_pow(a: arb, n: int) -> arb:
     return out
 
 
+def _square(a: arb) -> arb:
+    """power_pos(a, 2), one call: [lo^2, hi^2] (or [hi^2, lo^2]), joined with 0 where a may contain it."""
+    lo, hi = a.lower(), a.upper()
+    ends = (ONE * (lo * lo)).union(ONE * (hi * hi))
+    return ends if a > 0 or a < 0 else ends.union(ZERO)
+
+
 def _ipow(n: int) -> Callable:
+    if n == 2:
+        return _square
+
     def power(a: arb) -> arb:
         if n < 0:
             if not _nonzero(a):
@@ -118,7 +133,11 @@ def power_pos(a: arb, n: int) -> arb:
     even power of a ball that straddles 0 as [0, max(lo^n, hi^n)] (tighter than the ball product)."""
     if n < 2:
         return a if n else arb(1)
-    ends = _mul_pow(a.lower(), n).union(_mul_pow(a.upper(), n))
+    lo, hi = a.lower(), a.upper()
+    if n == 2:  # _mul_pow's steps for n = 2, unrolled (1 * x rounds its radius up, so it stays)
+        ends = (ONE * (lo * lo)).union(ONE * (hi * hi))
+    else:
+        ends = _mul_pow(lo, n).union(_mul_pow(hi, n))
     return ends.union(arb(0)) if n % 2 == 0 and not _nonzero(a) else ends
 
 

@@ -36,8 +36,8 @@ from fractions import Fraction
 from flint import arb, ctx, fmpq
 
 from certify.kernel.arbcode import BITS as BITS_BALL
+from certify.kernel.arbcode import ZERO, ball
 from certify.kernel.arbcode import _mul as ball_mul
-from certify.kernel.arbcode import ball
 from certify.kernel.balls import (
     ENCLOSE,
     SMOOTH,
@@ -72,7 +72,12 @@ INTERIOR = 4  # an e_j within this factor on the leaf (all > 0) is far (divided 
 
 def near_entries(ranges, m: int) -> tuple[int, ...]:
     """The entries j < m not within a factor INTERIOR on the leaf (ranges: level_ranges of the leaf)."""
-    return tuple(j for j, (lo, hi) in enumerate(ranges[:m]) if not INTERIOR * lo >= hi > 0)
+    return tuple(j for j, (lo, hi) in enumerate(ranges[:m]) if not _within(lo, hi))
+
+
+def _within(lo: Fraction, hi: Fraction) -> bool:
+    """INTERIOR lo >= hi > 0, in integers (denominators are positive)."""
+    return hi.numerator > 0 and INTERIOR * lo.numerator * hi.denominator >= hi.numerator * lo.denominator
 BITS = 64  # kernel-side bounds are rounded outward to this many bits, so the exact arithmetic stays small
 
 
@@ -89,7 +94,8 @@ def outward(x: Fraction, up: bool) -> Fraction:
 
 def _end(end: arb, up: bool) -> Fraction:
     """An exact arb endpoint (a dyadic man 2^exp) rounded to BITS significant bits, up or down."""
-    man, exp = (int(x) for x in end.man_exp())
+    m, e = end.man_exp()
+    man, exp = int(m), int(e)
     shift = man.bit_length() - BITS
     if shift > 0:
         man, exp = (-((-man) >> shift) if up else man >> shift), exp + shift
@@ -209,9 +215,9 @@ class Leaves:
         g_lo = max(g_lo, Fraction(0))
         with ctx.workprec(BITS_BALL):  # products of exact endpoints as balls, each read in the safe direction
             b_lo, b_hi = arb(1), arb(1)
-            for lo, hi in ranges[:self.m]:
-                lo, hi = max(lo, Fraction(0)), max(hi, Fraction(0))
-                b_lo, b_hi = b_lo * ball(lo, lo), b_hi * ball(hi, hi)
+            for lo, hi in ranges[:self.m]:  # each e_j >= 0 over the leaf and B
+                b_lo = b_lo * (arb(fmpq(lo.numerator, lo.denominator)) if lo > 0 else ZERO)
+                b_hi = b_hi * (arb(fmpq(hi.numerator, hi.denominator)) if hi > 0 else ZERO)
             beta_lo, beta_hi = max(_lo(b_lo), Fraction(0)), _hi(b_hi)
             # phi^k = 1 / (1 + psi), psi = beta / gamma^k: psi is rounded (to BITS bits, in the safe direction),
             # not phi^k, so a phi^k within 2^-BITS of 1 (phi flat far from d, large k) keeps its distance from 1

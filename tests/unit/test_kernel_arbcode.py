@@ -117,6 +117,41 @@ def test_balls_contain_their_boxes_and_comparisons_hold_for_every_point():
     assert cube[0] <= -27 and -8 <= cube[1] < fmpq(-799, 100)
 
 
+def test_the_square_is_power_pos_ball_for_ball_and_encloses_every_square():
+    """_square (a program's x^2) is power_pos(x, 2) to the last bit of midpoint and radius, and holds x^2 for
+    points of the ball, on balls of every sign (straddling 0 too) and width."""
+    from certify.kernel.arbcode import BITS, _ipow, _mul_pow, _square
+
+    rng = random.Random(11)
+    assert _ipow(2) is _square
+    with ctx.workprec(BITS):
+        for _ in range(2000):
+            mid = Fraction(rng.randint(-10**9, 10**9), rng.randint(1, 10**6))
+            rad = Fraction(rng.randint(0, 10**6), 10 ** rng.randint(0, 40))
+            x = arb(fmpq(mid.numerator, mid.denominator), fmpq(rad.numerator, rad.denominator))
+            lo, hi = x.lower(), x.upper()
+            general = _mul_pow(lo, 2).union(_mul_pow(hi, 2))  # power_pos's general path
+            if not (x > 0 or x < 0):
+                general = general.union(arb(0))
+            got = _square(x)
+            assert got.mid() == general.mid() and got.rad() == general.rad()
+            for t in (Fraction(0), Fraction(1, 3), Fraction(1)):
+                point = mid - rad + 2 * rad * t
+                assert got.contains(arb(fmpq((point * point).numerator, (point * point).denominator)))
+
+
+def test_near_entries_is_the_factor_rule_in_integers():
+    """progress_leaves.near_entries: j is near unless INTERIOR lo_j >= hi_j > 0 (exactly, for any rationals)."""
+    from certify.kernel.progress_leaves import INTERIOR, near_entries
+
+    rng = random.Random(5)
+    for _ in range(2000):
+        ranges = [tuple(sorted(Fraction(rng.randint(-50, 50), rng.randint(1, 40)) for _ in range(2)))
+                  for _ in range(4)]
+        assert near_entries(ranges, 3) == tuple(j for j, (lo, hi) in enumerate(ranges[:3])
+                                                if not (INTERIOR * lo >= hi and hi > 0))
+
+
 SPECS = ["systems/unicycle.toml", "systems/beads.toml", "systems/necklace3.toml",
          "tests/conformance/fixtures/systems/disk1.toml"]
 
