@@ -295,21 +295,24 @@ def contact_branches(system, grid: int = 61) -> Picture | None:
                    _svg(fig, f"{system.name}-contact", f"{system.name}: contact branches"))
 
 
-def driving_map(system, marks: list[Mark], witnesses: dict[str, tuple[float, float]], grid: int = 61) -> Picture:
-    """delta(u0, u1) over U = U0 x U1, with its zero level and the input witnesses."""
+def driving_map(system, marks: list[Mark], witnesses: dict[str, tuple[float, ...]], grid: int = 61) -> Picture:
+    """delta(u0, u1) over U = U0 x U1, with its zero level and the input witnesses; with dim S >= 2, over U0 and the
+    first steering input's interval, the others held at the middle of theirs (the slice is named in the caption)."""
     (a0, b0), (a1, b1) = [(float(a), float(b)) for a, b in (system.U0, system.U1)]
+    held = [float(lo + hi) / 2 for lo, hi in system.U1_box[1:]]  # the other steering inputs, dim S >= 2
     pad0, pad1 = (b0 - a0) * 0.02 or 0.05, (b1 - a1) * 0.02 or 0.05
     u0 = np.linspace(a0, b0, grid) if b0 > a0 else np.array([a0 - pad0, a0 + pad0])
     u1 = np.linspace(a1, b1, grid) if b1 > a1 else np.array([a1 - pad1, a1 + pad1])
     U0, U1 = np.meshgrid(u0, u1)
     with np.errstate(all="ignore"):
-        D = np.asarray(system.numeric.delta(U0.ravel(), U1.ravel()), dtype=float).reshape(U0.shape)
+        rest = [np.full(U0.size, h) for h in held]
+        D = np.asarray(system.numeric.delta(U0.ravel(), U1.ravel(), *rest), dtype=float).reshape(U0.shape)
     D = np.ma.masked_invalid(D)
     fig = _figure(6.0, 4.8)
     ax = fig.add_subplot()
     ax.set_xlabel("u0")
-    ax.set_ylabel("u1")
-    ax.set_title("driving map delta(u0, u1) over U", fontsize=10)
+    ax.set_ylabel("u1" if not held else "u1_1")
+    ax.set_title("driving map delta(u0, u1) over U" if not held else "driving map delta over U0 x U1_1", fontsize=10)
     vals = D.compressed()
     if vals.size and np.ptp(vals) > 0:
         lo, hi = float(vals.min()), float(vals.max())
@@ -321,7 +324,8 @@ def driving_map(system, marks: list[Mark], witnesses: dict[str, tuple[float, flo
     else:
         const = f"{float(vals[0]):.4g}" if vals.size else "undefined"
         ax.text(0.5, 0.5, f"delta is constant ({const}) on U", transform=ax.transAxes, ha="center")
-    for label, (x, y) in sorted(witnesses.items()):
+    for label, point in sorted(witnesses.items()):
+        x, y = point[0], point[1]  # (u0, u1) or, with dim S >= 2, (u0, u1_1) of (u0, u1_1, ..., u1_m)
         ax.plot([x], [y], marker="D", markersize=8, color="gold", markeredgecolor="black", linestyle="none",
                 clip_on=False, zorder=5)
         ax.annotate(label, (x, y), xytext=(6, 4), textcoords="offset points", fontsize=8)
@@ -329,7 +333,10 @@ def driving_map(system, marks: list[Mark], witnesses: dict[str, tuple[float, flo
     _legend(fig, 3)
     extra = " Diamonds: the witnesses u+ and u- of the driving range certificate." if witnesses else ""
     caption = ("delta over the input box U on a grid (floats). Black: delta = 0. Decoupled Inputs asks delta = 0 on "
-               "the line u0 = 0; Full Driving Range asks both signs to be reached." + extra)
+               "the line u0 = 0; Full Driving Range asks both signs to be reached." + extra
+               + (f" With dim S = {len(held) + 1} the picture is the slice u1_2, ... = "
+                  f"{', '.join(f'{h:.4g}' for h in held)} (the middle of their intervals); the witnesses are drawn at "
+                  "their (u0, u1_1)." if held else ""))
     return Picture("delta", "Driving map delta", caption,
                    _svg(fig, f"{system.name}-delta", f"{system.name}: driving map delta over U"))
 

@@ -140,7 +140,7 @@ def _input_mark(r: Result) -> figures.Mark | None:
     return None
 
 
-def _driving_witnesses(system, options) -> dict[str, tuple[float, float]]:
+def _driving_witnesses(system, options) -> dict[str, tuple[float, ...]]:
     path = certificate_path(Path(options.proofs), system.name, "inputs.full_driving_range")
     try:
         ev = json.loads(path.read_text(encoding="ascii"))["evidence"]
