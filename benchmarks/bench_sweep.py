@@ -113,6 +113,8 @@ def main(argv: list[str]) -> int:
     print(f"machine ceiling (a fixed task twice, one after the other vs at once in two processes): "
           f"{ceiling['serial'] / ceiling['parallel']:.2f}x wall; CPU per copy {ceiling['alone']:.2f} s alone, "
           f"{ceiling['together']:.2f} s side by side ({ceiling['together'] / ceiling['alone']:.2f}x)")
+    reach = (one["wall"] / two["wall"]) / (ceiling["serial"] / ceiling["parallel"])
+    print(f"the 2-over-1 speed-up is {reach:.0%} of the machine's ceiling measured now")
     verdicts = sorted({v for vs in base["verdicts"].values() for v in vs})
     print(f"verdicts: {verdicts}; {len(base['bytes'])} certificate files compared byte for byte")
     ok = all(r["verdicts"] == base["verdicts"] and r["bytes"] == base["bytes"] for r in runs.values())

@@ -20,6 +20,20 @@ import click
 from certify import __version__
 from certify.faults import RunLog
 
+
+class FiniteFloat(click.FloatRange):
+    """A float option in a range that also refuses nan and inf (click's FloatRange lets nan through: every comparison
+    with it is false)."""
+
+    def convert(self, value, param, ctx):
+        import math
+
+        number = super().convert(value, param, ctx)
+        if not math.isfinite(number):
+            self.fail(f"{value!r} is not a finite number.", param, ctx)
+        return number
+
+
 EXIT_OK, EXIT_REFUTED, EXIT_USAGE, EXIT_UNKNOWN, EXIT_INTERNAL = 0, 1, 2, 3, 4
 RUN_LOG = RunLog()  # what `certify run` finished, for the message of an interrupt
 
@@ -88,7 +102,7 @@ def engine_options(command):
                      help="Sample budget of the falsification pass."),
         click.option("--proofs", type=click.Path(file_okay=False), default="proofs", show_default=True,
                      help="Folder of certificates (its parent is the root for spec paths)."),
-        click.option("--seconds", type=click.FloatRange(min=0.1), default=60.0, show_default=True,
+        click.option("--seconds", type=FiniteFloat(min=0.1), default=60.0, show_default=True,
                      help="Time budget per proof engine call (running out gives UNKNOWN and no certificate; "
                           "a certificate that is written does not depend on it)."),
         click.option("--max-boxes", type=click.IntRange(min=1), default=200_000, show_default=True,
@@ -305,7 +319,7 @@ Exit codes: 0 every k PROVED; 1 some k REFUTED; 2 usage or spec error;
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Sampling seed.")
 @click.option("--samples", type=click.IntRange(min=16, max=10_000_000), default=4096, show_default=True,
               help="Sample budget of the falsification pass, per k.")
-@click.option("--seconds", type=click.FloatRange(min=0.1), default=30.0, show_default=True,
+@click.option("--seconds", type=FiniteFloat(min=0.1), default=30.0, show_default=True,
               help="Time budget per proof engine call, per k.")
 @terminal_options
 def tune(spec, k_min, k_max, as_json, seed, samples, seconds):

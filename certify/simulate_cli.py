@@ -17,7 +17,8 @@ from pathlib import Path
 
 import click
 
-from certify.cli import EXIT_REFUTED, UsageFailure, _guard, _load_all, terminal_options
+from certify.cli import EXIT_REFUTED, FiniteFloat, UsageFailure, _guard, _load_all, terminal_options
+from certify.verdict import finite
 
 
 class Refusal(click.ClickException):
@@ -36,7 +37,7 @@ not PROVED: re-run `certify run <spec>`); 2 usage or spec error; 4 internal erro
 @click.option("--runs", type=click.IntRange(min=1, max=10_000_000), default=None,
               help="Number of runs (default: [simulation] runs).")
 @click.option("--seed", type=click.IntRange(min=0), default=None, help="Seed of the starts (default: [simulation] seed).")
-@click.option("--horizon", type=click.FloatRange(min=0, min_open=True), default=None,
+@click.option("--horizon", type=FiniteFloat(min=0, min_open=True), default=None,
               help="Time limit per run (default: [simulation] horizon).")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
 @click.option("--force", is_flag=True, help="Simulate without certificates; all output is labelled UNCERTIFIED.")
@@ -73,7 +74,7 @@ def simulate(spec, runs, seed, horizon, as_json, force, proofs, out, figures):
                                               figures, not as_json, proofs))
     summary["figures"] = [p.as_posix() for p in paths]
     if as_json:
-        click.echo(json.dumps(summary, indent=2))
+        click.echo(json.dumps(finite(summary), indent=2))
     else:
         _print_summary(summary)
     sys.exit(summary["exit_code"])

@@ -6,6 +6,7 @@ PROVED is set only from a kernel acceptance (see certify.kernel); engines return
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Any
@@ -67,7 +68,7 @@ class Result:
     facts: dict = field(default_factory=dict)
 
     def to_json(self) -> dict:
-        return {
+        return finite({
             "id": self.id,
             "verdict": self.verdict.value,
             "method": self.method,
@@ -77,4 +78,16 @@ class Result:
             "witness": self.witness.to_json() if self.witness else None,
             "certificate": self.certificate,
             "facts": self.facts,
-        }
+        })
+
+
+def finite(value):
+    """value with every float that is not finite (nan, inf) replaced by None: JSON has no such numbers, and the
+    --json output, the sweep summary and the report must stay valid JSON (a curvature of 0/0 is not a number)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: finite(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [finite(v) for v in value]
+    return value

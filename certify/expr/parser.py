@@ -397,9 +397,25 @@ def _bits(value) -> int:
     return max((_bits(a) for a in value.args), default=0)
 
 
+@lru_cache(maxsize=1 << 16)
+def _scale(value) -> int:
+    """The largest |log2| of a nonzero rational inside `value`, about (0 if there is none)."""
+    if value.is_Rational:
+        p, q = abs(int(value.p)), int(value.q)
+        return abs(p.bit_length() - q.bit_length()) if p else 0
+    if not value.args:
+        return 0
+    return max((_scale(a) for a in value.args), default=0)
+
+
+MAX_SCALE = 1000  # 2^1000 ~ 1e301: a constant of an expression beyond that (or a nonzero one below 1e-301) has no
+# float to run on (floats stop near 1.8e308; the engines and the simulator evaluate in them)
+
+
 def _check_bits(value, text: str) -> None:
     if _bits(value) > MAX_NUMBER_BITS:
         raise ExprError(f"a number in this expression exceeds {MAX_NUMBER_BITS} bits", text[:40])
+
 
 
 def _suggest(name: str, candidates: list[str]) -> str:
@@ -428,6 +444,9 @@ def parse_sized(text: str, scope: Scope) -> tuple[sympy.Expr, int]:
         raise ExprError(f"cannot build this expression ({type(exc).__name__}: {str(exc)[:60]})", text[:40]) from None
     if expr.has(sympy.zoo, sympy.nan, sympy.oo, -sympy.oo):
         raise ExprError("expression is not finite (it divides by zero or overflows)", text[:40])
+    if _scale(expr) > MAX_SCALE:
+        raise ExprError("a number of this expression is beyond about 1e301 in magnitude (or a nonzero one below "
+                        "1e-301): the engines evaluate in floats, which stop near 1.8e308", text[:40])
     return expr, size
 
 

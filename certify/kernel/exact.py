@@ -159,10 +159,14 @@ def check_driving_range(cert: dict, spec) -> str:
 
 
 def check_destination(cert: dict, spec) -> str:
-    """navigation.destination: every e_j(d) > 0 (d in the interior of B); REFUTED: e_j(d) <= 0."""
+    """navigation.destination: every e_j(d) > 0 and, with declared [body] bounds, d strictly inside them (d in the
+    interior of B, the free space inside the box); REFUTED: e_j(d) <= 0."""
     values = Tape(list(spec.entries), spec.body).run(env(spec.body, spec.destination))
     j = evidence(cert, set(), {"entry"}).get("entry")
     if cert["verdict"] == "PROVED":
+        if spec.bounds is not None and spec.sphere_world is None and not spec.periodic and not all(
+                lo < x < hi for x, (lo, hi) in zip(spec.destination, spec.bounds)):
+            raise CertError("destination", "d is not strictly inside [body] bounds (B is the free space inside the box)")
         bad = [j for j, v in enumerate(values) if not v > 0]
         if bad:
             raise CertError("destination", f"e_{bad[0]}(d) is not certainly > 0")

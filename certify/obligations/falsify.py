@@ -139,7 +139,9 @@ def falsify_smooth_cover(system, ctx: SearchContext) -> Evidence:
     s_star, best, _ = ns.contact_max(pts, g=g)
     p, dp, d2p = ns.pi_log_derivatives(s_star[None, :], pts, g)
     scale = np.maximum(np.abs(p), 1e-300)
-    curvature = p * d2p / scale ** 2  # dimensionless: < 0 at a strict maximum of |pi|
+    with np.errstate(all="ignore"):  # 0/0 where pi vanishes to the last bit: nan, never a maximum
+        curvature = p * d2p / scale ** 2  # dimensionless: < 0 at a strict maximum of |pi|
+    curvature = np.where(np.isfinite(curvature), curvature, -np.inf)
     i = int(np.argmax(curvature))
     detail = {"max_curvature": float(curvature[i]), "at": [float(s_star[i])] + [float(x) for x in pts[:, i]]}
     if curvature[i] > -1e-9:

@@ -17,7 +17,20 @@ from typing import Any
 
 from certify.expr.parser import BUILTINS, RESERVED
 from certify.spec.errors import SpecError, locate
-from certify.spec.schema import FREE_TABLES, NAME, REQUIRED_TABLES, SPHERE_WORLD_KEYS, SYSTEM_NAME, TABLES, FieldError, exact, number
+from certify.spec.files import InputFileError, read_input
+from certify.spec.schema import (
+    FREE_TABLES,
+    NAME,
+    REQUIRED_TABLES,
+    SPHERE_WORLD_KEYS,
+    SYSTEM_NAME,
+    TABLES,
+    ExactFloat,
+    FieldError,
+    exact,
+    kind,
+    number,
+)
 
 MAX_SPEC_BYTES = 1_000_000
 
@@ -68,13 +81,11 @@ def load_spec(path: str | Path) -> Spec:
     shown = str(path)
     p = Path(path)
     try:
-        data = p.read_bytes()
+        data = read_input(p, MAX_SPEC_BYTES)
     except FileNotFoundError:
         raise SpecError(shown, "", "no such file") from None
-    except OSError as exc:
-        raise SpecError(shown, "", f"cannot read: {exc.strerror or exc}") from None
-    if len(data) > MAX_SPEC_BYTES:
-        raise SpecError(shown, "", f"file is larger than {MAX_SPEC_BYTES} bytes")
+    except InputFileError as exc:
+        raise SpecError(shown, "", exc.strerror if not exc.errno else f"cannot read: {exc.strerror}") from None
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -82,15 +93,35 @@ def load_spec(path: str | Path) -> Spec:
         raise SpecError(shown, "", f"file is not UTF-8 text (byte {data[exc.start]:#04x} at offset {exc.start})",
                         line=line) from None
     try:
-        raw = tomllib.loads(text)
+        raw = tomllib.loads(text, parse_float=ExactFloat)  # floats keep their decimal text: read exactly, as the kernel
     except tomllib.TOMLDecodeError as exc:
         msg = str(exc)
         m = re.search(r"line (\d+)", msg)
         raise SpecError(shown, "", f"not valid TOML: {msg}", line=int(m.group(1)) if m else None) from None
+    except ValueError as exc:  # ExactFloat: a number longer than 400 characters or with an exponent beyond 400
+        raise SpecError(shown, "", f"not valid TOML for a spec: {exc}") from None
     except RecursionError:
         # tomllib recurses once per nested array or inline table
         raise SpecError(shown, "", "not valid TOML for a spec: values nest too deeply") from None
+    if _depth(raw) > MAX_DEPTH:  # dotted keys a.b.c... nest tables without recursion in tomllib
+        raise SpecError(shown, "", f"not valid TOML for a spec: tables or values nest more than {MAX_DEPTH} deep")
     return _validate(shown, text, hashlib.sha256(data).hexdigest(), raw)
+
+
+MAX_DEPTH = 32  # the spec format nests at most four tables and two arrays deep
+
+
+def _depth(value, limit: int = MAX_DEPTH + 1) -> int:
+    """How deep tables and arrays nest in value (counted up to limit, iteratively: no recursion)."""
+    deepest, stack = 0, [(value, 0)]
+    while stack:
+        item, level = stack.pop()
+        if isinstance(item, (dict, list)):
+            level += 1
+            deepest = max(deepest, level)
+            if level < limit:
+                stack.extend((v, level) for v in (item.values() if isinstance(item, dict) else item))
+    return deepest
 
 
 def _validate(path: str, text: str, sha: str, raw: dict) -> Spec:
@@ -114,7 +145,7 @@ def _validate(path: str, text: str, sha: str, raw: dict) -> Spec:
             raise SpecError(path, f"[{name}]", f"unknown table{_suggest(name, sorted(known))}",
                             line=locate(text, name, None))
         if not isinstance(value, dict):
-            raise err(name, None, f"must be a table, got {type(value).__name__}")
+            raise err(name, None, f"must be a table, got {kind(value)}")
     for name in REQUIRED_TABLES:
         if name not in flat:
             raise SpecError(path, f"[{name}]", "missing required table")
@@ -177,6 +208,10 @@ def _validate(path: str, text: str, sha: str, raw: dict) -> Spec:
     if len(values["task"]["destination"]) != nb:
         raise err("task", "destination", f"needs {nb} numbers (one per body coordinate)",
                   [float(q) for q in values["task"]["destination"]])
+    if body["bounds"] is not None and len(body["bounds"]) == nb and not all(
+            lo < x < hi for x, (lo, hi) in zip(values["task"]["destination"], body["bounds"])):
+        raise err("task", "destination", "must lie strictly inside [body] bounds (B is the free space inside the "
+                  "box)", [float(q) for q in values["task"]["destination"]])
     if len(values["task"]["nest"]) != ns:
         raise err("task", "nest", f"needs {ns} number{'s' if ns > 1 else ''} (one per steering coordinate)",
                   [float(q) for q in values["task"]["nest"]])
@@ -191,6 +226,9 @@ def _validate(path: str, text: str, sha: str, raw: dict) -> Spec:
         sphere = _sphere_world(flat["body.sphere_world"], body, err)
         if body["obstacles"] is not None:
             raise err("body", "obstacles", "give either obstacles or [body.sphere_world], not both")
+        if body["bounds"] is not None:
+            raise err("body", "bounds", "a sphere world has its own box (the workspace): give either bounds or "
+                      "[body.sphere_world], not both", [[float(lo), float(hi)] for lo, hi in body["bounds"]])
     elif body["obstacles"] is None:
         raise err("body", "obstacles", "missing: give obstacles or a [body.sphere_world] table")
     elif not body["obstacles"]:

@@ -13,23 +13,49 @@ from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any
 
-NAME = re.compile(r"^[A-Za-z_][A-Za-z_0-9]*$")
-SYSTEM_NAME = re.compile(r"^[a-z0-9_-]+$")
+NAME = re.compile(r"[A-Za-z_][A-Za-z_0-9]*\Z")  # with re.match: the whole string (\Z, not $: no trailing newline)
+SYSTEM_NAME = re.compile(r"[a-z0-9_-]+\Z")
 
 
 class FieldError(ValueError):
     """A value of the wrong type or range; the loader adds file, key and line."""
 
 
+def kind(value) -> str:
+    """The TOML kind of a value as a message names it (a float keeps its text in ExactFloat, still a float)."""
+    return "float" if isinstance(value, float) else type(value).__name__
+
+
 def exact(value) -> Fraction:
     """The exact rational a TOML number stands for: its shortest decimal text."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise FieldError(f"expected a number, got {type(value).__name__}")
+        raise FieldError(f"expected a number, got {kind(value)}")
     if isinstance(value, float) and not math.isfinite(value):
         raise FieldError("numbers must be finite")
-    if isinstance(value, int) and abs(value) > 10**300:
-        raise FieldError("number is out of range")
-    return Fraction(repr(value)) if isinstance(value, float) else Fraction(value)
+    q = Fraction(getattr(value, "text", None) or repr(value)) if isinstance(value, float) else Fraction(value)
+    if abs(q) > MAX_MAGNITUDE:
+        raise FieldError(f"number is out of range (|x| <= {MAX_MAGNITUDE:.0e})")
+    return q
+
+
+MAX_MAGNITUDE = 10**12  # every number of a spec: coordinates, radii, gains, tolerances, times
+
+
+class ExactFloat(float):
+    """A TOML float that keeps its text, so the loader reads the exact decimal the kernel reads (not the double)."""
+
+    text: str
+
+    def __new__(cls, text: str):
+        exponent = re.search(r"[eE]([+-]?[0-9_]+)$", text)
+        if len(text) > 400 or (exponent and abs(int(exponent.group(1).replace("_", ""))) > 400):
+            raise ValueError(f"number {text[:40]!r} is too long or its exponent exceeds 400")
+        self = super().__new__(cls, text.replace("_", ""))
+        self.text = text.replace("_", "")
+        return self
+
+    def __reduce__(self):  # pickle and deepcopy rebuild it from its text
+        return ExactFloat, (self.text,)
 
 
 def number(lo=None, hi=None, lo_open=False, hi_open=False) -> Callable[[Any], Fraction]:
@@ -43,12 +69,14 @@ def number(lo=None, hi=None, lo_open=False, hi_open=False) -> Callable[[Any], Fr
     return check
 
 
-def integer(lo=None) -> Callable[[Any], int]:
+def integer(lo=None, hi=None) -> Callable[[Any], int]:
     def check(value):
         if isinstance(value, bool) or not isinstance(value, int):
-            raise FieldError(f"must be an integer{'' if lo is None else f' >= {lo}'}, got {type(value).__name__}")
+            raise FieldError(f"must be an integer{'' if lo is None else f' >= {lo}'}, got {kind(value)}")
         if lo is not None and value < lo:
             raise FieldError(f"must be an integer >= {lo}")
+        if hi is not None and value > hi:
+            raise FieldError(f"must be an integer <= {hi}")
         if abs(value) > 10**9:
             raise FieldError("integer is out of range")
         return value
@@ -57,7 +85,7 @@ def integer(lo=None) -> Callable[[Any], int]:
 
 def string(value) -> str:
     if not isinstance(value, str):
-        raise FieldError(f"expected a string, got {type(value).__name__}")
+        raise FieldError(f"expected a string, got {kind(value)}")
     return value
 
 
@@ -211,10 +239,10 @@ TABLES: dict[str, dict[str, Field]] = {
         "align_enter": Field(number(0, 1, lo_open=True), False, Fraction(99, 100)),
         "align_leave": Field(number(0, 1, lo_open=True, hi_open=True), False, Fraction(9, 10)),
         "done_phi": Field(number(0, 1, lo_open=True, hi_open=True), False, Fraction(1, 1000)),
-        "nest_tol": Field(number(0, lo_open=True), False, Fraction(1, 10000)),
+        "nest_tol": Field(number(0, 1, lo_open=True, hi_open=True), False, Fraction(1, 10000)),
     },
     "simulation": {
-        "runs": Field(integer(1), False, 1000),
+        "runs": Field(integer(1, 10_000_000), False, 1000),  # the bound of certify simulate --runs
         "horizon": Field(number(0, lo_open=True), False, Fraction(400)),
         "seed": Field(integer(0), False, 0),
     },

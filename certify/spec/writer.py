@@ -17,7 +17,7 @@ import numbers
 import re
 from collections.abc import Mapping
 
-_BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
+_BARE_KEY = re.compile(r"[A-Za-z0-9_-]+\Z")
 _ESCAPES = {"\\": "\\\\", '"': '\\"', "\b": "\\b", "\t": "\\t", "\n": "\\n", "\f": "\\f", "\r": "\\r"}
 
 
@@ -108,6 +108,9 @@ def _float(value: float) -> str:
         return "nan"
     if math.isinf(value):
         return "inf" if value > 0 else "-inf"
+    text = getattr(value, "text", None)  # an ExactFloat (read by the loader) keeps the decimal it was written as
+    if text is not None:
+        return text
     return float.__repr__(value)  # shortest round-trip decimal; always has a '.' or an exponent
 
 

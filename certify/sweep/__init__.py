@@ -17,7 +17,7 @@ from pathlib import Path
 
 from certify.sweep.grid import Axis, GridError, Variant, check_axes, variants
 
-NAME = re.compile(r"^[a-z0-9_-]{1,64}$")
+NAME = re.compile(r"[a-z0-9_-]{1,64}\Z")
 
 
 @dataclass

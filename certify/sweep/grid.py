@@ -17,11 +17,13 @@ import itertools
 import re
 import tomllib
 from dataclasses import dataclass
-from pathlib import Path
+
+from certify.spec.files import read_input
 
 _SEGMENT = re.compile(r"([A-Za-z0-9_-]+)((?:\[\d+\])*)")
 _INDEX = re.compile(r"\[(\d+)\]")
 MAX_POINTS = 10_000
+MAX_GRID_BYTES = 1_000_000  # a --grid-file is read only when it is a regular file of at most this size
 
 
 class GridError(ValueError):
@@ -84,7 +86,7 @@ def axis_from_option(option: str) -> Axis:
 def axes_from_file(path: str) -> list[Axis]:
     """The `[grid]` table of a TOML file: `"navigation.k" = [2, 4, 8]`, one key per axis."""
     try:
-        data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+        data = tomllib.loads(read_input(path, MAX_GRID_BYTES).decode("utf-8"))
     except (OSError, UnicodeDecodeError) as exc:
         raise GridError(f"--grid-file {path}: cannot read ({getattr(exc, 'strerror', None) or exc})") from None
     except tomllib.TOMLDecodeError as exc:
@@ -97,7 +99,9 @@ def axes_from_file(path: str) -> list[Axis]:
     for key, values in grid.items():
         source = f"--grid-file {path}: [grid] {key!r}"
         if not isinstance(values, list) or not values:
-            raise GridError(f"{source}: must be a non-empty list of values, got {values!r}")
+            shown = "a table" if isinstance(values, dict) else repr(values)[:80]  # a dotted key nests tables
+            raise GridError(f"{source}: must be a non-empty list of values, got {shown} (quote a dotted key: "
+                            '"navigation.k" = [...])')
         axes.append(Axis(key, parse_path(key, source), tuple(values), source))
     return axes
 

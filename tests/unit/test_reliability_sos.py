@@ -108,7 +108,7 @@ def test_a_polynomial_unbounded_below_is_refuted_with_few_evaluations(monkeypatc
 def test_a_coefficient_beyond_the_float_range_is_a_usage_error(tmp_path):
     out = tmp_path / "c.json"
     res = invoke("nonnegative", "1e300*1e300 + x^2", "--vars", "x", "--where", "x >= 0", "--out", str(out))
-    assert res.exit_code == 2 and res.exception is None and "coefficient beyond 1e300" in res.output
+    assert res.exit_code == 2 and res.exception is None and "beyond about 1e301" in res.output
     assert not out.exists()
 
 
