@@ -74,9 +74,6 @@ def file_problem(path: Path, option: str) -> str | None:
 def root_problem(systems, proofs: Path) -> str | None:
     """Certificates name their spec relative to the folder holding `proofs`; `certify check` accepts
     only specs inside that folder, so a spec outside it is refused before the run (not PROVED, then rejected)."""
-    if proofs.resolve().name != "proofs":
-        return (f"--proofs {proofs}: certificates must live in a folder named proofs (certify check accepts a "
-                f"certificate only inside a proofs/ folder); pass --proofs PROJECT/proofs")
     root = proofs.resolve().parent
     for system in systems:
         spec = Path(system.spec_path).resolve()

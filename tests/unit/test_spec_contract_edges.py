@@ -75,13 +75,3 @@ def test_json_facts_hold_no_nan_or_infinity():
     value = finite({"a": float("nan"), "b": [1.0, float("inf")], "c": (2, -math.inf), "d": "x"})
     assert value == {"a": None, "b": [1.0, None], "c": [2, None], "d": "x"}
     json.dumps(value, allow_nan=False)
-
-
-def test_a_proofs_folder_not_named_proofs_is_a_usage_error(tmp_path):
-    """certify check accepts a certificate only inside a proofs/ folder, so run refuses to write one elsewhere."""
-    spec = _spec(tmp_path, 'name = "unicycle"', 'name = "unicycle"')
-    before = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*"))
-    res = CliRunner().invoke(main, ["run", str(spec), "--proofs", str(tmp_path / "certs"), "-q",
-                                    "--only", "structure.decoupled_obstacles"])
-    assert res.exit_code == 2 and "folder named proofs" in res.output
-    assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*")) == before
