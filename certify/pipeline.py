@@ -194,10 +194,15 @@ def to_json(system, results: list[Result], reproducible: bool = False) -> dict:
             "obligations": obligations}
 
 
+def is_clock(key: str) -> bool:
+    """A fact that is a clock reading: a key named seconds or *_seconds."""
+    return key == "seconds" or key.endswith("_seconds")
+
+
 def _without_clock(value):
     """Drop wall-clock figures (keys named seconds or *_seconds) so the bytes depend on spec and seed only."""
     if isinstance(value, dict):
-        return {k: (0.0 if (k == "seconds" or k.endswith("_seconds")) and isinstance(v, (int, float))
+        return {k: (0.0 if is_clock(k) and isinstance(v, (int, float))
                     else _without_clock(v)) for k, v in value.items()}
     if isinstance(value, list):
         return [_without_clock(v) for v in value]

@@ -142,7 +142,7 @@ MAX_CERTIFICATE_BYTES = 256 << 20
 MAX_SPEC_BYTES = 1_000_000  # the loader's cap: no certificate exists for a larger spec
 
 
-def _read_regular(path, cap: int) -> bytes:
+def read_regular(path, cap: int) -> bytes:
     """The bytes of a regular file of at most `cap` bytes; never blocks on a FIFO, never reads a device."""
     fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
     try:
@@ -171,7 +171,7 @@ def check_file(path, root=None) -> KernelVerdict:
     path = Path(path)
     shown = str(path)
     try:
-        data = _read_regular(path, MAX_CERTIFICATE_BYTES)
+        data = read_regular(path, MAX_CERTIFICATE_BYTES)
         cert = json.loads(data.decode("ascii"), object_pairs_hook=_no_duplicates, parse_constant=_no_constant)
         canonical = isinstance(cert, dict) and canonical_bytes(cert) == data
     except (OSError, ValueError, RecursionError) as err:  # deep nesting: the decoder's recursion limit
@@ -204,7 +204,7 @@ def check_file(path, root=None) -> KernelVerdict:
     if not target.is_relative_to(Path(root).resolve()):
         return reject(f"envelope: spec_path {spec_path!r:.60} leaves the project folder")
     try:
-        spec_bytes = _read_regular(target, MAX_SPEC_BYTES)
+        spec_bytes = read_regular(target, MAX_SPEC_BYTES)
     except OSError as err:
         return reject(f"envelope: cannot read the spec {spec_path}: {err.strerror}")
     except ValueError as err:

@@ -230,11 +230,19 @@ def _refuse_non_finite(value, where: str, depth: int = 0) -> None:
 _EXPONENT = re.compile(r"[eE]([+-]?[0-9_]+)$")
 
 
-def _float(text: str) -> Fraction | str:
-    # Fraction("1e-99999999") builds 10^99999999: bound the exponent and the length before converting
+def number_text_problem(text: str) -> str | None:
+    """Why a TOML float's text is not read (longer than 400 characters, or an exponent beyond 400), else None:
+    Fraction("1e-99999999") builds 10^99999999, so length and exponent are bounded before converting."""
     exponent = _EXPONENT.search(text)
     if len(text) > 400 or (exponent and abs(int(exponent.group(1).replace("_", ""))) > 400):
-        raise SpecError(f"number {text[:40]!r} is too long or its exponent exceeds 400")
+        return f"number {text[:40]!r} is too long or its exponent exceeds 400"
+    return None
+
+
+def _float(text: str) -> Fraction | str:
+    problem = number_text_problem(text)
+    if problem:
+        raise SpecError(problem)
     try:
         return Fraction(text.replace("_", ""))
     except ValueError:

@@ -121,10 +121,13 @@ def result_assumptions(results: list[Result]) -> list[Assumption]:
     return out
 
 
-def other_facts(result: Result) -> list[tuple[str, str]]:
-    """The facts of one result that are findings, not assumptions, in display form."""
+def other_facts(result: Result, clock: bool = True) -> list[tuple[str, str]]:
+    """The facts of one result that are findings, not assumptions, in display form; clock=False leaves out the
+    clock readings (pipeline.is_clock: a reproducible report)."""
+    from certify.pipeline import is_clock
+
     return [(humanise(k), fmt(v)) for k, v in (result.facts or {}).items()
-            if not is_assumption(k) and k != "critical_points"]
+            if not is_assumption(k) and k != "critical_points" and (clock or not is_clock(k))]
 
 
 def _box_text(box) -> str:

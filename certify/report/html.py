@@ -105,13 +105,8 @@ def _rows(system, results: dict[str, Result], options, reproducible: bool) -> li
         rows.append(Row(oid, ob.title, ob.claim, r.verdict.value, LABELS[r.verdict.value], methods, F.key_fact(r),
                         r.detail, seconds, r.certificate or "", _sha256(r.certificate),
                         replay_command(system, oid, options), line,
-                        tuple((k, v) for k, v in F.other_facts(r) if not (reproducible and _is_clock(k)))))
+                        tuple(F.other_facts(r, clock=not reproducible))))
     return rows
-
-
-def _is_clock(shown: str) -> bool:
-    """A fact that is a clock reading (seconds, *_seconds, as displayed): left out of a reproducible report."""
-    return shown == "seconds" or shown.endswith(" seconds")
 
 
 def _summary(rows: list[Row]) -> tuple[str, list[tuple[str, str, int]]]:

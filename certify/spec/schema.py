@@ -47,9 +47,11 @@ class ExactFloat(float):
     text: str
 
     def __new__(cls, text: str):
-        exponent = re.search(r"[eE]([+-]?[0-9_]+)$", text)
-        if len(text) > 400 or (exponent and abs(int(exponent.group(1).replace("_", ""))) > 400):
-            raise ValueError(f"number {text[:40]!r} is too long or its exponent exceeds 400")
+        from certify.kernel.spec import number_text_problem  # the kernel's rule, so both read the same numbers
+
+        problem = number_text_problem(text)
+        if problem:
+            raise ValueError(problem)
         self = super().__new__(cls, text.replace("_", ""))
         self.text = text.replace("_", "")
         return self
