@@ -313,7 +313,10 @@ def read_spec(data: bytes) -> KernelSpec:
         raise SpecError(f"not a TOML file: {err}") from None
     except RecursionError:  # tomllib recurses once per nested array or inline table
         raise SpecError("not a TOML file for a spec: values nest too deeply") from None
-    _refuse_non_finite(doc, "")
+    try:
+        _refuse_non_finite(doc, "")
+    except RecursionError:  # dotted keys a.b.c... nest tables without recursion in tomllib
+        raise SpecError("not a TOML file for a spec: tables nest too deeply") from None
     name = _table(doc, "system").get("name")
     if not isinstance(name, str) or not re.fullmatch(r"[a-z0-9_-]+", name):
         raise SpecError("[system] name: expected [a-z0-9_-]+")

@@ -75,3 +75,12 @@ def test_json_facts_hold_no_nan_or_infinity():
     value = finite({"a": float("nan"), "b": [1.0, float("inf")], "c": (2, -math.inf), "d": "x"})
     assert value == {"a": None, "b": [1.0, None], "c": [2, None], "d": "x"}
     json.dumps(value, allow_nan=False)
+
+
+def test_the_kernel_refuses_tables_nested_by_a_thousand_dotted_keys(tmp_path):
+    from certify.kernel.spec import SpecError as KernelSpecError
+    from certify.kernel.spec import read_spec
+
+    path = _spec(tmp_path, "[navigation]\n", "[navigation]\n" + ".".join(["a"] * 1000) + " = 1\n")
+    with pytest.raises(KernelSpecError, match="nest too deeply"):
+        read_spec(path.read_bytes())
