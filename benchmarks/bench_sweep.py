@@ -15,7 +15,17 @@ two processes, with each copy's CPU seconds alone and side by side (on two vCPUs
 physical core, or a host that is busy, the copies run slower side by side and no executor can
 reach 2x).
 
-    python benchmarks/bench_sweep.py [--quick] [--hypotheses] [--disks M]
+Dask is timed two ways, each configuration `--repeat` times (default 3), one worker and two
+alternating so that a host whose speed drifts weighs on both alike; the ratio printed is the
+median of the pairs' ratios:
+- end to end: `certify sweep --executor dask --workers N` as a user runs it, the LocalCluster's
+  start (worker processes spawned, Dask imported) and close inside the timing;
+- on a running cluster: the `--scheduler ADDRESS` path (`certify sweep --executor dask
+  --scheduler tcp://...`), a LocalCluster of N workers started before the timing and its
+  address given to the executor; each cluster is fresh, so its workers still import certify
+  during their first item, inside the timing.
+
+    python benchmarks/bench_sweep.py [--quick] [--hypotheses] [--disks M] [--repeat R]
         --quick: 6 specs; --hypotheses: every obligation but automaton.progress (the fourteen hypotheses, about
         four times the work per item, so the cluster's fixed start-up cost weighs less);
         --disks M: M disks instead of two (more work per item)
@@ -56,7 +66,8 @@ def machine_ceiling() -> dict:
     return {"serial": serial, "parallel": parallel, "alone": sum(alone) / 2, "together": sum(together) / 2}
 
 
-def run(project: Path, kind: str, workers: int, ks, radii, only=ONLY, disks: int = 2) -> dict:
+def run(project: Path, kind: str, workers: int, ks, radii, only=ONLY, disks: int = 2,
+        scheduler: str | None = None) -> dict:
     from certify import pipeline
     from certify.sweep import prepare, run_sweep
     from certify.sweep.executors import Executor
@@ -69,7 +80,7 @@ def run(project: Path, kind: str, workers: int, ks, radii, only=ONLY, disks: int
     plan = prepare([str(spec)], axes, project / "proofs", "bench")
     options = pipeline.RunOptions(samples=4096, proofs=project / "proofs", seconds=600.0, only=only)
     wall, cpu, children = time.perf_counter(), time.process_time(), _children_cpu()
-    with Executor(kind, workers) as executor:
+    with Executor(kind, workers, scheduler) as executor:
         summary = run_sweep(plan, options, executor)
     out = {"wall": time.perf_counter() - wall, "cpu": time.process_time() - cpu,
            "children": _children_cpu() - children,
@@ -81,43 +92,86 @@ def run(project: Path, kind: str, workers: int, ks, radii, only=ONLY, disks: int
     return out
 
 
+def run_on_cluster(project: Path, workers: int, ks, radii, only, disks: int) -> dict:
+    """The sweep through --scheduler ADDRESS on a fresh LocalCluster of `workers` started before the timing."""
+    import dask
+    from distributed import LocalCluster
+
+    with dask.config.set({"distributed.worker.profile.enabled": False}):  # as certify's own LocalCluster
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                               memory_limit="2GiB")
+    children = _children_cpu()
+    try:
+        out = run(project, "dask", workers, ks, radii, only, disks, scheduler=cluster.scheduler_address)
+    finally:
+        cluster.close()
+    out["children"] = _children_cpu() - children  # the workers are reaped at close: their CPU, start-up included
+    return out
+
+
+def _median(values: list[float]) -> float:
+    values = sorted(values)
+    n = len(values)
+    return values[n // 2] if n % 2 else (values[n // 2 - 1] + values[n // 2]) / 2
+
+
 def main(argv: list[str]) -> int:
     quick = "--quick" in argv
     only = ONLY
     disks = int(argv[argv.index("--disks") + 1]) if "--disks" in argv else 2
+    repeat = max(1, int(argv[argv.index("--repeat") + 1])) if "--repeat" in argv else 3
     if "--hypotheses" in argv:
         from certify.obligations.registry import OBLIGATIONS
         only = tuple(o for o in OBLIGATIONS if o != "automaton.progress")
     ks, radii = ((2, 4), (0.9, 1.0, 1.05)) if quick else ((2, 3, 4, 6, 8), (0.9, 0.95, 1.0, 1.05))
     n = len(ks) * len(radii)
+    runs: dict[str, list[dict]] = {}
     with tempfile.TemporaryDirectory() as tmp:
-        runs = {}
-        for label, kind, workers in (("local, in this process", "local", 1), ("local pool, 2 workers", "local", 2),
-                                     ("dask, 1 worker", "dask", 1), ("dask, 2 workers", "dask", 2)):
-            runs[label] = run(Path(tmp) / label.replace(" ", "_").replace(",", ""), kind, workers, ks, radii, only, disks)
+        def once(label, fn, *args):
+            folder = Path(tmp) / f"{label.replace(' ', '_').replace(',', '')}_{len(runs.get(label, []))}"
+            runs.setdefault(label, []).append(fn(folder, *args))
+
+        once("local, in this process", run, "local", 1, ks, radii, only, disks)
+        once("local pool, 2 workers", run, "local", 2, ks, radii, only, disks)
+        for r in range(repeat):  # one worker and two alternate, first one then the other
+            order = (1, 2) if r % 2 == 0 else (2, 1)
+            for w in order:
+                once(f"dask, {w} worker{'s' if w > 1 else ''}", run, "dask", w, ks, radii, only, disks)
+            for w in order:
+                once(f"running cluster, {w} worker{'s' if w > 1 else ''}", run_on_cluster, w, ks, radii, only, disks)
     ceiling = machine_ceiling()
-    base = runs["local, in this process"]
+    base = runs["local, in this process"][0]
     print(f"certify sweep of {n} specs ({disks} disks: navigation.k in {ks} x disks[0].radius in {radii}), "
           f"obligations {', '.join(only)}")
-    print(f"{'executor':24} {'wall s':>8} {'main CPU s':>11} {'worker CPU s':>13} {'items CPU s':>12} "
+    print(f"{'executor':31} {'wall s':>8} {'main CPU s':>11} {'worker CPU s':>13} {'items CPU s':>12} "
           f"{'local check CPU s':>18}  same verdicts and bytes")
-    for label, r in runs.items():
-        same = r["verdicts"] == base["verdicts"] and r["bytes"] == base["bytes"]
-        print(f"{label:24} {r['wall']:8.2f} {r['cpu']:11.2f} {r['children']:13.2f} {r['items_cpu']:12.2f} "
-              f"{r['check_cpu']:18.2f}  {same}")
-    one, two = runs["dask, 1 worker"], runs["dask, 2 workers"]
-    print(f"wall speed-up, 2 workers over 1: {one['wall'] / two['wall']:.2f}x "
-          f"(items CPU {one['items_cpu']:.1f} s vs {two['items_cpu']:.1f} s: the same work)")
-    pool = runs["local pool, 2 workers"]
+    for label, rs in runs.items():
+        for i, r in enumerate(rs):
+            same = r["verdicts"] == base["verdicts"] and r["bytes"] == base["bytes"]
+            shown = label if len(rs) == 1 else f"{label} #{i + 1}"
+            print(f"{shown:31} {r['wall']:8.2f} {r['cpu']:11.2f} {r['children']:13.2f} {r['items_cpu']:12.2f} "
+                  f"{r['check_cpu']:18.2f}  {same}")
+    ratios = {}
+    for how in ("dask", "running cluster"):
+        one, two = runs[f"{how}, 1 worker"], runs[f"{how}, 2 workers"]
+        pairs = [a["wall"] / b["wall"] for a, b in zip(one, two)]
+        ratios[how] = _median(pairs)
+        what = ("end to end (LocalCluster start and close timed)" if how == "dask"
+                else "on a running cluster (--scheduler ADDRESS; workers import certify in their first item)")
+        print(f"wall speed-up, 2 workers over 1, {what}: {ratios[how]:.2f}x, the median of "
+              f"{', '.join(f'{p:.2f}x' for p in pairs)} (items CPU {_median([a['items_cpu'] for a in one]):.1f} s "
+              f"vs {_median([b['items_cpu'] for b in two]):.1f} s: the same work)")
+    pool = runs["local pool, 2 workers"][0]
     print(f"baseline, the local process pool of 2 workers over this process: {base['wall'] / pool['wall']:.2f}x wall")
     print(f"machine ceiling (a fixed task twice, one after the other vs at once in two processes): "
           f"{ceiling['serial'] / ceiling['parallel']:.2f}x wall; CPU per copy {ceiling['alone']:.2f} s alone, "
           f"{ceiling['together']:.2f} s side by side ({ceiling['together'] / ceiling['alone']:.2f}x)")
-    reach = (one["wall"] / two["wall"]) / (ceiling["serial"] / ceiling["parallel"])
-    print(f"the 2-over-1 speed-up is {reach:.0%} of the machine's ceiling measured now")
+    top = ceiling["serial"] / ceiling["parallel"]
+    print(f"the 2-over-1 speed-ups are {ratios['dask'] / top:.0%} (end to end) and {ratios['running cluster'] / top:.0%}"
+          f" (running cluster) of the machine's ceiling measured now")
     verdicts = sorted({v for vs in base["verdicts"].values() for v in vs})
-    print(f"verdicts: {verdicts}; {len(base['bytes'])} certificate files compared byte for byte")
-    ok = all(r["verdicts"] == base["verdicts"] and r["bytes"] == base["bytes"] for r in runs.values())
+    print(f"verdicts: {verdicts}; {len(base['bytes'])} certificate files compared byte for byte in each run")
+    ok = all(r["verdicts"] == base["verdicts"] and r["bytes"] == base["bytes"] for rs in runs.values() for r in rs)
     return 0 if ok else 1
 
 

@@ -1,8 +1,9 @@
 """Quasi-random sampling and local search: finds candidate counterexamples, proves nothing.
 
-Sobol points (scipy.stats.qmc, scrambled with the run's seed) over root boxes; periodic
-coordinates wrap.  Descents run on psi = log(gamma^k / beta), which has the critical
-points and minima of phi and never saturates (phi -> 1 for large k).
+Sobol points (scrambled with the run's seed: scipy.stats.qmc's numbers, made by
+certify.engines.sobol up to its MAXDIM dimensions) over root boxes; periodic coordinates
+wrap.  Descents run on psi = log(gamma^k / beta), which has the critical points and minima
+of phi and never saturates (phi -> 1 for large k).
 """
 
 from __future__ import annotations
@@ -14,12 +15,16 @@ import numpy as np
 
 def sobol(box, n: int, seed: int) -> np.ndarray:
     """n scrambled Sobol points in the box [(lo, hi), ...]; shape (dim, n)."""
-    from scipy.stats import qmc  # imported here: scipy.stats costs ~1 s, and structural obligations never sample
+    from certify.engines import sobol
 
     dim = len(box)
-    engine = qmc.Sobol(d=dim, scramble=True, seed=np.random.default_rng(seed))
     m = max(1, math.ceil(math.log2(max(n, 2))))
-    pts = engine.random_base2(m)[:n]
+    if dim <= sobol.MAXDIM:
+        pts = sobol.points(dim, m, seed)[:n]
+    else:  # scipy.stats costs about a second to import: only past the dimensions certify carries
+        from scipy.stats import qmc
+
+        pts = qmc.Sobol(d=dim, scramble=True, seed=np.random.default_rng(seed)).random_base2(m)[:n]
     lo = np.array([float(a) for a, _ in box])
     hi = np.array([float(b) for _, b in box])
     return (lo[:, None] + (hi - lo)[:, None] * pts.T)
