@@ -173,7 +173,7 @@ def run(specs, only, as_json, seed, samples, proofs, seconds, max_boxes, reprodu
     _check_ids(only)
     check_scheduler(executor, scheduler)
     systems = _load_all(specs)
-    _check_outputs(systems, Path(proofs), junit)
+    _check_outputs(systems, Path(proofs), junit, only)
     # where a search's pieces grow (automaton.progress's subtrees); None: in this process, one after the other
     pieces = None if executor == "local" and workers == 1 else entered_executor(executor, workers, scheduler)
     RUN_LOG.reset()
@@ -226,12 +226,17 @@ def _combine(codes) -> int:
     return EXIT_OK
 
 
-def _check_outputs(systems, proofs: Path, junit) -> None:
-    """Exit 2 before anything runs when the outputs cannot be written or could not be checked."""
-    from certify.faults import file_problem, folder_problem, root_problem
+def _check_outputs(systems, proofs: Path, junit, only=(), files=()) -> None:
+    """Exit 2 before anything runs when the outputs cannot be written or could not be checked: --proofs, the
+    certificate of each system and obligation to run (`only`, else every one), --junit, and `files` ((path,
+    option) pairs: reports, pictures, sweep files)."""
+    from certify.certificates import certificate_path
+    from certify.faults import file_problem, folder_problem, outputs_problem, root_problem
+    from certify.obligations import IDS
 
+    certificates = [(certificate_path(proofs, s.name, oid), "--proofs") for s in systems for oid in (only or IDS)]
     problem = (root_problem(systems, proofs) or (junit and file_problem(Path(junit), "--junit"))
-               or folder_problem(proofs, "--proofs"))
+               or folder_problem(proofs, "--proofs") or outputs_problem([*certificates, *files]))
     if problem:
         raise UsageFailure(problem)
 

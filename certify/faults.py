@@ -1,9 +1,10 @@
 """Environment faults at the command line's edge: output paths checked before a run, interrupts, streams.
 
 Bad input and a bad environment get one message and exit 2 before anything runs: an
-unwritable `--proofs` or `--junit`, a spec outside the folder its certificates name as
-root.  Ctrl-C exits 130 and says what was finished.  Text that a stream cannot encode
-(a non-ASCII path under PYTHONIOENCODING=ascii) is escaped, never a traceback.
+unwritable `--proofs` or `--junit`, a certificate, report, picture or sweep file whose path is
+a folder or lies under a file, a spec outside the folder its certificates name as root.
+Ctrl-C exits 130 and says what was finished.  Text that a stream cannot encode (a non-ASCII
+path under PYTHONIOENCODING=ascii) is escaped, never a traceback.
 """
 
 from __future__ import annotations
@@ -69,6 +70,28 @@ def file_problem(path: Path, option: str) -> str | None:
     if parent.exists() and not parent.is_dir():
         return f"{option} {path}: {parent} is not a folder"
     return folder_problem(parent, option)  # a missing folder is created when the file is written
+
+
+def outputs_problem(files) -> str | None:
+    """Why one of `files` ((path, option naming it) pairs) cannot be written later, or None; nothing is left behind.
+
+    Each file is written atomically (a temporary file beside it, then a rename), so its path must not be a
+    folder and its folder must take a new file: the nearest existing folder on the way gets one probe, however
+    many files go there.
+    """
+    probed: dict[Path, str | None] = {}
+    for path, option in files:
+        path = Path(path)
+        if path.is_dir():
+            return f"{option} {path}: is a folder"
+        if path.exists() and not os.access(path, os.W_OK):
+            return f"{option} {path}: not writable"
+        parent = path.parent if str(path.parent) else Path(".")
+        if parent not in probed:
+            probed[parent] = folder_problem(parent, option)
+        if probed[parent]:
+            return f"{probed[parent]} (for {path})"
+    return None
 
 
 def root_problem(systems, proofs: Path) -> str | None:

@@ -50,6 +50,8 @@ not PROVED: re-run `certify run <spec>`); 2 usage or spec error; 4 internal erro
 def simulate(spec, runs, seed, horizon, as_json, force, proofs, out, figures):
     """Simulate the DONE/STEER/DRIVE automaton of SPEC from uniform random starts on Q = S x B."""
     (system,) = _load_all([spec])
+    if figures:
+        _check_figures(Path(out) if out else Path("reports") / system.name, "--out" if out else "the pictures' folder")
     from certify.automaton import gate
     from certify.obligations import IDS
     from certify.ui import Progress
@@ -78,6 +80,18 @@ def simulate(spec, runs, seed, horizon, as_json, force, proofs, out, figures):
     else:
         _print_summary(summary)
     sys.exit(summary["exit_code"])
+
+
+def _check_figures(folder: Path, option: str) -> None:
+    """Exit 2 before anything runs when a picture could not be written into `folder` (a file there, a folder at
+    a picture's path, no room for a new file)."""
+    from certify.automaton.figures import TITLES
+    from certify.faults import outputs_problem
+
+    stems = [*TITLES, "simulation-progress"]
+    problem = outputs_problem([(folder / f"{stem}.{ext}", option) for stem in stems for ext in ("png", "svg")])
+    if problem:
+        raise UsageFailure(problem)
 
 
 def _prepare(system, runs, seed):

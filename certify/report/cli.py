@@ -27,6 +27,7 @@ def report(specs, output, seed, samples, proofs, seconds, max_boxes, reproducibl
     from certify.ui import Progress
 
     systems = cli._load_all(specs)
+    cli._check_outputs(systems, Path(proofs), None, files=[(Path(output) / f"{s.name}.html", "-o") for s in systems])
     codes = []
     from certify.obligations import IDS
 
