@@ -44,6 +44,7 @@ class Outcome(IntEnum):
     BUDGET = 5
     MINIMUM = 6
     CRITICAL = 7
+    STALLED = 8
 
 
 # Runs that reach the horizon where phi has no gradient are named by the kind of critical
@@ -51,7 +52,8 @@ class Outcome(IntEnum):
 REASONS = {Outcome.HORIZON: "horizon reached", Outcome.SADDLE: "stopped at a saddle of phi",
            Outcome.MINIMUM: "stopped at a local minimum of phi other than d",
            Outcome.CRITICAL: "stopped at a critical point of phi (a maximum, or degenerate)",
-           Outcome.LEFT_B: "left B", Outcome.BUDGET: "round budget exhausted"}
+           Outcome.LEFT_B: "left B", Outcome.BUDGET: "round budget exhausted",
+           Outcome.STALLED: "stalled (its clock stopped: a DRIVE field that is not smooth there, or chattering)"}
 
 # A rise of log phi by more than this (times 1 + |log phi|) over one DRIVE step is not round-off.
 RISE_TOL = 1e-12
@@ -61,6 +63,13 @@ BISECTIONS = 48
 # A mode that lasts at most this (relative to 1 + t) counts as zero-length.
 ZERO_LENGTH = 1e-12
 STEER_SAMPLES = 257
+# A run whose last STALL_ROUNDS rounds (each one DRIVE step, or one closed-form STEER or DONE) moved its clock by
+# less than STALL_FRACTION of the horizon has stalled: steps that small for that long come from a field that is
+# not smooth where the run is (it slides along a kink of gamma, say), not from a smooth DRIVE field, whose
+# steps are bounded below away from the guards.  It ends there, with its own outcome, instead of spending
+# the round budget one tiny step per round.
+STALL_ROUNDS = 1000
+STALL_FRACTION = 1e-6
 
 
 @dataclass(frozen=True)
@@ -185,6 +194,8 @@ class _Fleet:
     rec: _Recorder
     zero_length: dict = field(default_factory=lambda: {m.name: 0 for m in Mode})
     counters: dict = field(default_factory=lambda: {"drive_steps": 0, "rejected": 0, "residual": 0.0})
+    window_rounds: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))  # rounds since window_t
+    window_t: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     def switch(self, idx, new_mode) -> None:
         # a mode left at the instant it was entered is the chattering that hysteresis prevents
@@ -216,6 +227,7 @@ def _start(system, starts: np.ndarray, options: Options, plans: Plans) -> _Fleet
                    mode=initial_mode(body.log_phi, ratio, th), outcome=outcome, end_time=np.zeros(N),
                    switches=np.zeros(N, dtype=np.int64), rises=np.zeros(N, dtype=np.int64), mode_start=np.zeros(N),
                    fsal=np.zeros_like(Y), fsal_ok=np.zeros(N, dtype=bool), rec=_Recorder(min(options.record, N)))
+    fleet.window_rounds, fleet.window_t = np.zeros(N, dtype=np.int64), np.zeros(N)
     fleet.rec.add(np.arange(N), fleet.t, fleet.mode, Y, fleet.lp)
     return fleet
 
@@ -440,7 +452,9 @@ def _advance_drive(f: _Fleet, idx) -> None:
 
 
 def _round(f: _Fleet) -> None:
-    """One round of the automaton: DONE and STEER resolved in closed form, one DRIVE step for the others."""
+    """One round of the automaton: DONE and STEER resolved in closed form, one DRIVE step for the others;
+    then the runs whose clock stopped advancing end as stalled (_end_stalls)."""
+    running = np.flatnonzero(f.outcome == Outcome.RUNNING)
     for m, action in ((Mode.DONE, _resolve_done), (Mode.STEER, _resolve_steer)):
         idx = np.flatnonzero((f.outcome == Outcome.RUNNING) & (f.mode == m))
         if idx.size:
@@ -448,6 +462,19 @@ def _round(f: _Fleet) -> None:
     idx = np.flatnonzero((f.outcome == Outcome.RUNNING) & (f.mode == Mode.DRIVE))
     if idx.size:
         _advance_drive(f, idx)
+    _end_stalls(f, running)
+
+
+def _end_stalls(f: _Fleet, idx) -> None:
+    """Count the round for the runs idx; a run whose last STALL_ROUNDS rounds moved its clock by less than
+    STALL_FRACTION of the horizon (and is still running) ends as STALLED."""
+    f.window_rounds[idx] += 1
+    full = idx[f.window_rounds[idx] >= STALL_ROUNDS]
+    if not full.size:
+        return
+    stalled = full[(f.outcome[full] == Outcome.RUNNING) & (f.t[full] - f.window_t[full] < STALL_FRACTION * f.horizon)]
+    f.finish(stalled, Outcome.STALLED, f.t[stalled])
+    f.window_rounds[full], f.window_t[full] = 0, f.t[full]
 
 
 def _classify_stalls(f: _Fleet) -> None:

@@ -37,7 +37,8 @@ def summarize(system, runs: Runs, seed: int, horizon: float, certified: bool,
             "time": _num(runs.time[i]),
             "final": [_num(x) for x in runs.finals[i]],
         })
-    ends = (Outcome.HORIZON, Outcome.SADDLE, Outcome.MINIMUM, Outcome.CRITICAL, Outcome.LEFT_B, Outcome.BUDGET)
+    ends = (Outcome.HORIZON, Outcome.SADDLE, Outcome.MINIMUM, Outcome.CRITICAL, Outcome.LEFT_B, Outcome.BUDGET,
+            Outcome.STALLED)
     counts = {REASONS[o]: int(np.sum(runs.outcome == o)) for o in ends}
     out = {
         "system": system.name,

@@ -175,3 +175,24 @@ def test_a_start_at_a_spurious_minimum_is_named_a_minimum_not_a_saddle():
     runs = simulate(system, np.array([[1.0, *sol.x]]), Options(horizon=20.0))
     assert runs.outcome[0] == Outcome.MINIMUM
     assert REASONS[Outcome.MINIMUM] == "stopped at a local minimum of phi other than d"
+
+
+def test_a_run_sliding_along_a_kink_of_gamma_ends_stalled(tmp_path):
+    """gamma = |x - 3.5| + |y| has a kink along y = 0 that DRIVE slides along with ever smaller steps: the run
+    ends as STALLED (its clock stopped), named so, long before the round budget, and the other runs go on."""
+    from certify.automaton.simulator import REASONS, STALL_ROUNDS
+
+    system = _variant(tmp_path, "kinked", "k = 4", 'k = 4\ngamma = "abs(x - 3.5) + abs(y)"')
+    starts = np.array([[3.5216, 0.4362, -0.5962], [5.1404, -3.2434, -0.3995], [0.7826, 1.3696, -2.0130]])
+    runs = simulate(system, starts, Options(horizon=20.0, max_rounds=200_000))
+    assert runs.outcome[0] == Outcome.STALLED and runs.outcome[1] == Outcome.STALLED
+    assert 0 < runs.time[0] < 20.0 and runs.finals[0, 2] == pytest.approx(0.0, abs=1e-6)  # on the kink y = 0
+    assert runs.outcome[2] != Outcome.STALLED and runs.time[2] == pytest.approx(20.0)
+    assert "stalled" in REASONS[Outcome.STALLED]
+    # the stall rule ends them within a few windows of STALL_ROUNDS rounds, not at the budget
+    assert runs.drive_steps + runs.rejected_steps < 40 * STALL_ROUNDS
+
+
+def test_smooth_runs_never_stall(sims):
+    for name, (_, _, runs) in sims.items():
+        assert not np.any(runs.outcome == Outcome.STALLED), name

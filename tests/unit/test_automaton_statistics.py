@@ -30,7 +30,8 @@ def test_rates_times_and_counts(unicycle):
     assert s["failure_counts"] == {"horizon reached": 1, "stopped at a saddle of phi": 1,
                                    "stopped at a local minimum of phi other than d": 1,
                                    "stopped at a critical point of phi (a maximum, or degenerate)": 0,
-                                   "left B": 1, "round budget exhausted": 0}
+                                   "left B": 1, "round budget exhausted": 0,
+                                   "stalled (its clock stopped: a DRIVE field that is not smooth there, or chattering)": 0}
     assert s["max_switches"] == 9 and s["zero_length_modes"] == 3
     assert [f["reason"] for f in s["failures"]] == ["horizon reached", "stopped at a saddle of phi",
                                                     "stopped at a local minimum of phi other than d", "left B"]
