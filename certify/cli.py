@@ -215,7 +215,16 @@ def run(specs, only, as_json, seed, samples, proofs, seconds, max_boxes, reprodu
 
         for line in annotations(outputs):
             click.echo(line)
+    _note_root(Path(proofs))
     sys.exit(_combine(codes))
+
+
+def _note_root(proofs: Path) -> None:
+    """Certificates outside a folder named proofs check only when `certify check` is told their root: say how."""
+    folder = proofs.resolve()
+    if folder.name != "proofs" and any(folder.rglob("*.json")):
+        click.echo(f"certify: note: the certificates are in {proofs.as_posix()}, not in a folder named proofs; "
+                   f"check them with `certify check {proofs.as_posix()} --root {folder.parent.as_posix()}`", err=True)
 
 
 def _combine(codes) -> int:
@@ -280,6 +289,8 @@ def check(paths, root, as_json):
         from certify.kernel import check_file
     except ImportError:
         raise UsageFailure("the kernel is not installed") from None
+    if root is not None and not Path(root).is_dir():
+        raise UsageFailure(f"--root {root}: {'not a folder' if Path(root).exists() else 'no such folder'}")
     files = []
     for p in paths:
         path = Path(p)

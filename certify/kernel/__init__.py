@@ -184,7 +184,8 @@ def check_file(path, root=None) -> KernelVerdict:
     if root is None:
         proofs = next((p for p in Path(os.path.abspath(path)).parents if p.name == "proofs"), None)
         if proofs is None:
-            return reject("envelope: the file is not inside a proofs/ folder")
+            return reject("envelope: the file is not inside a proofs/ folder (certify check --root ROOT names "
+                          "the folder its spec path is relative to)")
         root = proofs.parent
     system, obligation, spec_path = (cert.get(k) for k in ("system", "obligation", "spec_path"))
     if _adhoc(cert):
