@@ -65,7 +65,8 @@ def _load_all(specs):
     return systems
 
 
-def _check_ids(only):
+def _check_ids(only) -> tuple[str, ...]:
+    """The --only ids, each once in the order given; an unknown id is a usage error."""
     from certify.obligations import IDS
 
     for oid in only:
@@ -73,6 +74,7 @@ def _check_ids(only):
             close = difflib.get_close_matches(oid, IDS, n=1)
             hint = f" (did you mean {close[0]!r}?)" if close else ""
             raise UsageFailure(f"--only {oid}: unknown obligation id{hint}; known ids: {', '.join(IDS)}")
+    return tuple(dict.fromkeys(only))
 
 
 class _Group(click.Group):
@@ -170,8 +172,10 @@ REFUTED; 4 internal error."""
 def run(specs, only, as_json, seed, samples, proofs, seconds, max_boxes, reproducible, junit, github, executor,
         scheduler, workers):
     """Check every obligation of each SPEC; PROVED only after the kernel's re-check."""
-    _check_ids(only)
+    only = _check_ids(only)
     check_scheduler(executor, scheduler)
+    if junit is not None and not junit.strip():
+        raise UsageFailure("--junit '': an empty path; name the JUnit XML file to write")
     systems = _load_all(specs)
     _check_outputs(systems, Path(proofs), junit, only)
     # where a search's pieces grow (automaton.progress's subtrees); None: in this process, one after the other

@@ -56,7 +56,7 @@ def sweep(specs, grid, grid_file, name, only, executor, scheduler, workers, as_j
     from certify.sweep import prepare
     from certify.sweep.grid import GridError, axes_from_file, axis_from_option
 
-    _check_ids(only)
+    only = _check_ids(only)
     check_scheduler(executor, scheduler)
     try:
         axes = [axis_from_option(g) for g in grid] + (axes_from_file(grid_file) if grid_file else [])

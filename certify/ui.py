@@ -5,6 +5,7 @@ from __future__ import annotations
 import sys
 
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 COLORS = {"PROVED": "green", "REFUTED": "red", "UNKNOWN": "yellow", "NOT_APPLICABLE": "bright_black"}
@@ -83,7 +84,8 @@ def print_table(system, results) -> None:
     for r in results:
         counts[r.verdict.value] = counts.get(r.verdict.value, 0) + 1
     summary = ", ".join(f"{n} {v}" for v, n in sorted(counts.items()))
-    table = Table(title=f"{system.name} ({system.spec_path}): {summary}", title_justify="left")
+    # user text (paths, details naming [body] or a [witness ...]) is shown as written, never read as rich markup
+    table = Table(title=escape(f"{system.name} ({system.spec_path}): {summary}"), title_justify="left")
     table.add_column("obligation")
     table.add_column("verdict")
     table.add_column("method")
@@ -95,6 +97,6 @@ def print_table(system, results) -> None:
         if r.witness is not None:
             pt = ", ".join(f"{c} = {x:.4f}" for c, x in zip(r.witness.coords, r.witness.point))
             detail += f" [witness {r.witness.kind}: {pt}]"
-        table.add_row(r.id, f"[{color}]{r.verdict.value}[/{color}]", "+".join(r.methods) if r.methods else r.method,
-                      f"{r.seconds:.2f}", detail)
+        table.add_row(escape(r.id), f"[{color}]{r.verdict.value}[/{color}]",
+                      escape("+".join(r.methods) if r.methods else r.method), f"{r.seconds:.2f}", escape(detail))
     console.print(table)

@@ -49,7 +49,7 @@ def prepare(specs: list[str], axes: list[Axis], proofs: Path, name: str | None) 
     from certify.spec.errors import SpecError
     from certify.system import load_system
 
-    name = name or (Path(specs[0]).stem.lower() if len(specs) == 1 else "sweep")
+    name = name if name is not None else (Path(specs[0]).stem.lower() if len(specs) == 1 else "sweep")
     if not NAME.match(name):
         raise GridError(f"--name {name!r}: must match [a-z0-9_-]+ (at most 64 characters)")
     check_axes(axes)

@@ -42,13 +42,14 @@ def to_json(summary: dict, reproducible: bool = False) -> dict:
 
 def print_summary(summary: dict, console=None) -> None:
     from rich.console import Console
+    from rich.markup import escape
     from rich.table import Table
 
     from certify.ui import COLORS
 
     keys = list(summary["grid"])
-    table = Table(title=f"certify sweep {summary['name']}: {len(summary['items'])} items, "
-                        f"{summary['executor']} executor", show_lines=False)
+    table = Table(title=escape(f"certify sweep {summary['name']}: {len(summary['items'])} items, "
+                               f"{summary['executor']} executor"), show_lines=False)
     table.add_column("system")
     for key in keys:
         table.add_column(key, justify="right")
@@ -58,8 +59,8 @@ def print_summary(summary: dict, console=None) -> None:
     for row in summary["items"]:
         code = item_exit_code(row)
         colour = COLORS["PROVED" if code == 0 else "REFUTED" if code == 1 else "UNKNOWN"]
-        table.add_row(row["system"], *(repr(row["params"].get(k)) for k in keys), f"[{colour}]{counts(row)}[/]",
-                      not_proved(row), f"{row['worker_cpu_seconds']:.2f}")
+        table.add_row(escape(row["system"]), *(escape(repr(row["params"].get(k))) for k in keys),
+                      f"[{colour}]{counts(row)}[/]", escape(not_proved(row)), f"{row['worker_cpu_seconds']:.2f}")
     (console or Console()).print(table)
 
 

@@ -1,0 +1,38 @@
+"""Options at their edges: an empty --name or --junit is a usage error (not silently the default or nothing),
+and an --only id given twice is checked and shown once."""
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _project(tmp_path: Path) -> Path:
+    (tmp_path / "systems").mkdir()
+    shutil.copy(ROOT / "systems" / "unicycle.toml", tmp_path / "systems" / "unicycle.toml")
+    return tmp_path
+
+
+def _certify(project: Path, *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "certify.cli", *args], cwd=project, capture_output=True, text=True,
+                          timeout=600)
+
+
+def test_empty_name_and_junit_are_usage_errors_that_write_nothing(tmp_path):
+    project = _project(tmp_path)
+    for args, key in ((("sweep", "systems/unicycle.toml", "--name", ""), "--name"),
+                      (("run", "systems/unicycle.toml", "--junit", ""), "--junit")):
+        out = _certify(project, *args, "--only", "navigation.destination")
+        assert out.returncode == 2 and key in out.stderr and "Traceback" not in out.stderr, out.stderr
+    assert sorted(p.name for p in project.iterdir()) == ["systems"]
+
+
+def test_an_only_id_given_twice_runs_once(tmp_path):
+    project = _project(tmp_path)
+    out = _certify(project, "run", "systems/unicycle.toml", "--only", "navigation.destination", "--only",
+                   "inputs.decoupled", "--only", "navigation.destination", "--json")
+    assert out.returncode == 0, out.stderr
+    assert [o["id"] for o in json.loads(out.stdout)["obligations"]] == ["navigation.destination", "inputs.decoupled"]
