@@ -96,6 +96,15 @@ def in_project(folder: Path, *specs: Path) -> Path | list[Path]:
     return copies[0] if len(copies) == 1 else copies
 
 
+def certify_cli(project: Path, *args: str):
+    """`certify ARGS` in a fresh process with the project as working folder (the CompletedProcess, text)."""
+    import subprocess
+    import sys
+
+    return subprocess.run([sys.executable, "-m", "certify.cli", *args], cwd=project, capture_output=True, text=True,
+                          timeout=600)
+
+
 def coarse_progress(system):
     """automaton.progress searched with a coarse tree (no refinement rounds, drive leaves up to a quarter of the
     root): a certificate that re-checks in seconds."""

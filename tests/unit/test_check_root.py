@@ -2,22 +2,18 @@
 certify check --root that is no folder is a usage error (exit 2), not a rejection."""
 
 import shlex
-import shutil
-import subprocess
-import sys
 from pathlib import Path
+
+from tests.conftest import certify_cli, in_project
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def _certify(project: Path, *args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "certify.cli", *args], cwd=project, capture_output=True, text=True,
-                          timeout=600)
+_certify = certify_cli
 
 
 def test_run_into_another_folder_says_how_to_check_it(tmp_path):
-    (tmp_path / "systems").mkdir()
-    shutil.copy(ROOT / "systems" / "unicycle.toml", tmp_path / "systems" / "unicycle.toml")
+    in_project(tmp_path, ROOT / "systems" / "unicycle.toml")
     out = _certify(tmp_path, "run", "systems/unicycle.toml", "--only", "navigation.destination", "--proofs", "mine",
                    "-q")
     assert out.returncode == 0, out.stderr

@@ -2,23 +2,19 @@
 and an --only id given twice is checked and shown once."""
 
 import json
-import shutil
-import subprocess
-import sys
 from pathlib import Path
+
+from tests.conftest import certify_cli, in_project
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
 def _project(tmp_path: Path) -> Path:
-    (tmp_path / "systems").mkdir()
-    shutil.copy(ROOT / "systems" / "unicycle.toml", tmp_path / "systems" / "unicycle.toml")
+    in_project(tmp_path, ROOT / "systems" / "unicycle.toml")
     return tmp_path
 
 
-def _certify(project: Path, *args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "certify.cli", *args], cwd=project, capture_output=True, text=True,
-                          timeout=600)
+_certify = certify_cli
 
 
 def test_empty_name_and_junit_are_usage_errors_that_write_nothing(tmp_path):

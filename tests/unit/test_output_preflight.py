@@ -2,27 +2,22 @@
 picture's or sweep file's path, or a file where a folder must be, is one message naming it and exit code 2,
 and nothing is written (no certificate, no variant, no summary)."""
 
-import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
 from certify.faults import outputs_problem
+from tests.conftest import certify_cli, in_project
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
 def _project(tmp_path: Path) -> Path:
-    (tmp_path / "systems").mkdir()
-    shutil.copy(ROOT / "systems" / "unicycle.toml", tmp_path / "systems" / "unicycle.toml")
+    in_project(tmp_path, ROOT / "systems" / "unicycle.toml")
     return tmp_path
 
 
-def _certify(project: Path, *args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "certify.cli", *args], cwd=project, capture_output=True, text=True,
-                          timeout=600)
+_certify = certify_cli
 
 
 def _files(project: Path) -> set[str]:
