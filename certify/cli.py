@@ -78,6 +78,25 @@ def _check_ids(only) -> tuple[str, ...]:
 
 
 class _Group(click.Group):
+    def main(self, args=None, prog_name=None, **extra):
+        """click's main, with a usage error as one line on stderr (exit 2) instead of a usage block."""
+        extra.pop("standalone_mode", None)
+        try:
+            return super().main(args, prog_name, standalone_mode=False, **extra)
+        except click.UsageError as exc:
+            if type(exc).__name__ == "NoArgsIsHelpError":  # no arguments at all: the help is the message
+                click.echo(exc.format_message(), err=True)
+                sys.exit(exc.exit_code)
+            where = exc.ctx.command_path if exc.ctx is not None else "certify"
+            click.echo(f"{where}: {exc.format_message()} (see {where} --help)", err=True)
+            sys.exit(exc.exit_code)
+        except click.ClickException as exc:
+            click.echo(f"certify: {exc.format_message()}", err=True)
+            sys.exit(exc.exit_code)
+        except click.Abort:
+            click.echo("certify: aborted", err=True)
+            sys.exit(1)
+
     def invoke(self, ctx):
         from certify.faults import EXIT_INTERRUPTED, escape_unencodable_output
 
@@ -395,4 +414,4 @@ def _attach_commands():
 _attach_commands()
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

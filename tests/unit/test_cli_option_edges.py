@@ -32,3 +32,18 @@ def test_an_only_id_given_twice_runs_once(tmp_path):
                    "inputs.decoupled", "--only", "navigation.destination", "--json")
     assert out.returncode == 0, out.stderr
     assert [o["id"] for o in json.loads(out.stdout)["obligations"]] == ["navigation.destination", "inputs.decoupled"]
+
+
+def test_a_usage_error_is_one_line_naming_the_option(tmp_path):
+    project = _project(tmp_path)
+    for args, word in ((("run", "systems/unicycle.toml", "--seconds", "nan"), "--seconds"),
+                       (("run", "systems/unicycle.toml", "--bogus"), "--bogus"),
+                       (("frobnicate",), "frobnicate")):
+        out = _certify(project, *args)
+        lines = out.stderr.strip().splitlines()
+        assert out.returncode == 2 and len(lines) == 1 and word in lines[0] and "--help" in lines[0], out.stderr
+    assert sorted(p.name for p in project.iterdir()) == ["systems"]
+    bare = _certify(project)
+    assert bare.returncode == 2 and "Commands:" in bare.stderr  # no arguments: the help
+    helped = _certify(project, "run", "--help")
+    assert helped.returncode == 0 and "Usage:" in helped.stdout
