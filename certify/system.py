@@ -22,6 +22,7 @@ import sympy
 
 from certify.expr.functions import DIST
 from certify.expr.parser import ExprError, Scope, make_function, parse_expression
+from certify.spec.errors import SpecError
 from certify.spec.faces import check_bounds_faces
 from certify.spec.loader import Spec, load_spec, steering_input_names
 from certify.spec.periodic import check_c_periodic
@@ -180,8 +181,18 @@ class System:
 
 
 def load_system(path: str | Path) -> System:
-    """Load, validate and build; raise SpecError on anything off-contract."""
-    return build_system(load_spec(path))
+    """Load, validate and build; raise SpecError on anything off-contract, including a spec the kernel's own
+    reader refuses (no certificate of it could ever be checked, so nothing runs: exit 2, not fifteen UNKNOWNs)."""
+    spec = load_spec(path)
+    system = build_system(spec)
+    from certify.kernel.spec import SpecError as KernelSpecError
+    from certify.kernel.spec import read_spec
+
+    try:
+        read_spec(spec.text.encode("utf-8"))
+    except KernelSpecError as exc:
+        raise SpecError(spec.path, "", f"the kernel's reader refuses this spec: {exc}") from None
+    return system
 
 
 def build_system(spec: Spec) -> System:
