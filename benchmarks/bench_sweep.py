@@ -16,8 +16,9 @@ physical core, or a host that is busy, the copies run slower side by side and no
 reach 2x).
 
 Dask is timed two ways, each configuration `--repeat` times (default 3), one worker and two
-alternating so that a host whose speed drifts weighs on both alike; the ratio printed is the
-median of the pairs' ratios:
+alternating so that a host whose speed drifts weighs on both alike, the machine's ceiling
+measured before each round; printed: each pair's ratio, its share of its round's ceiling, and
+the median of the pairs' ratios:
 - end to end: `certify sweep --executor dask --workers N` as a user runs it, the LocalCluster's
   start (worker processes spawned, Dask imported) and close inside the timing;
 - on a running cluster: the `--scheduler ADDRESS` path (`certify sweep --executor dask
@@ -133,13 +134,14 @@ def main(argv: list[str]) -> int:
 
         once("local, in this process", run, "local", 1, ks, radii, only, disks)
         once("local pool, 2 workers", run, "local", 2, ks, radii, only, disks)
+        ceilings = []
         for r in range(repeat):  # one worker and two alternate, first one then the other
+            ceilings.append(machine_ceiling())  # the host's own 2-over-1 now, beside this round's pairs
             order = (1, 2) if r % 2 == 0 else (2, 1)
             for w in order:
                 once(f"dask, {w} worker{'s' if w > 1 else ''}", run, "dask", w, ks, radii, only, disks)
             for w in order:
                 once(f"running cluster, {w} worker{'s' if w > 1 else ''}", run_on_cluster, w, ks, radii, only, disks)
-    ceiling = machine_ceiling()
     base = runs["local, in this process"][0]
     print(f"certify sweep of {n} specs ({disks} disks: navigation.k in {ks} x disks[0].radius in {radii}), "
           f"obligations {', '.join(only)}")
@@ -151,6 +153,10 @@ def main(argv: list[str]) -> int:
             shown = label if len(rs) == 1 else f"{label} #{i + 1}"
             print(f"{shown:31} {r['wall']:8.2f} {r['cpu']:11.2f} {r['children']:13.2f} {r['items_cpu']:12.2f} "
                   f"{r['check_cpu']:18.2f}  {same}")
+    tops = [c["serial"] / c["parallel"] for c in ceilings]
+    copies = ", ".join(f"{c['alone']:.2f}/{c['together']:.2f} s" for c in ceilings)
+    print(f"machine ceiling before each round (a fixed task twice, one after the other vs at once in two processes): "
+          f"{', '.join(f'{t:.2f}x' for t in tops)} wall; CPU per copy alone / side by side {copies}")
     ratios = {}
     for how in ("dask", "running cluster"):
         one, two = runs[f"{how}, 1 worker"], runs[f"{how}, 2 workers"]
@@ -160,15 +166,10 @@ def main(argv: list[str]) -> int:
                 else "on a running cluster (--scheduler ADDRESS; workers import certify in their first item)")
         print(f"wall speed-up, 2 workers over 1, {what}: {ratios[how]:.2f}x, the median of "
               f"{', '.join(f'{p:.2f}x' for p in pairs)} (items CPU {_median([a['items_cpu'] for a in one]):.1f} s "
-              f"vs {_median([b['items_cpu'] for b in two]):.1f} s: the same work)")
+              f"vs {_median([b['items_cpu'] for b in two]):.1f} s: the same work); of each round's ceiling "
+              f"{', '.join(f'{p / t:.0%}' for p, t in zip(pairs, tops))}")
     pool = runs["local pool, 2 workers"][0]
     print(f"baseline, the local process pool of 2 workers over this process: {base['wall'] / pool['wall']:.2f}x wall")
-    print(f"machine ceiling (a fixed task twice, one after the other vs at once in two processes): "
-          f"{ceiling['serial'] / ceiling['parallel']:.2f}x wall; CPU per copy {ceiling['alone']:.2f} s alone, "
-          f"{ceiling['together']:.2f} s side by side ({ceiling['together'] / ceiling['alone']:.2f}x)")
-    top = ceiling["serial"] / ceiling["parallel"]
-    print(f"the 2-over-1 speed-ups are {ratios['dask'] / top:.0%} (end to end) and {ratios['running cluster'] / top:.0%}"
-          f" (running cluster) of the machine's ceiling measured now")
     verdicts = sorted({v for vs in base["verdicts"].values() for v in vs})
     print(f"verdicts: {verdicts}; {len(base['bytes'])} certificate files compared byte for byte in each run")
     ok = all(r["verdicts"] == base["verdicts"] and r["bytes"] == base["bytes"] for rs in runs.values() for r in rs)
