@@ -79,23 +79,33 @@ def _check_ids(only) -> tuple[str, ...]:
 
 class _Group(click.Group):
     def main(self, args=None, prog_name=None, **extra):
-        """click's main, with a usage error as one line on stderr (exit 2) instead of a usage block."""
-        extra.pop("standalone_mode", None)
+        """click's main, with a usage error as one line on stderr (exit 2) instead of a usage block; with
+        standalone_mode=False the caller gets click's exceptions and return value, as from click."""
+        standalone = extra.pop("standalone_mode", True)
         try:
-            return super().main(args, prog_name, standalone_mode=False, **extra)
+            rv = super().main(args, prog_name, standalone_mode=False, **extra)
         except click.UsageError as exc:
+            if not standalone:
+                raise
             if type(exc).__name__ == "NoArgsIsHelpError":  # no arguments at all: the help is the message
                 click.echo(exc.format_message(), err=True)
                 sys.exit(exc.exit_code)
-            where = exc.ctx.command_path if exc.ctx is not None else "certify"
+            where = getattr(exc, "certify_command", None) or (exc.ctx.command_path if exc.ctx else "certify")
             click.echo(f"{where}: {exc.format_message()} (see {where} --help)", err=True)
             sys.exit(exc.exit_code)
         except click.ClickException as exc:
+            if not standalone:
+                raise
             click.echo(f"certify: {exc.format_message()}", err=True)
             sys.exit(exc.exit_code)
         except click.Abort:
+            if not standalone:
+                raise
             click.echo("certify: aborted", err=True)
             sys.exit(1)
+        if not standalone:
+            return rv
+        sys.exit(rv if isinstance(rv, int) else 0)
 
     def invoke(self, ctx):
         from certify.faults import EXIT_INTERRUPTED, escape_unencodable_output
@@ -103,6 +113,10 @@ class _Group(click.Group):
         escape_unencodable_output()
         try:
             return super().invoke(ctx)
+        except click.UsageError as exc:
+            if ctx.invoked_subcommand and (exc.ctx is None or exc.ctx is ctx):  # raised parsing the subcommand
+                exc.certify_command = f"{ctx.command_path} {ctx.invoked_subcommand}"
+            raise
         except KeyboardInterrupt:
             done = f"; {RUN_LOG.summary()}" if ctx.invoked_subcommand == "run" else ""
             click.echo(f"certify: interrupted (Ctrl-C){done}", err=True)
@@ -238,16 +252,22 @@ def run(specs, only, as_json, seed, samples, proofs, seconds, max_boxes, reprodu
 
         for line in annotations(outputs):
             click.echo(line)
-    _note_root(Path(proofs))
+    _note_root(Path(proofs), [r.certificate for _, results in outputs for r in results if r.certificate])
     sys.exit(_combine(codes))
 
 
-def _note_root(proofs: Path) -> None:
-    """Certificates outside a folder named proofs check only when `certify check` is told their root: say how."""
-    folder = proofs.resolve()
-    if folder.name != "proofs" and any(folder.rglob("*.json")):
-        click.echo(f"certify: note: the certificates are in {proofs.as_posix()}, not in a folder named proofs; "
-                   f"check them with `certify check {proofs.as_posix()} --root {folder.parent.as_posix()}`", err=True)
+def _note_root(proofs: Path, written: list[str]) -> None:
+    """Certificates outside a folder named proofs check only when `certify check` is told their root: say how.
+    A certificate is inside one when a folder on its absolute path (as given, not through symlinks: the
+    kernel's rule) is named proofs."""
+    import os
+    import shlex
+
+    if not any(all(p.name != "proofs" for p in Path(os.path.abspath(c)).parents) for c in written):
+        return
+    root = Path(os.path.abspath(proofs)).parent.as_posix()
+    click.echo(f"certify: note: the certificates are in {proofs.as_posix()}, not in a folder named proofs; check "
+               f"them with `certify check {shlex.quote(proofs.as_posix())} --root {shlex.quote(root)}`", err=True)
 
 
 def _combine(codes) -> int:
@@ -258,17 +278,19 @@ def _combine(codes) -> int:
     return EXIT_OK
 
 
-def _check_outputs(systems, proofs: Path, junit, only=(), files=()) -> None:
-    """Exit 2 before anything runs when the outputs cannot be written or could not be checked: --proofs, the
-    certificate of each system and obligation to run (`only`, else every one), --junit, and `files` ((path,
-    option) pairs: reports, pictures, sweep files)."""
+def _check_outputs(systems, proofs: Path, junit, only=(), files=(), in_place=(), root: bool = True) -> None:
+    """Exit 2 before anything runs when the outputs cannot be written or could not be checked: the spec
+    inside the project (`root`), --proofs, the certificate of each system and obligation to run (`only`, else
+    every one), --junit, `files` ((path, option) pairs replaced atomically: reports, sweep variants) and
+    `in_place` (pairs written in place: sweep summaries)."""
     from certify.certificates import certificate_path
     from certify.faults import file_problem, folder_problem, outputs_problem, root_problem
     from certify.obligations import IDS
 
     certificates = [(certificate_path(proofs, s.name, oid), "--proofs") for s in systems for oid in (only or IDS)]
-    problem = (root_problem(systems, proofs) or (junit and file_problem(Path(junit), "--junit"))
-               or folder_problem(proofs, "--proofs") or outputs_problem([*certificates, *files]))
+    problem = ((root and root_problem(systems, proofs)) or (junit and file_problem(Path(junit), "--junit"))
+               or folder_problem(proofs, "--proofs") or outputs_problem([*certificates, *files])
+               or outputs_problem(in_place, in_place=True))
     if problem:
         raise UsageFailure(problem)
 
@@ -414,4 +436,4 @@ def _attach_commands():
 _attach_commands()
 
 if __name__ == "__main__":
-    sys.exit(main())
+    main()

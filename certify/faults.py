@@ -72,19 +72,20 @@ def file_problem(path: Path, option: str) -> str | None:
     return folder_problem(parent, option)  # a missing folder is created when the file is written
 
 
-def outputs_problem(files) -> str | None:
+def outputs_problem(files, in_place: bool = False) -> str | None:
     """Why one of `files` ((path, option naming it) pairs) cannot be written later, or None; nothing is left behind.
 
-    Each file is written atomically (a temporary file beside it, then a rename), so its path must not be a
-    folder and its folder must take a new file: the nearest existing folder on the way gets one probe, however
-    many files go there.
+    A path must not be a folder and its folder must take a new file: the nearest existing folder on the way
+    gets one probe, however many files go there.  Certificates, reports and sweep variants are replaced
+    atomically (a temporary file beside them, then a rename) and only when their bytes change, so an existing
+    read-only one is fine; files written in place (`in_place`: pictures, sweep summaries) must be writable.
     """
     probed: dict[Path, str | None] = {}
     for path, option in files:
         path = Path(path)
         if path.is_dir():
             return f"{option} {path}: is a folder"
-        if path.exists() and not os.access(path, os.W_OK):
+        if in_place and path.exists() and not os.access(path, os.W_OK):
             return f"{option} {path}: not writable"
         parent = path.parent if str(path.parent) else Path(".")
         if parent not in probed:

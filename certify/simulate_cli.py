@@ -85,11 +85,11 @@ def simulate(spec, runs, seed, horizon, as_json, force, proofs, out, figures):
 def _check_figures(folder: Path, option: str) -> None:
     """Exit 2 before anything runs when a picture could not be written into `folder` (a file there, a folder at
     a picture's path, no room for a new file)."""
-    from certify.automaton.figures import TITLES
     from certify.faults import outputs_problem
 
-    stems = [*TITLES, "simulation-progress"]
-    problem = outputs_problem([(folder / f"{stem}.{ext}", option) for stem in stems for ext in ("png", "svg")])
+    stems = ("simulation-modes", "simulation-phi")  # written for every system; the others depend on B and on E
+    problem = outputs_problem([(folder / f"{stem}.{ext}", option) for stem in stems for ext in ("png", "svg")],
+                              in_place=True)
     if problem:
         raise UsageFailure(problem)
 
@@ -168,6 +168,8 @@ def _print_summary(s: dict) -> None:
         click.echo(f"  certified bound (automaton.progress): N = {p['N']} switches, T = {p['T']:.4g}; worst of "
                    f"{p['reached_outside_E']} runs from outside E{top}: {p['max_switches']} switches, time "
                    f"{p['max_time']:.4g}")
+        if p.get("stalled_outside_E"):
+            click.echo(f"  {p['stalled_outside_E']} stalled runs from outside E are not compared with N and T")
         for v in p["violations"][:10]:
             click.echo(f"  CERTIFICATE FAILURE: run {v['run']} took {v['switches']} switches and time {v['time']:.4g}, "
                        "beyond the certified N or T")

@@ -68,11 +68,12 @@ def sweep(specs, grid, grid_file, name, only, executor, scheduler, workers, as_j
 
     variants = [e for e in plan.entries if e.variant is not None]  # loaded once written, named by the grid
     folder = "the sweep's folder (sweeps/<--name>)"
-    files = [(plan.folder / "sweep.json", folder), (plan.folder / "sweep.html", folder),
-             *((e.spec, folder) for e in variants),
+    files = [*((e.spec, folder) for e in variants),
              *((certificate_path(Path(proofs), e.variant.name, oid), "--proofs") for e in variants
                for oid in (only or IDS))]
-    _check_outputs([e.system for e in plan.entries if e.system is not None], Path(proofs), None, only, files)
+    summaries = [(plan.folder / "sweep.json", folder), (plan.folder / "sweep.html", folder)]
+    _check_outputs([e.system for e in plan.entries if e.system is not None], Path(proofs), None, only, files,
+                   summaries)
     names = [e.variant.name if e.variant is not None else e.system.name for e in plan.entries]
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:

@@ -78,4 +78,6 @@ def compare(system, runs, bounds: dict, horizon: float) -> dict:
             "reached_outside_E": int(reached.sum()), "max_switches": worst_n, "max_time": worst_t,
             "switch_ratio": bounds["N"] / worst_n if worst_n else None,
             "time_ratio": bounds["T"] / worst_t if worst_t else None,
-            "horizon_below_T": bool(horizon < bounds["T"]), "violations": violations}
+            "horizon_below_T": bool(horizon < bounds["T"]), "violations": violations,
+            # a stalled run (the simulator could not follow a DRIVE field that is not smooth) is not compared
+            "stalled_outside_E": int(((runs.outcome == Outcome.STALLED) & outside).sum())}

@@ -64,10 +64,11 @@ BISECTIONS = 48
 ZERO_LENGTH = 1e-12
 STEER_SAMPLES = 257
 # A run whose last STALL_ROUNDS rounds (each one DRIVE step, or one closed-form STEER or DONE) moved its clock by
-# less than STALL_FRACTION of the horizon has stalled: steps that small for that long come from a field that is
-# not smooth where the run is (it slides along a kink of gamma, say), not from a smooth DRIVE field, whose
-# steps are bounded below away from the guards.  It ends there, with its own outcome, instead of spending
-# the round budget one tiny step per round.
+# less than STALL_FRACTION of min(horizon, STALL_ROUNDS h_max) (what those rounds could move it at most: steps
+# are capped at h_max, whatever the horizon) has stalled: steps that small for that long come from a field
+# that is not smooth where the run is (it slides along a kink of gamma, say), not from a smooth DRIVE field,
+# whose steps are bounded below away from the guards.  It ends there, with its own outcome, instead of
+# spending the round budget one tiny step per round.
 STALL_ROUNDS = 1000
 STALL_FRACTION = 1e-6
 
@@ -467,12 +468,13 @@ def _round(f: _Fleet) -> None:
 
 def _end_stalls(f: _Fleet, idx) -> None:
     """Count the round for the runs idx; a run whose last STALL_ROUNDS rounds moved its clock by less than
-    STALL_FRACTION of the horizon (and is still running) ends as STALLED."""
+    STALL_FRACTION of min(horizon, STALL_ROUNDS h_max) (and is still running) ends as STALLED."""
     f.window_rounds[idx] += 1
     full = idx[f.window_rounds[idx] >= STALL_ROUNDS]
     if not full.size:
         return
-    stalled = full[(f.outcome[full] == Outcome.RUNNING) & (f.t[full] - f.window_t[full] < STALL_FRACTION * f.horizon)]
+    least = STALL_FRACTION * min(f.horizon, STALL_ROUNDS * f.tol.h_max)
+    stalled = full[(f.outcome[full] == Outcome.RUNNING) & (f.t[full] - f.window_t[full] < least)]
     f.finish(stalled, Outcome.STALLED, f.t[stalled])
     f.window_rounds[full], f.window_t[full] = 0, f.t[full]
 

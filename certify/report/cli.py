@@ -27,7 +27,9 @@ def report(specs, output, seed, samples, proofs, seconds, max_boxes, reproducibl
     from certify.ui import Progress
 
     systems = cli._load_all(specs)
-    cli._check_outputs(systems, Path(proofs), None, files=[(Path(output) / f"{s.name}.html", "-o") for s in systems])
+    # a report's certificates need not be checkable from a project (certify run's rule): no root rule here
+    cli._check_outputs(systems, Path(proofs), None, files=[(Path(output) / f"{s.name}.html", "-o") for s in systems],
+                       root=False)
     codes = []
     from certify.obligations import IDS
 

@@ -193,6 +193,30 @@ def test_a_run_sliding_along_a_kink_of_gamma_ends_stalled(tmp_path):
     assert runs.drive_steps + runs.rejected_steps < 40 * STALL_ROUNDS
 
 
-def test_smooth_runs_never_stall(sims):
-    for name, (_, _, runs) in sims.items():
-        assert not np.any(runs.outcome == Outcome.STALLED), name
+def test_smooth_runs_never_stall_even_with_short_windows(sims, monkeypatch):
+    """With windows of 5 rounds instead of 1,000 (the paper's runs take up to a few hundred rounds), every
+    paper run ends as it does with the rule out of reach: a smooth DRIVE field keeps the clock moving."""
+    import certify.automaton.simulator as simulator
+
+    monkeypatch.setattr(simulator, "STALL_ROUNDS", 5)
+    for name, (system, starts, runs) in sims.items():
+        short = simulate(system, starts, Options(horizon=200.0, record=0))
+        assert not np.any(short.outcome == Outcome.STALLED), name
+        assert np.array_equal(short.outcome, runs.outcome) and np.array_equal(short.time, runs.time), name
+
+
+def test_the_stall_bound_does_not_grow_with_the_horizon(monkeypatch):
+    """Steps are capped at h_max: a smooth run at a huge horizon moves its clock at most STALL_ROUNDS h_max per
+    window, which must not count as stalled (the bound is a fraction of min(horizon, STALL_ROUNDS h_max))."""
+    from pathlib import Path
+
+    from scipy.optimize import root
+
+    import certify.automaton.simulator as simulator
+
+    monkeypatch.setattr(simulator, "STALL_ROUNDS", 50)
+    system = load_system(Path(__file__).resolve().parents[2] / "systems" / "failing" / "sphere_world_small_k.toml")
+    sol = root(lambda x: system.numeric.g(np.array(x)[:, None])[:, 0], (-2.6474, -2.4789), tol=1e-14)
+    near = np.array([[1.0, sol.x[0] + 0.05, sol.x[1] - 0.05]])  # slides into the spurious minimum and sits there
+    runs = simulate(system, near, Options(horizon=2e9, max_rounds=400))
+    assert runs.outcome[0] != Outcome.STALLED

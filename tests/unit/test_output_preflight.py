@@ -24,7 +24,32 @@ def _files(project: Path) -> set[str]:
     return {p.relative_to(project).as_posix() for p in project.rglob("*") if p.is_file()}
 
 
-def test_outputs_problem_probes_each_folder_once_and_names_the_file(tmp_path):
+def test_a_read_only_file_is_refused_only_where_it_is_written_in_place(tmp_path, monkeypatch):
+    """Certificates, reports and variants are replaced by rename (and only when their bytes change): a read-only
+    one is fine; pictures and sweep summaries are written in place."""
+    import os
+
+    target = tmp_path / "a.json"
+    target.write_text("{}\n")
+    monkeypatch.setattr(os, "access", lambda path, mode: False)  # as a user without write permission on it
+    assert outputs_problem([(target, "--proofs")]) is None
+    assert outputs_problem([(target, "--out")], in_place=True) == f"--out {target}: not writable"
+
+
+def test_report_keeps_no_root_rule(tmp_path):
+    """certify report wrote reports for specs outside the working project before the outputs check; it still
+    does (only certify run refuses them, since certify check would reject their certificates)."""
+    from certify.cli import UsageFailure, _check_outputs
+    from certify.system import load_system
+
+    system = load_system(ROOT / "systems" / "unicycle.toml")  # outside tmp_path
+    proofs = tmp_path / "proofs"
+    _check_outputs([system], proofs, None, files=[(tmp_path / "reports" / "unicycle.html", "-o")], root=False)
+    with pytest.raises(UsageFailure, match="outside"):
+        _check_outputs([system], proofs, None)
+
+
+def test_outputs_problem_names_the_file_and_leaves_nothing_behind(tmp_path):
     (tmp_path / "taken").mkdir()
     (tmp_path / "plain").write_text("x\n")
     assert outputs_problem([(tmp_path / "a" / "b.json", "--x"), (tmp_path / "c.json", "--x")]) is None
