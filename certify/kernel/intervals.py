@@ -11,7 +11,7 @@ A comparison of values (fmpq, Iv or arb ball) holds for every point of both side
 from __future__ import annotations
 
 from fractions import Fraction
-from functools import cache
+from functools import cache, lru_cache
 
 from flint import arb, ctx, fmpq
 
@@ -206,6 +206,13 @@ def may_hit(lo: fmpq, hi: fmpq, c, step: int) -> bool:
 
 def _trig(a, name: str):
     lo, hi = bounds(a)
+    return _trig_range(lo, hi, name, ctx.prec)
+
+
+@lru_cache(maxsize=1 << 16)
+def _trig_range(lo: fmpq, hi: fmpq, name: str, prec: int):
+    """sin or cos over [lo, hi] (at arb precision prec): a pure function of its arguments, so it is remembered
+    (a contact check meets the same ranges of s many times: 75%-94% of its calls repeat one)."""
     if hi - lo >= 6:
         return Iv(fmpq(-1), fmpq(1))
     (l1, h1), (l2, h2) = (_arb_bounds(getattr(arb(x), name)()) for x in (lo, hi))
