@@ -81,12 +81,11 @@ class _Group(click.Group):
     def main(self, args=None, prog_name=None, **extra):
         """click's main, with a usage error as one line on stderr (exit 2) instead of a usage block; with
         standalone_mode=False the caller gets click's exceptions and return value, as from click."""
-        standalone = extra.pop("standalone_mode", True)
+        if not extra.pop("standalone_mode", True):
+            return super().main(args, prog_name, standalone_mode=False, **extra)
         try:
             rv = super().main(args, prog_name, standalone_mode=False, **extra)
         except click.UsageError as exc:
-            if not standalone:
-                raise
             if type(exc).__name__ == "NoArgsIsHelpError":  # no arguments at all: the help is the message
                 click.echo(exc.format_message(), err=True)
                 sys.exit(exc.exit_code)
@@ -94,17 +93,11 @@ class _Group(click.Group):
             click.echo(f"{where}: {exc.format_message()} (see {where} --help)", err=True)
             sys.exit(exc.exit_code)
         except click.ClickException as exc:
-            if not standalone:
-                raise
             click.echo(f"certify: {exc.format_message()}", err=True)
             sys.exit(exc.exit_code)
         except click.Abort:
-            if not standalone:
-                raise
             click.echo("certify: aborted", err=True)
             sys.exit(1)
-        if not standalone:
-            return rv
         sys.exit(rv if isinstance(rv, int) else 0)
 
     def invoke(self, ctx):
@@ -278,16 +271,19 @@ def _combine(codes) -> int:
     return EXIT_OK
 
 
-def _check_outputs(systems, proofs: Path, junit, only=(), files=(), in_place=(), root: bool = True) -> None:
+def _check_outputs(systems, proofs: Path, junit, only=(), files=(), in_place=(), root: bool = True,
+                   names=()) -> None:
     """Exit 2 before anything runs when the outputs cannot be written or could not be checked: the spec
-    inside the project (`root`), --proofs, the certificate of each system and obligation to run (`only`, else
-    every one), --junit, `files` ((path, option) pairs replaced atomically: reports, sweep variants) and
-    `in_place` (pairs written in place: sweep summaries)."""
+    inside the project (`root`), --proofs, the certificate of each system (and of each of `names`: systems not
+    loaded yet, a sweep's variants) and obligation to run (`only`, else every one), --junit, `files` ((path,
+    option) pairs replaced atomically: reports, sweep variants) and `in_place` (pairs written in place: sweep
+    summaries)."""
     from certify.certificates import certificate_path
     from certify.faults import file_problem, folder_problem, outputs_problem, root_problem
     from certify.obligations import IDS
 
-    certificates = [(certificate_path(proofs, s.name, oid), "--proofs") for s in systems for oid in (only or IDS)]
+    certificates = [(certificate_path(proofs, name, oid), "--proofs") for name in [*(s.name for s in systems), *names]
+                    for oid in (only or IDS)]
     problem = ((root and root_problem(systems, proofs)) or (junit and file_problem(Path(junit), "--junit"))
                or folder_problem(proofs, "--proofs") or outputs_problem([*certificates, *files])
                or outputs_problem(in_place, in_place=True))

@@ -63,17 +63,11 @@ def sweep(specs, grid, grid_file, name, only, executor, scheduler, workers, as_j
         plan = prepare(list(specs), axes, Path(proofs), name)
     except (GridError, SpecError) as exc:
         raise UsageFailure(str(exc)) from None
-    from certify.certificates import certificate_path
-    from certify.obligations import IDS
-
     variants = [e for e in plan.entries if e.variant is not None]  # loaded once written, named by the grid
     folder = "the sweep's folder (sweeps/<--name>)"
-    files = [*((e.spec, folder) for e in variants),
-             *((certificate_path(Path(proofs), e.variant.name, oid), "--proofs") for e in variants
-               for oid in (only or IDS))]
     summaries = [(plan.folder / "sweep.json", folder), (plan.folder / "sweep.html", folder)]
-    _check_outputs([e.system for e in plan.entries if e.system is not None], Path(proofs), None, only, files,
-                   summaries)
+    _check_outputs([e.system for e in plan.entries if e.system is not None], Path(proofs), None, only,
+                   [(e.spec, folder) for e in variants], summaries, names=[e.variant.name for e in variants])
     names = [e.variant.name if e.variant is not None else e.system.name for e in plan.entries]
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:

@@ -417,7 +417,6 @@ def _check_bits(value, text: str) -> None:
         raise ExprError(f"a number in this expression exceeds {MAX_NUMBER_BITS} bits", text[:40])
 
 
-
 def _suggest(name: str, candidates: list[str]) -> str:
     close = difflib.get_close_matches(name, candidates, n=1)
     return f" (did you mean {close[0]!r}?)" if close else ""
