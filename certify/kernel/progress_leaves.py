@@ -164,7 +164,7 @@ class Leaves:
         self.gain = spec.gain("drive_gain")
         self.log = spec.plans().get("projection", "log") == "log"
         self.root = Tape([power(("var", "w"), num(1 + Fraction(1, spec.k)))], ("w",))
-        self.u1 = Tape([_drive(spec)[1]], ("v",))
+        self.u1 = Tape(list(_drive(spec)[0][1:]), ("v",))  # DRIVE's s' = u1(v) (not delta(u(v)) = v)
         self.s_range = steering_range(spec)[0]
         self.names = (spec.steering[0],) + spec.body
 

@@ -25,6 +25,7 @@ from certify.kernel.spec import read_spec
 from tests.conformance.test_progress import ONE_DISK
 from tests.conftest import coarse_progress
 
+TURN = 50  # DRIVE's s' = TURN v in test_drift_counts_the_steering_input_of_drive
 K, GAIN, DEST, DISK, R0 = 3, 1.0, np.array([1.0, 0.0]), (np.array([-0.6, 0.0]), 0.4), 2.0
 
 
@@ -89,3 +90,49 @@ def test_drive_leaf_rates_hold_along_the_flow(tmp_path, projection):
                 assert abs(da) <= drift * (1 + 1e-4) + 1e-6, (q, s, da, drift)
                 drifts += 1
     assert checked > 1000 and drifts >= checked // 16, (checked, drifts)
+
+
+def test_drift_counts_the_steering_input_of_drive(tmp_path):
+    """[plans.drive] u1 = "TURN * v" (U1 = [-TURN, TURN]): DRIVE turns s at TURN times the driving value, so the alignment drifts
+    through s as well as b.  On every drive leaf, at sampled (s, b) with a >= align_leave, the finite-difference
+    d/dt a along (s', b') = (TURN v, c(s) v) stays below the leaf's drift L: the kernel bounds |s'| by |u1(v)|, not
+    by |delta(u(v))| = |v|."""
+    text = ONE_DISK.replace('u1 = "0"', f'u1 = "{TURN} * v"').replace("u1 = [-1.0, 1.0]", f"u1 = [-{TURN}.0, {TURN}.0]")
+    path = tmp_path / "turning.toml"
+    path.write_text(text)
+    system = load_spec(path)
+    ev = coarse_progress(system)
+    assert ev.claim == "PROVED", ev.reason
+    cert, spec = ev.certificate, read_spec(path.read_bytes())
+    th = thresholds(spec)
+    lam, tool = float(th["align_leave"]), Leaves(spec, th["align_leave"])
+    drive = [(leaf, idx) for leaf, kind, idx in leaves(cert["tree"], box(cert["domain"], 2, "domain"), "oed|gh")
+             if kind == "d"]
+    rng = np.random.default_rng(11)
+    headings = np.linspace(0.0, 2 * math.pi, 360, endpoint=False)
+
+    def align(s, q):
+        gy = _grads(q)[0]
+        return abs(gy @ np.array([math.cos(s), math.sin(s)])) / np.linalg.norm(gy)
+
+    checked, worst = 0, 0.0
+    for leaf, idx in drive[::2]:
+        drift = float(tool.drive(leaf, Fraction(cert["probes"][idx]))[1])
+        lo = np.array([float(a) for a, _ in leaf])
+        hi = np.array([float(b) for _, b in leaf])
+        for q in lo + (hi - lo) * rng.random((3, 2)):
+            if np.sum(q ** 2) >= R0 ** 2 - 1e-2 or np.sum((q - DISK[0]) ** 2) <= DISK[1] ** 2 + 1e-2:
+                continue
+            gy = _grads(q)[0]
+            for s in headings[::9]:
+                c = np.array([math.cos(s), math.sin(s)])
+                if abs(gy @ c) / np.linalg.norm(gy) < lam + 1e-6:
+                    continue
+                p = -(gy @ c)  # pi_log
+                v = -GAIN * p / (1 + abs(p))
+                h = 1e-5 / max(abs(v), 1e-12)  # a time step
+                da = (align(s + TURN * v * h, q + c * v * h) - align(s - TURN * v * h, q - c * v * h)) / (2 * h)
+                assert abs(da) <= drift * (1 + 1e-4) + 1e-6, (q, s, da, drift)
+                worst, checked = max(worst, abs(da) / drift), checked + 1
+    assert checked > 200, checked
+    assert worst > 0.1, worst  # the check meets drifts of the order of L (on the old s_max = |v| it exceeded 1)
