@@ -10,12 +10,16 @@ whatever the positive factor.  A "d:i" leaf has P >= |f(s_i, b)| >= P_lo > 0 (pr
   a >= align_leave = lam: |pi| >= X_phi and |pi_log| >= X_log from |f| >= lam P_lo, so -d/dt phi = gain |pi| |p| /
   (1 + |p|) >= gain X_phi X_p / (1 + X_p) and d/dt y >= gain X_log X_p / (1 + X_p), X_p the bound of the projection's
   p (pi_log for "log", pi for "phi"), every quantity bounded over the leaf and B (each e_j >= 0).
-- Drift: |d/dt a| <= (|f_s| |u1(v)| + 2 sum_i |f_bi| |c_i| |v|) / P_lo (s over S; P is a max over s, Lipschitz),
-  |v| <= gain p_hi / (1 + p_hi) with p_hi >= |p| over S and the leaf (slow where pi is small, near saddles).
-- STEER (b fixed) steers to z_mu(b) in C_phi(b), a maximiser z of |f(., b)| (paper 4.1.2): f_s(z) = 0, so
-  a(z + w) >= 1 - K w^2 / 2, K = max |f_ss| / P_lo:
-  a >= align_enter once |w| <= w_enter.  w' = sat(-(gain/2) sin w) takes at most
-  (2 / gain) log(1 / (tan(theta / 2) tan(w1 / 2))) + pi / cap from |w0| <= pi - theta to |w1|; DONE likewise.
+- Drift: |d/dt a| <= (sum_a |f_sa| |u1_a(v)| + 2 sum_i |f_bi| |c_i| |v|) / P_lo (s over S, s_a' = u1_a(v) the
+  DRIVE inputs of [plans.drive], a < m = dim S; P is a max over s, Lipschitz in b), |v| <= gain p_hi / (1 + p_hi)
+  with p_hi >= |p| over S and the leaf (slow where pi is small, near saddles).
+- STEER (b fixed) steers to z_mu(b) in C_phi(b), a maximiser z of |f(., b)| over the torus S (paper 4.1.2):
+  grad_s f(z) = 0, so a(z + w) >= 1 - K |w|^2 / 2 with K >= max over S x leaf of the infinity norm of f's s-Hessian
+  (>= its spectral norm) over P_lo, and |w|^2 <= m max_a w_a^2: a >= align_enter once every |w_a| <= w_enter,
+  K m w_enter^2 <= 2 (1 - align_enter).  Each coordinate turns by w_a' = sat_a(-(gain/2) sin w_a), |w_a| never
+  rising, which takes at most (2 / gain) log(1 / (tan(theta / 2) tan(w1 / 2))) + pi / cap from |w_a0| <= pi - theta
+  to |w1| (cap = min(-lo_a, hi_a) of U1's a-th interval; the least over a bounds them all); DONE likewise to
+  sin^2(w_a / 2) <= nest_tol / m, so sum_a DIST(w_a) <= nest_tol.
 - Count: the phi bands [l_i, l_i+1] (l_0 = done_phi, the last phi_top) each carry a coordinate x_i: phi itself
   (width w_i = l_i+1 - l_i, the leaf's rate r of -d/dt phi) or y = log(beta / gamma^k) (phi^k = 1 / (1 + e^y), so the
   band is y in [y(l_i+1), y(l_i)], width w_i >= log(psi(l_i) / psi(l_i+1)) with psi(l) = 1 / l^k - 1, l_i+1 < 1, and
@@ -30,7 +34,7 @@ whatever the positive factor.  A "d:i" leaf has P >= |f(s_i, b)| >= P_lo > 0 (pr
 E is the union of the boxes of the listed zeros (Krawczyk re-checked: one critical point each, of index >= 1,
 never a minimum) grown by eta.  The claim: from every (s, b), b in B outside E with phi(b) <= phi_top, the
 automaton reaches DONE's goal or enters E after at most N switches and within time T, unless a STEER or DONE phase
-starts with s within theta of the antipode of its target.
+starts with some steering coordinate s_a within theta of the antipode of its target's.
 
 The exception at the top (phi_top < 1; phi_top = 1 is none): STEER and DONE fix b (decoupled, re-checked) and DRIVE
 gives d/dt phi = pi delta(v) = -gain pi p / (1 + |p|) <= 0 (p = pi or pi_log, of the sign of pi), so phi never rises
@@ -52,7 +56,7 @@ from fractions import Fraction
 
 from certify.kernel.balls import DomainError, Tape
 from certify.kernel.boxes import CertError, box, evidence, integer, leaves, rational
-from certify.kernel.calculus import add, call, div, mul, num
+from certify.kernel.calculus import add, call, div, mul, num, periodic
 from certify.kernel.component import check_component
 from certify.kernel.domain import check_domain, inside_translate, point_in_box
 from certify.kernel.exact import decoupled, saturation_keeps_sign
@@ -60,7 +64,8 @@ from certify.kernel.navigation import _read_zero, check_zero, navigation_field
 from certify.kernel.plans import _realizes
 from certify.kernel.progress_leaves import BITS, Leaves, _hi, outward
 
-__all__ = ["BITS", "Leaves", "check_progress", "outward", "progress_bounds", "rotation_bound", "thresholds"]
+__all__ = ["BITS", "Leaves", "check_progress", "outward", "periodic_dynamics", "progress_bounds", "rotation_bound",
+           "steer_done_times", "thresholds"]
 
 DEFAULTS = {"align_enter": Fraction(99, 100), "align_leave": Fraction(9, 10), "done_phi": Fraction(1, 1000),
             "nest_tol": Fraction(1, 10000)}
@@ -131,6 +136,37 @@ def top_text(phi_top: Fraction) -> str:
     return f"with phi <= {shown if Fraction(shown) == phi_top else phi_top} "
 
 
+def periodic_dynamics(spec) -> None:
+    """S a torus of headings and c visibly 2 pi-periodic in every steering coordinate (and in every body coordinate
+    on a torus B): the STEER argument needs grad_s f = 0 at a maximiser of |f(., b)| over S, and every bound over
+    [0, 2 pi]^m (and over B's root box) must hold at the points a run reaches (calculus.periodic, syntactic)."""
+    if spec.steering_bounds is not None:
+        raise CertError("progress", "the STEER bound needs a circle of headings (an interval S is not handled)")
+    for name in spec.steering + (spec.body if spec.periodic else ()):
+        if not all(periodic(cj, name) for cj in spec.c):
+            raise CertError("domain", f"c is not visibly 2*pi-periodic in {name}: the bounds over one turn do not "
+                            "hold where a run goes (and a maximiser of |pi(., b)| at the seam need not be critical)")
+
+
+def steer_done_times(spec, th, w_enter: Fraction, theta: Fraction) -> tuple[Fraction, Fraction]:
+    """Upper bounds of a STEER phase (every |w_a| from <= pi - theta to <= w_enter) and of DONE (every sin^2(w_a / 2)
+    to <= nest_tol / m, so sum_a DIST(w_a) <= nest_tol): the coordinates turn at once, each at least as fast as at
+    the least cap min(-lo_a, hi_a) of U1, so the scalar bound with that cap holds for all of them."""
+    cap = min(min(-lo, hi) for lo, hi in spec.u1_box)
+    steer = rotation_bound(spec.gain("steer_gain"), cap, theta, call("tan", num(w_enter / 2)))
+    tol = th["nest_tol"] / len(spec.steering)
+    return steer, rotation_bound(spec.gain("nest_gain"), cap, theta, call("sqrt", num(tol / (1 - tol))))
+
+
+def _probe(raw, dim_s: int, i: int) -> tuple[Fraction, ...]:
+    """probes[i]: a rational (dim S = 1) or a list of dim S rationals, a point of S."""
+    if dim_s == 1 and not isinstance(raw, list):
+        return (rational(raw, f"probes[{i}]"),)
+    if not isinstance(raw, list) or len(raw) != dim_s:
+        raise CertError("format", f"probes[{i}]: expected {'a rational' if dim_s == 1 else f'a list of {dim_s} rationals'}")
+    return tuple(rational(x, f"probes[{i}][{a}]") for a, x in enumerate(raw))
+
+
 def _numbers(ev, key: str, count: int) -> list[Fraction]:
     raw = ev[key]
     if not isinstance(raw, list) or len(raw) != count:
@@ -143,11 +179,9 @@ def check_progress(cert: dict, spec) -> str:
     "d:i" a drive leaf with probe i, "c" another component with `[body] component`), the bands from done_phi to
     phi_top, their rates and drifts dominated, w_enter, the STEER/DONE times, N and T."""
     ev = evidence(cert, PROVED_KEYS)
-    spec.steering_coordinate()
-    if spec.steering_bounds is not None:
-        raise CertError("progress", "the STEER bound needs a circle of headings (an interval S is not handled)")
+    periodic_dynamics(spec)
     th = thresholds(spec)
-    gap, n = th["align_enter"] - th["align_leave"], len(spec.body)
+    gap, n, dim_s = th["align_enter"] - th["align_leave"], len(spec.body), len(spec.steering)
     saturation_keeps_sign(spec)
     if not decoupled(spec):
         raise CertError("decoupled", "delta(0, u1) does not enclose exactly to 0 over U1: STEER and DONE move b")
@@ -156,7 +190,7 @@ def check_progress(cert: dict, spec) -> str:
     if not isinstance(ev["zeros"], list) or len(ev["zeros"]) > 256 or not isinstance(ev["probes"], list) or not (
             1 <= len(ev["probes"]) <= MAX_PROBES):
         raise CertError("format", "zeros: at most 256; probes: 1 to 1024 rationals")
-    probes = [rational(x, f"probes[{i}]") for i, x in enumerate(ev["probes"])]
+    probes = [_probe(x, dim_s, i) for i, x in enumerate(ev["probes"])]
     zeros = [_read_zero(raw, q, n) for q, raw in enumerate(ev["zeros"])]
     field = navigation_field(spec)
     grown = []
@@ -224,13 +258,10 @@ def check_progress(cert: dict, spec) -> str:
     if spec.component:
         check_component(spec, [(leaf, kind) for leaf, kind, _ in rebuilt], root)
     w_enter, theta = rational(ev["w_enter"], "w_enter"), rational(ev["theta"], "theta")
-    if not (0 < w_enter < 1 and 0 < theta < 1 and curvature * w_enter ** 2 <= 2 * (1 - th["align_enter"])):
-        raise CertError("progress", f"w_enter = {w_enter} fails 1 - K w^2 / 2 >= align_enter with the re-derived "
-                        f"K = {float(curvature):.6g} (or w_enter, theta not in (0, 1))")
-    cap = min(-spec.u1[0], spec.u1[1])
-    steer = rotation_bound(spec.gain("steer_gain"), cap, theta, call("tan", num(w_enter / 2)))
-    tol = th["nest_tol"]
-    done = rotation_bound(spec.gain("nest_gain"), cap, theta, call("sqrt", num(tol / (1 - tol))))
+    if not (0 < w_enter < 1 and 0 < theta < 1 and curvature * dim_s * w_enter ** 2 <= 2 * (1 - th["align_enter"])):
+        raise CertError("progress", f"w_enter = {w_enter} fails 1 - K m w^2 / 2 >= align_enter (m = dim S = {dim_s}) "
+                        f"with the re-derived K = {float(curvature):.6g} (or w_enter, theta not in (0, 1))")
+    steer, done = steer_done_times(spec, th, w_enter, theta)
     claimed = rational(ev["steer_time"], "steer_time"), rational(ev["done_time"], "done_time")
     if claimed[0] < steer or claimed[1] < done:
         raise CertError("progress", f"steer_time or done_time below the re-derived bounds {float(steer):.6g}, "
@@ -242,7 +273,8 @@ def check_progress(cert: dict, spec) -> str:
         raise CertError("progress", f"N = {N}, T = {float(T):.6g} below the bounds {big_n}, {float(big_t):.6g} "
                         "that follow from the bands")
     return (f"N = {N} switches, T = {float(T):.6g} from every start {top_text(phi_top)}outside E (eta = {eta}, {len(zeros)} critical "
-            f"points) unless a STEER/DONE phase starts within theta = {theta} of its antipode; {rate_text(rates, coords)}, "
+            f"points) unless a STEER/DONE phase starts {'' if dim_s == 1 else 'with a coordinate '}within theta = {theta} of "
+            f"its antipode; {rate_text(rates, coords)}, "
             f"L = {float(max(drifts)):.4g}, {len(rebuilt)} leaves")
 
 

@@ -3,8 +3,10 @@
 On a leaf (a box of B) the evaluator bounds phi^k = gamma^k / (gamma^k + beta) over the leaf and B (each e_j >= 0
 there), and on a drive leaf with probe heading s_i: the DRIVE rate r (a lower bound of -d/dt phi where the alignment
 a >= align_leave), the rate r_y (a lower bound of d/dt y there, y = log(beta / gamma^k), which rises as phi falls:
-phi^k = 1 / (1 + e^y)), the alignment drift L (an upper bound of |d/dt a|), the curvature K = max |f_ss| / P_lo and
-P_lo, a lower bound of |f(s_i, b)|; every bound rounded outward (outward, BITS).
+phi^k = 1 / (1 + e^y)), the alignment drift L (an upper bound of |d/dt a|), the curvature K (an upper bound of the
+infinity norm max_a sum_b |f_sa sb| of f's Hessian in s over S x leaf, over P_lo; m = dim S steering coordinates, K =
+max |f_ss| / P_lo for m = 1) and P_lo, a lower bound of |f(s_i, b)| (s_i a point of S); every bound rounded outward
+(outward, BITS).
 
 The form of f on a leaf, from its level ranges alone: the entries e_j within a factor INTERIOR on the leaf (all > 0)
 are far, the others near.  With none near f = pi_log = g . c (g = grad log(gamma^k / beta)); else f = N . c / F, F the
@@ -58,11 +60,18 @@ from certify.kernel.plans import _drive
 
 
 def heading_tape(spec) -> Tape:
-    """[c_j, D_s c_j, D_s^2 c_j, D_b0 c_j, ...] (grouped by kind, j fastest) over (s, b)."""
-    s = spec.steering_coordinate()
-    nodes = list(spec.c) + [derivative(c, s) for c in spec.c] + [derivative(derivative(c, s), s) for c in spec.c]
+    """[c_j, D_{s_a} c_j (a < m), D_{s_a} D_{s_b} c_j (a <= b < m), D_b0 c_j, ...] over (s, b), grouped by kind
+    (a, then b, fastest after j; m = dim S: for m = 1 [c, D_s c, D_s^2 c, D_b c])."""
+    steering = spec.steering
+    nodes = list(spec.c) + [derivative(c, s) for s in steering for c in spec.c]
+    nodes += [derivative(derivative(c, s), t) for a, s in enumerate(steering) for t in steering[a:] for c in spec.c]
     nodes += [derivative(c, name) for name in spec.body for c in spec.c]
-    return Tape(nodes, (s,) + spec.body)
+    return Tape(nodes, steering + spec.body)
+
+
+def hessian_pairs(m: int) -> list[tuple[int, int]]:
+    """The (a, b), a <= b < m, of heading_tape's second derivatives, in its order."""
+    return [(a, b) for a in range(m) for b in range(a, m)]
 
 
 INTERIOR = 4  # an e_j within this factor on the leaf (all > 0) is far (divided out of f), else near: any factor is
@@ -164,9 +173,12 @@ class Leaves:
         self.gain = spec.gain("drive_gain")
         self.log = spec.plans().get("projection", "log") == "log"
         self.root = Tape([power(("var", "w"), num(1 + Fraction(1, spec.k)))], ("w",))
-        self.u1 = Tape(list(_drive(spec)[0][1:]), ("v",))  # DRIVE's s' = u1(v) (not delta(u(v)) = v)
-        self.s_range = steering_range(spec)[0]
-        self.names = (spec.steering[0],) + spec.body
+        self.u1 = Tape(list(_drive(spec)[0][1:]), ("v",))  # DRIVE's s'_a = u1_a(v) (not delta(u(v)) = v)
+        self.s_range = steering_range(spec)
+        self.names = spec.steering + spec.body
+        self.dim_s = len(spec.steering)
+        n, m = self.n, self.dim_s  # heading_tape's offsets: D_s c, D_s D_s c, D_b c
+        self.at_s, self.at_ss, self.at_b = n, n + m * n, n + m * n + len(hessian_pairs(m)) * n
 
     def field(self, near: tuple[int, ...]) -> Tape:
         """The tape of the field and its Jacobian for the entries `near` (not within a factor INTERIOR on the leaf):
@@ -225,17 +237,18 @@ class Leaves:
             upper = 1 / (1 + max(_lo(ball(beta_lo, beta_lo) / ball(g_hi, g_hi) ** k), Fraction(0))) if g_hi > 0 else Fraction(0)
         return lower, upper, [beta_lo, beta_hi, g_lo, g_hi]
 
-    def contact_bound(self, leaf, probe: Fraction, normal, dn, field: Tape, fast: bool = True) -> tuple[Fraction, Fraction]:
-        """(lower bound of |f(probe, b)| over the leaf, upper bound of |f(probe, m)| at its centre m): the better of
+    def contact_bound(self, leaf, probe: tuple, normal, dn, field: Tape, fast: bool = True) -> tuple[Fraction, Fraction]:
+        """(lower bound of |f(probe, b)| over the leaf, upper bound of |f(probe, m)| at its centre m; probe: a point
+        of S, one rational per steering coordinate): the better of
         the direct enclosure and the mean-value form f(m) + sum_i D_bi f(probe, leaf) (b_i - m_i) (f smooth)."""
-        n, names = self.n, self.names
-        h = self.evaluate(self.headings, names, ((probe, probe),) + tuple(leaf), fast=fast)
+        n, names, at_b = self.n, self.names, self.at_b
+        h = self.evaluate(self.headings, names, tuple((p, p) for p in probe) + tuple(leaf), fast=fast)
         centre = tuple((lo + hi) / 2 for lo, hi in leaf)
         f_m = dot(self.evaluate(field, self.spec.body, centre, range(n), fast=fast),
-                  self.evaluate(self.headings, names, (probe,) + centre, range(n), fast=fast))
+                  self.evaluate(self.headings, names, tuple(probe) + centre, range(n), fast=fast))
         form = f_m
         for i in range(n):
-            f_bi = _add(dot([dn[j * n + i] for j in range(n)], h[:n]), dot(normal, h[3 * n + i * n:3 * n + (i + 1) * n]))
+            f_bi = _add(dot([dn[j * n + i] for j in range(n)], h[:n]), dot(normal, h[at_b + i * n:at_b + (i + 1) * n]))
             offset = (ball if isinstance(f_bi, arb) else box_value)(leaf[i][0] - centre[i], leaf[i][1] - centre[i])
             form = _add(form, _mul(f_bi, offset))
         return max(_abs_lo(dot(normal, h[:n])), _abs_lo(form)), _abs_hi(f_m)
@@ -245,11 +258,12 @@ class Leaves:
         value = self.root.run(env(("w",), ((w, w),)))[0]
         return _hi(value) if up else _lo(value)
 
-    def _fields(self, leaf, probe: Fraction, near: tuple[int, ...], tight, fast: bool) -> tuple[Fraction, ...]:
-        """(P_lo, |f(probe, centre)| upper, |f_s|, |f_ss|, |f| upper over S x leaf, sum_i |D_bi f| |c_i|): from the
-        field of the form (field(near)) and its Jacobian over the leaf (CertError unless P_lo > 0, or with tight
-        below it)."""
-        field, n = self.field(near), self.n
+    def _fields(self, leaf, probe: tuple, near: tuple[int, ...], tight, fast: bool) -> tuple:
+        """(P_lo, |f(probe, centre)| upper, (|f_sa| upper for each a), max_a sum_b |f_sa sb| upper, |f| upper over
+        S x leaf, sum_i |D_bi f| |c_i|): from the field of the form (field(near)) and its Jacobian over the leaf
+        (CertError unless P_lo > 0, or with tight below it).  The second bound is the infinity norm of f's s-Hessian,
+        which bounds its spectral norm (symmetric)."""
+        field, n, m = self.field(near), self.n, self.dim_s
         # N's products of the near e_j are wide next to the boundary: there products by endpoints
         both = self.evaluate(field, self.spec.body, leaf, fast=fast, endpoints=bool(near))
         normal, dn = both[:n], both[n:]
@@ -258,17 +272,24 @@ class Leaves:
             raise CertError("tree", "|f(probe, b)| is not certified > 0 on a drive leaf")
         if tight is not None and p_lo < tight * at_centre:
             raise CertError("tree", "P_lo below tight |f(probe, centre)|")
-        h = self.evaluate(self.headings, self.names, (self.s_range,) + tuple(leaf), fast=fast)
-        c, c_s, c_ss = h[:n], h[n:2 * n], h[2 * n:3 * n]
+        h = self.evaluate(self.headings, self.names, self.s_range + tuple(leaf), fast=fast)
+        c, at_s, at_ss, at_b = h[:n], self.at_s, self.at_ss, self.at_b
+        f_s = tuple(_abs_hi(dot(normal, h[at_s + a * n:at_s + (a + 1) * n])) for a in range(m))
+        rows = [Fraction(0)] * m  # sum_b |f_sa sb| per row a
+        for q, (a, b) in enumerate(hessian_pairs(m)):
+            entry = _abs_hi(dot(normal, h[at_ss + q * n:at_ss + (q + 1) * n]))
+            rows[a] += entry
+            if b != a:
+                rows[b] += entry
         moving = Fraction(0)  # sum_i |D_bi f| |c_i|, D_bi f = sum_j D_i normal_j c_j + normal_j D_bi c_j
         for i in range(n):
-            f_bi = _add(dot([dn[j * n + i] for j in range(n)], c), dot(normal, h[3 * n + i * n:3 * n + (i + 1) * n]))
+            f_bi = _add(dot([dn[j * n + i] for j in range(n)], c), dot(normal, h[at_b + i * n:at_b + (i + 1) * n]))
             moving += _abs_hi(f_bi) * _abs_hi(c[i])
-        return p_lo, at_centre, _abs_hi(dot(normal, c_s)), _abs_hi(dot(normal, c_ss)), _abs_hi(dot(normal, c)), moving
+        return p_lo, at_centre, f_s, max(rows), _abs_hi(dot(normal, c)), moving
 
-    def drive(self, leaf, probe: Fraction, ranges=None, phik=None, tight=None) -> tuple[Fraction, ...]:
+    def drive(self, leaf, probe: tuple, ranges=None, phik=None, tight=None) -> tuple[Fraction, ...]:
         """(rate, drift, K, phi^k lower, phi^k upper, P_lo, |f(probe, centre)| upper, rate_y) on a "d" leaf, probe
-        s = probe.
+        s = probe (a point of S: one rational per steering coordinate).
 
         Away from the boundary (every e_j within a factor INTERIOR on the leaf) f is taken as pi_log = g . c (well
         conditioned), pi = h f with h = phi (1 - phi^k) / k = gamma beta / (k W^(1 + 1/k)); else f = N . c / F with
@@ -277,6 +298,9 @@ class Leaves:
         ranges and phik, when given, are level_ranges(leaf) and phik(leaf, ranges); with `tight` (a search's
         shortcut, never the kernel's) CertError as soon as P_lo < tight |f(probe, centre)|.  The fields run on balls,
         all of them exactly where a ball evaluation raises DomainError (whether or not tight is given)."""
+        probe = tuple(probe) if isinstance(probe, (tuple, list)) else (probe,)  # one rational: dim S = 1
+        if len(probe) != self.dim_s:
+            raise CertError("tree", f"a probe of {len(probe)} coordinates for dim S = {self.dim_s}")
         if ranges is None:
             ranges = self.level_ranges(leaf)
         lower, upper, (beta_lo, beta_hi, g_lo, g_hi) = self.phik(leaf, ranges) if phik is None else phik
@@ -320,7 +344,7 @@ class Leaves:
         rate, rate_y = self.gain * x_phi * share, self.gain * x_log * share
         # |v| = gain |p| / (1 + |p|) <= gain p_hi / (1 + p_hi): DRIVE is slow where pi is small
         v_max = self.gain if p_hi is None else outward(self.gain * p_hi / (1 + p_hi), True)
-        s_max = _abs_hi(self.u1.run(env(("v",), ((-v_max, v_max),)))[0])
-        drift = (f_s * s_max + 2 * moving * v_max) / p_lo
+        s_max = [_abs_hi(x) for x in self.u1.run(env(("v",), ((-v_max, v_max),)))]  # |s'_a| = |u1_a(v)|
+        drift = (sum((x * y for x, y in zip(f_s, s_max)), Fraction(0)) + 2 * moving * v_max) / p_lo
         return (outward(rate, False), outward(drift, True), outward(f_ss / p_lo, True), lower, upper, p_lo,
                 at_centre, outward(rate_y, False))

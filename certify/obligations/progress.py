@@ -89,9 +89,17 @@ def _band_edges(done_phi: Fraction, phi_top: Fraction = Fraction(1), flat: Fract
     return [e for e in edges if e < phi_top] + [phi_top]
 
 
+def probe_grid(m: int, two_pi: float) -> list[tuple[Fraction, ...]]:
+    """The probe headings: points of S = T^m on a grid of G per coordinate (G = PROBES for m = 1, else the largest G
+    with G^m <= MAX_PROBES), each coordinate j 2 pi / G as a dyadic rational (2^-20)."""
+    from certify.kernel.progress import MAX_PROBES
+
+    g = PROBES if m == 1 else max(x for x in range(1, PROBES + 1) if x ** m <= MAX_PROBES)
+    axis = [Fraction(round(j * two_pi / g * 2 ** 20), 2 ** 20) for j in range(g)]
+    return [tuple(axis[(j // g ** a) % g] for a in range(m)) for j in range(g ** m)]
+
+
 def _precondition(system) -> str | None:
-    if len(system.steer_syms) != 1:
-        return f"not implemented for dim S >= 2 ({system.name} has dim S = {len(system.steer_syms)})"
     if system.steering_space != "circle":
         return "not implemented for an interval of headings (the STEER bound needs a circle)"
     return None
@@ -116,8 +124,8 @@ class _Tree:
         self.spec, self.tool, self.grown, self.powers, self.comps = spec, tool, grown, powers, comps
         self.budget, self.t0, self.nodes = budget, t0, 0
         self.plans = Plans.from_system(system)
-        self.probes = [Fraction(round(j * TWO_PI / PROBES * 2 ** 20), 2 ** 20) for j in range(PROBES)]
-        self.grid = np.array([float(p) for p in self.probes])
+        self.probes = probe_grid(len(spec.steering), TWO_PI)
+        self.grid = np.array([[float(x) for x in p] for p in self.probes]).T  # (m, probes)
         self.root, self.side = _Node(root), max(hi - lo for lo, hi in root) if side is None else side  # B's root
         self.phi_top, self.steps, self.corner = PHI_TOP, list(TOP_STEPS), ""
 
@@ -149,7 +157,8 @@ class _Tree:
         e, de = out[:m], out[m:m + m * n].reshape(m, n, pts.shape[1])
         with np.errstate(all="ignore"):
             g = self.spec.k * out[m + m * n + 1:] / out[m + m * n] - np.sum(de / e[:, None, :], axis=0)
-            grid = self.plans.contact_grid(np.tile(self.grid, (pts.shape[1], 1)), pts, g)  # (points, probes)
+            at = np.broadcast_to(self.grid[:, None, :], (len(self.grid), pts.shape[1], self.grid.shape[1]))
+            grid = self.plans.contact_grid(at[0] if len(self.grid) == 1 else at, pts, g)  # (points, probes)
         step = 1 + corners
         for i, node in enumerate(nodes):
             cols = slice(i * step, (i + 1) * step)
@@ -447,13 +456,17 @@ def search_progress(system, ctx: SearchContext = SearchContext()) -> Evidence:
     from certify.kernel import PRECISION
     from certify.kernel.balls import DomainError
     from certify.kernel.boxes import CertError
-    from certify.kernel.progress import Leaves, progress_bounds, rate_text, rotation_bound, thresholds, top_text
+    from certify.kernel.progress import Leaves, periodic_dynamics, progress_bounds, rate_text, thresholds, top_text
     from certify.kernel.spec import read_spec
     from certify.obligations.navigation import search_morse
 
     why = _precondition(system)
     if why:
         return _unknown(why)
+    try:
+        periodic_dynamics(read_spec(Path(system.spec_path).read_bytes()))
+    except CertError as err:
+        return _unknown(f"not stated for these dynamics: {err}")
     budget, t0 = ctx.budget or Budget(), time.process_time()
     morse = search_morse(system, ctx)
     if morse.claim == "REFUTED":
@@ -464,17 +477,16 @@ def search_progress(system, ctx: SearchContext = SearchContext()) -> Evidence:
     spec = read_spec(Path(system.spec_path).read_bytes())
     with flint_ctx.workprec(PRECISION):
         try:
-            return _search(system, spec, morse.certificate, budget, t0, Leaves, progress_bounds, rotation_bound,
-                           thresholds, top_text, rate_text, ctx.map)
+            return _search(system, spec, morse.certificate, budget, t0, Leaves, progress_bounds, thresholds,
+                           top_text, rate_text, ctx.map)
         except (CertError, DomainError) as err:
             return _unknown(f"the closed loop is not bounded: {err}")
 
 
-def _search(system, spec, morse, budget, t0, Leaves, progress_bounds, rotation_bound, thresholds,
+def _search(system, spec, morse, budget, t0, Leaves, progress_bounds, thresholds,
             top_text, rate_text, run_map=None) -> Evidence:
     from certify.kernel.boxes import box
-    from certify.kernel.calculus import call, num
-    from certify.kernel.progress import MAX_N
+    from certify.kernel.progress import MAX_N, steer_done_times
 
     th = thresholds(spec)
     n = len(spec.body)
@@ -520,20 +532,19 @@ def _search(system, spec, morse, budget, t0, Leaves, progress_bounds, rotation_b
     slopes = [Fraction(0) if b is None else b[3] for b in stats]
     widths = [edges[i + 1] - edges[i] if b is None else b[4] for i, b in enumerate(stats)]
     curvature = max((node.values[2] for node in tree.leaves() if node.values is not None), default=Fraction(0))
-    w_enter = _down(Fraction(math.sqrt(2 * float(1 - th["align_enter"]) / max(float(curvature), 1e-300))), 6)
+    dim_s = len(spec.steering)
+    w_enter = _down(Fraction(math.sqrt(2 * float(1 - th["align_enter"]) / max(float(curvature) * dim_s, 1e-300))), 6)
     w_enter = min(w_enter, Fraction(1, 2))
-    while curvature * w_enter ** 2 > 2 * (1 - th["align_enter"]):
+    while curvature * dim_s * w_enter ** 2 > 2 * (1 - th["align_enter"]):
         w_enter = w_enter * 99 / 100
-    cap = min(-spec.u1[0], spec.u1[1])
-    steer = _up(rotation_bound(spec.gain("steer_gain"), cap, THETA, call("tan", num(w_enter / 2))))
-    tol = th["nest_tol"]
-    done = _up(rotation_bound(spec.gain("nest_gain"), cap, THETA, call("sqrt", num(tol / (1 - tol)))))
+    steer, done = (_up(x) for x in steer_done_times(spec, th, w_enter, THETA))
     m, big_n, big_t = progress_bounds(widths, rates, slopes, gap, steer, done)
     big_t = _up(big_t)
     if big_n > MAX_N:
         return _unknown(f"the bounds are too large to state: N = {big_n} switches exceeds {MAX_N} (the least band "
                         f"rate is {float(min(rates)):.3g} in its coordinate)", detail)
-    cert = {"domain": copy.deepcopy(morse["domain"]), "tree": tree.serialise(), "probes": [str(p) for p in tree.probes],
+    probes = [str(p[0]) if dim_s == 1 else [str(x) for x in p] for p in tree.probes]
+    cert = {"domain": copy.deepcopy(morse["domain"]), "tree": tree.serialise(), "probes": probes,
             "zeros": zeros, "eta": str(eta), "pieces": 1, "bands": [str(e) for e in edges],
             "rates": [str(r) for r in rates], "drifts": [str(d) for d in drifts], "slopes": [str(x) for x in slopes],
             "coords": coords,
@@ -553,7 +564,8 @@ def _search(system, spec, morse, budget, t0, Leaves, progress_bounds, rotation_b
                     f"at most N = {big_n} switches and time T = {float(big_t):.4g} from every start "
                     f"{top_text(phi_top)}outside E "
                     f"(eta = {float(eta):.3g} about {len(zeros)} critical point(s)); {rate_text(rates, coords)}, "
-                    f"L = {float(ell):.3g}; excluded: STEER/DONE starts within theta = {float(THETA)} of the "
+                    f"L = {float(ell):.3g}; excluded: STEER/DONE starts "
+                    f"{'' if dim_s == 1 else 'with a steering coordinate '}within theta = {float(THETA)} of the "
                     "antipode of the target" + top, certificate=cert, detail=detail)
 
 

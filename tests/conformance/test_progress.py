@@ -17,6 +17,7 @@ import certify.obligations.progress as progress
 from certify.api import load_spec
 from certify.certificates import envelope
 from certify.kernel import check_certificate
+from certify.kernel.boxes import CertError
 from certify.kernel.progress import band_width, outward, progress_bounds
 from tests.conftest import coarse_progress
 
@@ -211,11 +212,22 @@ def test_a_spurious_minimum_is_never_proved():
     assert ev.claim is None and "spurious minimum" in ev.reason and "stuck" in ev.reason
 
 
-def test_dim_S_two_is_unknown_not_implemented():
-    class TwoHeadings:
-        name, steer_syms, steering_space = "two", ("a", "b"), "circle"
+def test_an_interval_of_headings_is_unknown_not_implemented():
+    class Interval:
+        name, steer_syms, steering_space = "bar", ("a",), "interval"
 
-    assert progress._precondition(TwoHeadings()) == "not implemented for dim S >= 2 (two has dim S = 2)"
+    assert progress._precondition(Interval()).startswith("not implemented for an interval of headings")
+
+
+def test_the_probe_grid_covers_the_torus_within_the_kernel_limit():
+    from certify.kernel.progress import MAX_PROBES
+
+    assert len(progress.probe_grid(1, 6.283185307179586)) == progress.PROBES
+    for m in (2, 3, 4):
+        grid = progress.probe_grid(m, 6.283185307179586)
+        per = round(len(grid) ** (1 / m))
+        assert len(grid) == per ** m <= MAX_PROBES < (per + 1) ** m and len(set(grid)) == len(grid)
+        assert all(len(p) == m for p in grid)
 
 
 @pytest.mark.slow
@@ -274,3 +286,37 @@ def test_phi_k_bounds_keep_their_distance_from_one():
             beta = (4 - x ** 2 - y ** 2) * ((x + Fraction(3, 5)) ** 2 + y ** 2 - Fraction(4, 25))
             exact = gamma ** 24 / (gamma ** 24 + beta)
             assert 1 - exact < Fraction(1, 2 ** 64) and lower <= exact <= upper
+
+
+SEAM = 'c = ["(2 - s / (2 * pi)) * cos(s) + sqrt(629 / 100 - s) / 1000", "(2 - s / (2 * pi)) * sin(s) + sqrt(629 / 100 - s) / 1000"]'
+
+
+def test_a_c_not_periodic_in_the_heading_is_never_proved(tmp_path, small):
+    """c smooth on [0, 2 pi] but not 2 pi-periodic in s (the loader's sampled periodicity test skips the NaN of the
+    sqrt past 2 pi): the maximiser of |pi(., b)| can sit at the seam s = 0 with pi_s != 0, where STEER from one side
+    never reaches align_enter (a(z - w_enter) = 0.51 at b = (-1.46, 0.89), simulated runs stuck in STEER past T).
+    The search says UNKNOWN, and the kernel rejects a certificate for it (rule domain) before any leaf."""
+    from certify.kernel.progress import check_progress
+    from certify.kernel.spec import read_spec
+
+    path = tmp_path / "seam.toml"
+    path.write_text(ONE_DISK.replace('c = ["cos(s)", "sin(s)"]', SEAM))
+    ev = progress.search_progress(load_spec(path))
+    assert ev.claim is None and "periodic in s" in ev.reason, ev.reason
+    cert, _, _ = small
+    with pytest.raises(CertError) as err:
+        check_progress(cert, read_spec(path.read_bytes()))
+    assert err.value.rule == "domain" and "periodic in s" in str(err.value)
+
+
+def test_c_must_be_periodic_in_a_torus_body():
+    from certify.kernel.progress import periodic_dynamics
+    from certify.kernel.spec import read_spec
+
+    text = (ROOT / "systems" / "beads.toml").read_text()
+    periodic_dynamics(read_spec(text.encode()))
+    bent = text.replace('c = ["xi(DIST(r - t1))", "xi(DIST(r - t2))"]', 'c = ["xi(DIST(r - t1)) + t1 / 100", "xi(DIST(r - t2))"]')
+    assert bent != text
+    with pytest.raises(CertError) as err:
+        periodic_dynamics(read_spec(bent.encode()))
+    assert "periodic in t1" in str(err.value)
