@@ -64,8 +64,8 @@ from certify.kernel.navigation import _read_zero, check_zero, navigation_field
 from certify.kernel.plans import _realizes
 from certify.kernel.progress_leaves import BITS, Leaves, _hi, outward
 
-__all__ = ["BITS", "Leaves", "check_progress", "outward", "periodic_dynamics", "progress_bounds", "rotation_bound",
-           "steer_done_times", "thresholds"]
+__all__ = ["BITS", "Leaves", "check_progress", "hint_condition", "outward", "periodic_dynamics", "progress_bounds",
+           "rotation_bound", "steer_done_times", "thresholds"]
 
 DEFAULTS = {"align_enter": Fraction(99, 100), "align_leave": Fraction(9, 10), "done_phi": Fraction(1, 1000),
             "nest_tol": Fraction(1, 10000)}
@@ -275,7 +275,17 @@ def check_progress(cert: dict, spec) -> str:
     return (f"N = {N} switches, T = {float(T):.6g} from every start {top_text(phi_top)}outside E (eta = {eta}, {len(zeros)} critical "
             f"points) unless a STEER/DONE phase starts {'' if dim_s == 1 else 'with a coordinate '}within theta = {theta} of "
             f"its antipode; {rate_text(rates, coords)}, "
-            f"L = {float(max(drifts)):.4g}, {len(rebuilt)} leaves")
+            f"L = {float(max(drifts)):.4g}, {len(rebuilt)} leaves{hint_condition(spec)}")
+
+
+def hint_condition(spec) -> str:
+    """The condition the claim carries when the spec names [contact] branches: the automaton then steers to the best
+    of them and measures its alignment against it, and the argument above needs that to be a maximiser of |pi(., b)|
+    over S, which contact.smooth_cover's branch form proves (not re-derived here: a whole cover per b)."""
+    if not spec.branch_vectors():
+        return ""
+    return ("; STEER's targets are the spec's [contact] branches: the bounds hold where the best of them is a "
+            "maximiser of |pi(., b)| over S, which contact.smooth_cover proves")
 
 
 def rate_text(rates, coords) -> str:

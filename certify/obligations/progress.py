@@ -486,7 +486,7 @@ def search_progress(system, ctx: SearchContext = SearchContext()) -> Evidence:
 def _search(system, spec, morse, budget, t0, Leaves, progress_bounds, thresholds,
             top_text, rate_text, run_map=None) -> Evidence:
     from certify.kernel.boxes import box
-    from certify.kernel.progress import MAX_N, steer_done_times
+    from certify.kernel.progress import MAX_N, hint_condition, steer_done_times
 
     th = thresholds(spec)
     n = len(spec.body)
@@ -566,7 +566,7 @@ def _search(system, spec, morse, budget, t0, Leaves, progress_bounds, thresholds
                     f"(eta = {float(eta):.3g} about {len(zeros)} critical point(s)); {rate_text(rates, coords)}, "
                     f"L = {float(ell):.3g}; excluded: STEER/DONE starts "
                     f"{'' if dim_s == 1 else 'with a steering coordinate '}within theta = {float(THETA)} of the "
-                    "antipode of the target" + top, certificate=cert, detail=detail)
+                    "antipode of the target" + top + hint_condition(spec), certificate=cert, detail=detail)
 
 
 DECLARATIONS = (

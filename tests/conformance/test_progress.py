@@ -320,3 +320,16 @@ def test_c_must_be_periodic_in_a_torus_body():
     with pytest.raises(CertError) as err:
         periodic_dynamics(read_spec(bent.encode()))
     assert "periodic in t1" in str(err.value)
+
+
+def test_a_claim_with_branch_hints_states_what_it_rests_on(small):
+    """With [contact] branches the automaton steers to the best hint and measures its alignment against it: the
+    kernel's claim says it rests on contact.smooth_cover (that the best hint is a maximiser), and says nothing of it
+    without hints."""
+    cert, spec, _ = small
+    assert "branches" not in check_certificate(cert, spec).reason
+    beads = ROOT / "proofs" / "beads" / "automaton.progress.json"
+    import json
+
+    verdict = check_certificate(json.loads(beads.read_bytes()), (ROOT / "systems" / "beads.toml").read_bytes())
+    assert verdict.status == "ACCEPTED" and "[contact] branches" in verdict.reason and "smooth_cover" in verdict.reason
