@@ -28,6 +28,11 @@ def decoupled(spec) -> bool:
     return isinstance(value, fmpq) and value == 0
 
 
+def zero_in_u0(spec) -> bool:
+    """0 in U0: the input u0 = 0 that STEER and DONE apply is admissible."""
+    return spec.u0[0] <= 0 <= spec.u0[1]
+
+
 def _in_u1(spec, u1) -> bool:
     return all(lo <= x <= hi for (lo, hi), x in zip(spec.u1_box, u1))
 
@@ -92,13 +97,22 @@ def check_decoupled_obstacles(cert: dict, spec) -> str:
 def check_inputs_decoupled(cert: dict, spec) -> str:
     """inputs.decoupled: delta(0, u1) = 0 for every u1 in the box U1 (the enclosure is exactly 0).
 
-    REFUTED {"u1": r} (dim S = 1) or {"u1": [r_1, ..., r_m]}: a point of U1 with delta(0, u1) certainly nonzero.
+    REFUTED {"u1": r} (dim S = 1) or {"u1": [r_1, ..., r_m]}: a point of U1 with delta(0, u1) certainly nonzero;
+    or {"u0": [lo, hi]}: the spec's U0, which does not hold 0, so the input u0 = 0 of STEER and DONE is not
+    admissible (PROVED needs 0 in U0).
     """
-    ev = evidence(cert, set(), {"u1"})
+    refuted_u0 = cert["verdict"] == "REFUTED" and isinstance(cert["evidence"], dict) and "u0" in cert["evidence"]
+    ev = evidence(cert, set(), {"u0"} if refuted_u0 else {"u1"})
     if cert["verdict"] == "PROVED":
+        if not zero_in_u0(spec):
+            raise CertError("decoupled", f"0 is not in U0 = [{spec.u0[0]}, {spec.u0[1]}]: u0 = 0 is not an input")
         if not decoupled(spec):
             raise CertError("decoupled", "delta(0, u1) does not enclose exactly to 0 over U1")
         return "delta(0, U1) = {0}"
+    if refuted_u0:
+        if vector(ev["u0"], 2, "evidence.u0") != spec.u0 or zero_in_u0(spec):
+            raise CertError("decoupled", "evidence.u0 is not the spec's U0, or U0 holds 0")
+        return f"0 is not in U0 = [{spec.u0[0]}, {spec.u0[1]}]: STEER and DONE (u0 = 0) are not admissible"
     ns = len(spec.steering)
     u1 = (rational(ev["u1"], "evidence.u1"),) if ns == 1 else vector(ev["u1"], ns, "evidence.u1")
     shown = ", ".join(str(x) for x in u1)

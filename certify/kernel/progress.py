@@ -59,7 +59,7 @@ from certify.kernel.boxes import CertError, box, evidence, integer, leaves, rati
 from certify.kernel.calculus import add, call, div, mul, num, periodic
 from certify.kernel.component import check_component
 from certify.kernel.domain import check_domain, inside_translate, point_in_box
-from certify.kernel.exact import decoupled, saturation_keeps_sign
+from certify.kernel.exact import decoupled, saturation_keeps_sign, zero_in_u0
 from certify.kernel.navigation import _read_zero, check_zero, navigation_field
 from certify.kernel.plans import _realizes
 from certify.kernel.progress_leaves import BITS, Leaves, _hi, outward
@@ -183,8 +183,9 @@ def check_progress(cert: dict, spec) -> str:
     th = thresholds(spec)
     gap, n, dim_s = th["align_enter"] - th["align_leave"], len(spec.body), len(spec.steering)
     saturation_keeps_sign(spec)
-    if not decoupled(spec):
-        raise CertError("decoupled", "delta(0, u1) does not enclose exactly to 0 over U1: STEER and DONE move b")
+    if not zero_in_u0(spec) or not decoupled(spec):
+        raise CertError("decoupled", "0 is not in U0 or delta(0, u1) does not enclose exactly to 0 over U1: STEER "
+                        "and DONE (u0 = 0) are not admissible or move b")
     _realizes(spec, ev["pieces"])  # delta(u0(v), u1(v)) = v and u(v) in U for |v| <= drive_gain
     eta = rational(ev["eta"], "eta")
     if not isinstance(ev["zeros"], list) or len(ev["zeros"]) > 256 or not isinstance(ev["probes"], list) or not (

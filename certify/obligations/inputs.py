@@ -37,6 +37,10 @@ def _u1_names(system) -> tuple[str, ...]:
 
 
 def search_decoupled(system, ctx: SearchContext = SearchContext()) -> Evidence:
+    lo, hi = system.U0
+    if not lo <= 0 <= hi:
+        return Evidence("exact", "REFUTED", f"0 is not in U0 = [{float(lo):g}, {float(hi):g}]: STEER and DONE apply "
+                        "u0 = 0, which is not an admissible input", certificate={"u0": [str(lo), str(hi)]})
     at_zero = sympy.simplify(system.delta.xreplace({system.u0: sympy.Integer(0)}))
     if at_zero == 0:
         return Evidence("exact", "PROVED", "delta(0, u1) simplifies to 0", certificate={})
