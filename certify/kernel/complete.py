@@ -15,7 +15,7 @@ from certify.kernel.balls import ENCLOSE, SMOOTH, Tape, bounds, env, nonzero
 from certify.kernel.boxes import CertError, box, evidence, integer, leaves, rational, vector
 from certify.kernel.calculus import add, collapse, free_vars, mul, num, periodic, substitute
 from certify.kernel.contact_separated import check_transform, transform_map
-from certify.kernel.domain import TWO_PI, check_domain
+from certify.kernel.domain import TWO_PI, check_domain, headings_periodic, witness_in_b
 from certify.kernel.navigation import log_gradient
 
 
@@ -50,6 +50,7 @@ def _check_stuck(cert: dict, spec) -> str:
     varying = [j for j, (lo, hi) in enumerate(seg) if lo != hi]
     if len(varying) != 1:
         raise CertError("format", "segment: exactly one coordinate must vary")
+    witness_in_b(spec, seg, "complete", "the segment")
     names = spec.steering + spec.body
     over = env(names, steering_range(spec) + seg)
     c = Tape(list(spec.c), names)
@@ -81,6 +82,7 @@ def check_complete(cert: dict, spec) -> str:
     moved = isinstance(cert["evidence"], dict) and "transform" in cert["evidence"]  # b = T y (a torus)
     ev = evidence(cert, {"probes", "kappa2", "domain", "tree"} | ({"transform"} if moved else set()))
     n, ns, zs = len(spec.body), len(spec.steering), spec.branch_vectors()
+    headings_periodic(spec, "domain", "a probe heading (a branch value, any rational) is a point of S only modulo 2*pi")
     kappa2 = rational(ev["kappa2"], "kappa2")
     if kappa2 <= 0:
         raise CertError("complete", "kappa2 must be > 0")

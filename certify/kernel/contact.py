@@ -39,7 +39,7 @@ from certify.kernel.contact_separated import (
     transform_map,
 )
 from certify.kernel.contact_vertical import check_vertical
-from certify.kernel.domain import TWO_PI, check_domain
+from certify.kernel.domain import TWO_PI, check_domain, headings_periodic, witness_in_b
 from certify.kernel.navigation import log_gradient
 
 ALPHA, SIGMA, MAX_ORDER = "@alpha", "@s", 8
@@ -184,6 +184,7 @@ def check_smooth_cover(cert: dict, spec) -> str:
 
 def _regular_point(spec, point) -> tuple:
     """(env at b, g(b)): b in int B with gamma > 0 and g = grad log(gamma^k / beta) != 0, so dphi = h g != 0."""
+    witness_in_b(spec, tuple((x, x) for x in point), "flat", "the point")
     at_b = env(spec.body, point)
     grads = log_gradient(spec)  # dphi = h g with h > 0 inside B where gamma > 0
     values, m = Tape(list(spec.entries) + [spec.gamma] + grads, spec.body).run(at_b), len(spec.entries)
@@ -266,6 +267,7 @@ def _check_flat(cert: dict, spec) -> str:
     n = len(spec.body)
     if ev["reason"] != "flat" or spec.steering_space != "circle":
         raise CertError("format", "evidence.reason must be \"flat\", for a circle of headings")
+    headings_periodic(spec, "domain", "the pieces' cover of one turn (shifted by whole turns) says nothing of S")
     order, point, radius = integer(ev["order"], 4, MAX_ORDER, "order"), vector(ev["point"], n, "point"), rational(
         ev["radius"], "radius")
     if order % 2 or not 0 < radius < 1:

@@ -16,6 +16,7 @@ from __future__ import annotations
 from certify.kernel.balls import ENCLOSE, SMOOTH, DomainError, env, nonzero
 from certify.kernel.boxes import CertError, box, contains_point, integer, keys, matrix, rational, vector
 from certify.kernel.calculus import derivative, simplify
+from certify.kernel.domain import witness_in_b
 from certify.kernel.linear import krawczyk_inside
 from certify.kernel.navigation import navigation_field
 
@@ -44,6 +45,7 @@ def check_vertical(cert: dict, spec) -> str:
         out.insert(v, (height, height))
         return tuple(out)
 
+    witness_in_b(spec, full(x), "vertical", "the box")
     field = navigation_field(spec)
     over = env(spec.body, full(x))
     try:

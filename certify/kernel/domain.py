@@ -95,6 +95,27 @@ def check_faces(spec) -> None:
     _FACES_CHECKED[spec.sha256] = True
 
 
+def headings_periodic(spec, rule: str, why: str = "a heading is a point of S only modulo 2*pi") -> None:
+    """On a circle (torus) of headings c is visibly 2 pi-periodic in every steering coordinate (calculus.periodic,
+    syntactic), so any real standing for a heading (a probe, a branch value, a point past a seam) is a point of S."""
+    if spec.steering_bounds is not None:
+        return
+    for name in spec.steering:
+        if not all(periodic(cj, name) for cj in spec.c):
+            raise CertError(rule, f"c is not visibly 2*pi-periodic in {name}: {why}")
+
+
+def witness_in_b(spec, region, rule: str, what: str = "the witness") -> None:
+    """A refutation's witness (a box of body coordinates: a point, a segment, a box) holds points of B only: on a plane
+    with [body] bounds B is the free space inside them (free points past a face are not B), so the witness must lie
+    inside the bounds; with [body] component B is the component of d, which a free point need not be in (CertError:
+    such a refutation needs a path from d, as navigation.morse's has)."""
+    if spec.component:
+        raise CertError(rule, f"[body] component is set: {what} may lie in the free space outside B")
+    if spec.bounds is not None and not spec.periodic and not inside(region, spec.bounds):
+        raise CertError(rule, f"{what} is not inside [body] bounds (B is the free space inside them)")
+
+
 def check_domain(spec, root) -> None:
     """The root box covers B (sphere world square, declared bounds whose faces miss B, or the whole torus)."""
     if spec.sphere_world is not None:

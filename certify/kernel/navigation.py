@@ -38,7 +38,7 @@ from certify.kernel.boxes import (
 )
 from certify.kernel.calculus import add, derivative, div, mul, nonnegative, num, sub
 from certify.kernel.component import check_component, check_path
-from certify.kernel.domain import TWO_PI, _disjoint, check_domain, inside_translate, point_in_box
+from certify.kernel.domain import TWO_PI, _disjoint, check_domain, inside_translate, point_in_box, witness_in_b
 from certify.kernel.linear import krawczyk_inside
 from certify.kernel.poly import inertia
 from certify.kernel.slopes import slope_fails, slope_tape
@@ -314,6 +314,14 @@ def check_morse(cert: dict, spec) -> str:
             raise CertError("morse", "no zero of index 0 with gamma > 0 away from d")
         if spec.component:
             check_path(field, spec, ev["path"], [zeros[q] for q in spurious])
+        else:  # at least one spurious minimum must lie in B (inside [body] bounds)
+            for q in spurious:
+                try:
+                    witness_in_b(spec, zeros[q].box, "morse", "every spurious minimum's box")
+                    break
+                except CertError:
+                    if q == spurious[-1]:
+                        raise
     count = check_leaves(field, spec, zeros, ev["tree"], root, "oxz") if full else 0
     if not refuted and total != chi:
         return (f"{len(zeros)} zeros, {count} leaves; WARNING: the declared euler_characteristic {chi} is wrong: "
@@ -328,6 +336,7 @@ def check_boundary(cert: dict, spec) -> str:
     ev = evidence(cert, {"domain", "tree"}, {"point"})
     if cert["verdict"] == "REFUTED":
         point = vector(ev["point"], len(spec.body), "point")
+        witness_in_b(spec, tuple((x, x) for x in point), "boundary", "the point")
         values = Tape(list(spec.entries) + [spec.gamma], spec.body).run(_point(spec, point))
         if not all(v >= 0 for v in values[:-1]) or not values[-1] < 0:
             raise CertError("boundary", "the point is not certified in B with gamma < 0")

@@ -58,7 +58,7 @@ from certify.kernel.balls import DomainError, Tape
 from certify.kernel.boxes import CertError, box, evidence, integer, leaves, rational
 from certify.kernel.calculus import add, call, div, mul, num, periodic
 from certify.kernel.component import check_component
-from certify.kernel.domain import check_domain, inside_translate, point_in_box
+from certify.kernel.domain import check_domain, headings_periodic, inside_translate, point_in_box
 from certify.kernel.exact import decoupled, saturation_keeps_sign, zero_in_u0
 from certify.kernel.navigation import _read_zero, check_zero, navigation_field
 from certify.kernel.plans import _realizes
@@ -142,10 +142,12 @@ def periodic_dynamics(spec) -> None:
     [0, 2 pi]^m (and over B's root box) must hold at the points a run reaches (calculus.periodic, syntactic)."""
     if spec.steering_bounds is not None:
         raise CertError("progress", "the STEER bound needs a circle of headings (an interval S is not handled)")
-    for name in spec.steering + (spec.body if spec.periodic else ()):
+    why = ("the bounds over one turn do not hold where a run goes (and a maximiser of |pi(., b)| at the seam need not "
+           "be critical)")
+    headings_periodic(spec, "domain", why)
+    for name in spec.body if spec.periodic else ():
         if not all(periodic(cj, name) for cj in spec.c):
-            raise CertError("domain", f"c is not visibly 2*pi-periodic in {name}: the bounds over one turn do not "
-                            "hold where a run goes (and a maximiser of |pi(., b)| at the seam need not be critical)")
+            raise CertError("domain", f"c is not visibly 2*pi-periodic in {name}: {why}")
 
 
 def steer_done_times(spec, th, w_enter: Fraction, theta: Fraction) -> tuple[Fraction, Fraction]:
