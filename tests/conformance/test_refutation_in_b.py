@@ -19,30 +19,17 @@ from certify.kernel import check_certificate
 from certify.kernel.boxes import CertError
 from certify.kernel.domain import witness_in_b
 from certify.kernel.spec import read_spec
+from tests.conformance.test_progress import ONE_DISK
 
-WORLD = """[system]
-name = "outside"
-[steering]
-coords = ["s"]
-space = "circle"
-[body]
-coords = ["x", "y"]
-space = "plane"
-obstacles = ["1 - y^2", "-(x^2 - 1)*((x - 5)^2 - 1)"]
-bounds = BOUNDS
-COMPONENT
-[inputs]
-u0 = [-1.0, 1.0]
-u1 = [-1.0, 1.0]
-[dynamics]
-c = ["cos(s)", "sin(s)*bump(x - 3)"]
-delta = "u0"
-[task]
-destination = [0.0, 0.0]
-nest = [0.0]
-[navigation]
-k = 2
+SPHERE = """[body.sphere_world]
+workspace = { center = [0.0, 0.0], radius = 2.0 }
+robot_radius = 0.0
+disks = [{ center = [-0.6, 0.0], radius = 0.4 }]
 """
+WORLD = (ONE_DISK.replace(SPHERE, 'obstacles = ["1 - y^2", "-(x^2 - 1)*((x - 5)^2 - 1)"]\nbounds = BOUNDS\nCOMPONENT\n')
+         .replace('c = ["cos(s)", "sin(s)"]', 'c = ["cos(s)", "sin(s)*bump(x - 3)"]')
+         .replace("destination = [1.0, 0.0]", "destination = [0.0, 0.0]"))
+assert "BOUNDS" in WORLD and "bump" in WORLD and "destination = [0.0, 0.0]" in WORLD
 STUCK = {"moving": 0, "segment": {"lo": ["41/10", "1/2"], "hi": ["59/10", "1/2"]}}
 
 
@@ -51,7 +38,7 @@ def _spec(bounds: str, component: bool = False) -> bytes:
 
 
 def _check(spec: bytes, verdict: str, evidence: dict):
-    cert = {"format": 1, "certify_version": "0.1.0", "system": "outside", "spec_path": "systems/outside.toml",
+    cert = {"format": 1, "certify_version": "0.1.0", "system": "one_disk", "spec_path": "systems/outside.toml",
             "spec_sha256": hashlib.sha256(spec).hexdigest(), "obligation": "contact.complete", "method": "interval",
             "verdict": verdict, "evidence": evidence}
     return check_certificate(cert, spec)
