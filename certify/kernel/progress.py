@@ -162,10 +162,10 @@ def steer_done_times(spec, th, w_enter: Fraction, theta: Fraction) -> tuple[Frac
 
 def _probe(raw, dim_s: int, i: int) -> tuple[Fraction, ...]:
     """probes[i]: a rational (dim S = 1) or a list of dim S rationals, a point of S."""
-    if dim_s == 1 and not isinstance(raw, list):
+    if dim_s == 1:  # one encoding only: a rational
         return (rational(raw, f"probes[{i}]"),)
     if not isinstance(raw, list) or len(raw) != dim_s:
-        raise CertError("format", f"probes[{i}]: expected {'a rational' if dim_s == 1 else f'a list of {dim_s} rationals'}")
+        raise CertError("format", f"probes[{i}]: expected a list of {dim_s} rationals (a point of S)")
     return tuple(rational(x, f"probes[{i}][{a}]") for a, x in enumerate(raw))
 
 
@@ -192,7 +192,7 @@ def check_progress(cert: dict, spec) -> str:
     eta = rational(ev["eta"], "eta")
     if not isinstance(ev["zeros"], list) or len(ev["zeros"]) > 256 or not isinstance(ev["probes"], list) or not (
             1 <= len(ev["probes"]) <= MAX_PROBES):
-        raise CertError("format", "zeros: at most 256; probes: 1 to 1024 rationals")
+        raise CertError("format", f"zeros: at most 256; probes: 1 to {MAX_PROBES} points of S")
     probes = [_probe(x, dim_s, i) for i, x in enumerate(ev["probes"])]
     zeros = [_read_zero(raw, q, n) for q, raw in enumerate(ev["zeros"])]
     field = navigation_field(spec)

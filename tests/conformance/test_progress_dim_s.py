@@ -190,7 +190,7 @@ def _one_coordinate_done_time(ev, spec):
 
 
 def _fastest_cap_steer_time(ev, spec):
-    """steer_time with the greater cap (3, of the heading) instead of the least (2, of the gear)."""
+    """steer_time with the greater cap (40, of the heading) instead of the least (30, of the gear)."""
     wider = copy.copy(spec)
     object.__setattr__(wider, "u1_box", ((Fraction(-40), Fraction(40)),) * 2)
     ev["steer_time"] = str(steer_done_times(wider, thresholds(spec), Fraction(ev["w_enter"]),
