@@ -155,16 +155,18 @@ class _Tree:
         pts = np.array(points).T  # (n, points)
         out = self.plans.body_program(*pts, np.zeros(pts.shape[1]))
         e, de = out[:m], out[m:m + m * n].reshape(m, n, pts.shape[1])
+        step, dims = 1 + corners, len(self.grid)
         with np.errstate(all="ignore"):
             g = self.spec.k * out[m + m * n + 1:] / out[m + m * n] - np.sum(de / e[:, None, :], axis=0)
-            at = np.broadcast_to(self.grid[:, None, :], (len(self.grid), pts.shape[1], self.grid.shape[1]))
-            grid = self.plans.contact_grid(at[0] if len(self.grid) == 1 else at, pts, g)  # (points, probes)
-        step = 1 + corners
+            # every probe at the centres only; then each node's best probe at its centre and corners
+            at = np.broadcast_to(self.grid[:, None, :], (dims, len(nodes), self.grid.shape[1]))
+            grid = self.plans.contact_grid(at[0] if dims == 1 else at, pts[:, ::step], g[:, ::step])  # (nodes, probes)
+            best = [int(np.argmax(np.where(np.isfinite(row), row, -1.0))) for row in np.abs(grid)]
+            chosen = np.repeat(self.grid[:, best], step, axis=1)  # (m, points)
+            values = self.plans.contact(chosen[0] if dims == 1 else chosen, pts, g)  # (points,)
         for i, node in enumerate(nodes):
             cols = slice(i * step, (i + 1) * step)
-            values = np.abs(grid[i * step])  # at the centre
-            idx = int(np.argmax(np.where(np.isfinite(values), values, -1.0)))
-            node.floats = (idx, grid[cols, idx], out[m + m * n][cols], e[:, cols])  # kept small: one probe's values
+            node.floats = (best[i], values[cols], out[m + m * n][cols], e[:, cols])  # kept small: one probe's values
 
     def _probe(self, node: _Node, near: tuple[int, ...], tight) -> tuple[int, bool]:
         """(the probe heading of node.floats, whether the drive leaf may pass).  False when f(probe, .) of the form
