@@ -84,6 +84,8 @@ def check_decoupled_obstacles(cert: dict, spec) -> str:
     other = vector(ev["other_steering"], ns, "evidence.other_steering") + point[ns:]
     if spec.bounds is not None and not all(lo <= p <= hi for (lo, hi), p in zip(spec.bounds, point[ns:])):
         raise CertError("decoupled", "the body point is outside [body] bounds")
+    if not (spec.in_steering(point[:ns]) and spec.in_steering(other[:ns])):
+        raise CertError("decoupled", "a steering value of the witness is not in S")
     tape = Tape([named[entry]], names)
     try:
         a, b = (tape.run(env(names, p))[0] for p in (point, other))

@@ -29,6 +29,7 @@ from certify.kernel.boxes import (
     box,
     contains_point,
     evidence,
+    inside,
     integer,
     keys,
     leaves,
@@ -292,12 +293,16 @@ def check_morse(cert: dict, spec) -> str:
                 raise CertError("disjoint", f"zero boxes {q} and {p} may overlap")
     field = navigation_field(spec)
     found = [check_zero(field, spec, z, q) for q, z in enumerate(zeros)]
+    # on a plane with [body] bounds B is the free space inside them: a zero box (free: every e_j > 0 on it) lies
+    # inside the bounds or, as no face point is free (check_faces), wholly outside them, a zero of N that is not in B
+    faced = spec.bounds is not None and spec.sphere_world is None and not spec.periodic and not spec.component
+    in_b = [not faced or inside(z.box, spec.bounds) for z in zeros]
     at_d = [q for q, (d_in, _) in enumerate(found) if d_in == "yes"]
     if len(at_d) == 1 and not all(isinstance(v, fmpq) and v == 0 for v in field.N.run(_point(spec, spec.destination))):
         at_d = []
-    minima = [q for q, z in enumerate(zeros) if z.index == 0]
-    total = sum((-1) ** z.index for z in zeros)
-    phi_points = all(q in at_d or pos for q, (_, pos) in enumerate(found))
+    minima = [q for q, z in enumerate(zeros) if z.index == 0 and in_b[q]]
+    total = sum((-1) ** z.index for q, z in enumerate(zeros) if in_b[q])
+    phi_points = all(q in at_d or pos or not in_b[q] for q, (_, pos) in enumerate(found))
     if not refuted:
         if len(minima) != 1 or minima != at_d:
             raise CertError("morse", f"minima {minima} are not exactly the destination's zero {at_d}")
@@ -323,10 +328,11 @@ def check_morse(cert: dict, spec) -> str:
                     if q == spurious[-1]:
                         raise
     count = check_leaves(field, spec, zeros, ev["tree"], root, "oxz") if full else 0
+    past = "" if all(in_b) else f" ({len(in_b) - sum(in_b)} of them past [body] bounds, not in B)"
     if not refuted and total != chi:
-        return (f"{len(zeros)} zeros, {count} leaves; WARNING: the declared euler_characteristic {chi} is wrong: "
+        return (f"{len(zeros)} zeros{past}, {count} leaves; WARNING: the declared euler_characteristic {chi} is wrong: "
                 f"the certified complete list gives chi(B) = {total} (Poincare-Hopf)")
-    return f"{len(zeros)} zeros, {count} leaves"
+    return f"{len(zeros)} zeros{past}, {count} leaves"
 
 
 def check_boundary(cert: dict, spec) -> str:

@@ -12,7 +12,7 @@ from math import lcm
 
 from certify.kernel import poly as P
 from certify.kernel.boxes import CertError, canonical_bytes, integer, keys, rational
-from certify.kernel.exact import decoupled, saturation_keeps_sign, steering_invariant
+from certify.kernel.exact import decoupled, saturation_keeps_sign, steering_invariant, zero_in_u0
 from certify.kernel.expr import parse
 
 MAX_BASIS, MAX_BLOCKS, MAX_TERMS = 400, 64, 200000
@@ -209,8 +209,9 @@ def check_plan(cert: dict, spec) -> str:
     margin, gain = rational(ev["margin"], "margin"), spec.gain(key)
     if margin <= 0:
         raise CertError("sos", f"margin {margin} must be > 0")
-    if not decoupled(spec):
-        raise CertError("decoupled", "delta(0, u1) does not enclose exactly to 0 over U1: b is not fixed")
+    if not zero_in_u0(spec) or not decoupled(spec):
+        raise CertError("decoupled", "0 is not in U0 or delta(0, u1) does not enclose exactly to 0 over U1: the "
+                        "plan's u0 = 0 is not an input, or b is not fixed")
     saturation_keeps_sign(spec)  # the automaton saturates each s_i' to U1[i]: only then is the sign kept
     steering_invariant(spec)
     circle = {(2, 0): Fraction(1), (0, 2): Fraction(1), (0, 0): Fraction(-1)}
