@@ -3,8 +3,9 @@
     certify sos nonnegative EXPR --vars x y [--where "g >= 0" ...] [--degree D] [--json] [--out PATH]
     certify sos lower-bound EXPR --vars x y [--where ...] [--degree D] [--json] [--out PATH]
 
-PROVED only after certify.kernel.sos re-checks the written certificate; REFUTED only with
-a point re-evaluated exactly (or with arb balls); otherwise UNKNOWN with the reason.
+PROVED or REFUTED only as certify.kernel.sos decides on the certificate's bytes (the verdict, the claim and the
+lower bound all read from the checked certificate, which must state this command's claim; written only then); a
+REFUTED point is re-evaluated exactly (or with arb balls); otherwise UNKNOWN with the reason.
 Exit codes: 0 PROVED, 1 REFUTED, 2 usage error, 3 UNKNOWN, 4 internal error.
 """
 
@@ -49,12 +50,20 @@ def _write(env: dict, out: str | None) -> str:
     return path.as_posix()
 
 
-def _recheck(env: dict) -> tuple[bool, str]:
-    """Let the kernel decide on the bytes that were written (re-read as JSON, not taken from memory)."""
+def _recheck(env: dict, obligation: str, claim: dict) -> tuple[bool, str, dict]:
+    """Let the kernel decide on the bytes that will be written (re-read as JSON, not taken from memory): (accepted,
+    the kernel's words, the re-read certificate).  Accepted only for this command's obligation and the claim the user
+    stated (expression, variables, constraints; a lower bound is the certificate's, which the kernel checked)."""
     from certify import certificates
     from certify.kernel.sos import check
 
-    return check(json.loads(certificates.canonical_bytes(env)), None)
+    read = json.loads(certificates.canonical_bytes(env))
+    stated = read.get("evidence", {}).get("claim") if isinstance(read.get("evidence"), dict) else None
+    if read.get("obligation") != obligation or not isinstance(stated, dict) or \
+            {k: v for k, v in stated.items() if k != "lower_bound"} != claim:
+        return False, "the certificate is not of the claim stated here", read
+    ok, msg = check(read, None)
+    return ok, msg, read
 
 
 def _guarded(run):
@@ -137,12 +146,11 @@ def nonnegative(expr, more_vars, variables, where, degree, as_json, out):
     result = {"verdict": "UNKNOWN", "detail": ev.reason, "certificate": None, "witness": None,
               "claim": claim.text()}
     if ev.certificate is not None:
-        path = _write(ev.certificate, out)
-        ok, msg = _recheck(ev.certificate)
-        if ok:
-            result.update(verdict=ev.claim, detail=msg, certificate=path)
-            if ev.claim == "REFUTED":
-                result["witness"] = {"point": ev.certificate["evidence"]["point"], "coords": list(claim.variables)}
+        ok, msg, read = _recheck(ev.certificate, "sos.nonnegative", claim.text())
+        if ok and read.get("verdict") in ("PROVED", "REFUTED"):  # the verdict of the checked certificate
+            result.update(verdict=read["verdict"], detail=msg, certificate=_write(ev.certificate, out))
+            if read["verdict"] == "REFUTED":
+                result["witness"] = {"point": read["evidence"]["point"], "coords": list(claim.variables)}
         else:
             result["detail"] = f"the kernel rejected the certificate: {msg}"
     _report(result, as_json)
@@ -159,10 +167,10 @@ def lower_bound(expr, more_vars, variables, where, degree, as_json, out):
     result = {"verdict": "UNKNOWN", "detail": ev.reason, "certificate": None, "lower_bound": None,
               "claim": claim.text()}
     if ev.certificate is not None:
-        path = _write(ev.certificate, out)
-        ok, msg = _recheck(ev.certificate)
-        if ok:
-            result.update(verdict="PROVED", detail=msg, certificate=path, lower_bound=str(bound))
+        ok, msg, read = _recheck(ev.certificate, "sos.lower_bound", claim.text())
+        checked = read.get("evidence", {}).get("claim", {}).get("lower_bound") if ok else None
+        if ok and read.get("verdict") == "PROVED" and isinstance(checked, str):
+            result.update(verdict="PROVED", detail=msg, certificate=_write(ev.certificate, out), lower_bound=checked)
         else:
             result["detail"] = f"the kernel rejected the certificate: {msg}"
     _report(result, as_json)

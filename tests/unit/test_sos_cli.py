@@ -2,6 +2,7 @@
 
 import json
 
+import pytest
 from click.testing import CliRunner
 
 from certify.kernel.sos import check
@@ -58,3 +59,26 @@ def test_usage_errors_exit_2_without_traceback(tmp_path):
         res = CliRunner().invoke(sos, args)
         assert res.exit_code == 2, (args, res.output)
         assert "Traceback" not in res.output
+
+
+@pytest.mark.parametrize("command,engine", [("nonnegative", "prove_nonnegative"), ("lower-bound", "certify_lower_bound")])
+def test_an_engine_answering_another_claim_is_not_believed(tmp_path, monkeypatch, command, engine):
+    """The engine is untrusted: one that certifies x^2 when asked about x^2 - 1 (a valid certificate of another
+    claim) gets UNKNOWN, exit 3, and no certificate is written; the verdict, the claim and the lower bound printed
+    are those of the checked certificate."""
+    from certify.cli import main
+    from certify.engines.sos import claims
+    from certify.sos_cli import _claim
+
+    honest = getattr(claims, engine)
+    monkeypatch.setattr(claims, engine, lambda claim, degree=None: honest(_claim("x^2", ("x",), (), ()), degree))
+    out = tmp_path / "c.json"
+    with pytest.raises(SystemExit) as done:
+        main(["sos", command, "x^2 - 1", "--vars", "x", "--json", "--out", str(out)], standalone_mode=False)
+    assert done.value.code == 3
+    assert not out.exists()
+    monkeypatch.setattr(claims, engine, honest)
+    with pytest.raises(SystemExit) as done:
+        main(["sos", command, "x^2 + 1", "--vars", "x", "--json", "--out", str(out)], standalone_mode=False)
+    assert done.value.code == 0 and out.exists()
+    assert json.loads(out.read_text())["evidence"]["claim"]["expression"] == "x^2 + 1"
