@@ -124,6 +124,14 @@ def _depth(value, limit: int = MAX_DEPTH + 1) -> int:
     return deepest
 
 
+def _quoted_header_line(text: str, name: str) -> int | None:
+    """The line of the first table header that spells `name` in quotes (["plans.drive"] or ['plans.drive'])."""
+    for at, line in enumerate(text.splitlines(), 1):
+        if line.lstrip().startswith("[") and (f'"{name}"' in line or f"'{name}'" in line):
+            return at
+    return None
+
+
 def _validate(path: str, text: str, sha: str, raw: dict) -> Spec:
     def err(table, key, message, value=None):
         shown = f"[{table}] {key}" if key else f"[{table}]"
@@ -132,6 +140,9 @@ def _validate(path: str, text: str, sha: str, raw: dict) -> Spec:
     known = set(TABLES) | set(FREE_TABLES) | {"body.sphere_world"}
     flat: dict[str, Any] = {}
     for name, value in raw.items():
+        if "." in name:  # ["plans.drive"]: one top-level table named with a dot, not [plans] drive
+            raise SpecError(path, f'["{name}"]', "a quoted table name with a dot is one table, not a sub-table: "
+                            f"write [{name}] without quotes", line=_quoted_header_line(text, name))
         if name in ("plans", "body") and isinstance(value, dict):
             for sub in ("drive",) if name == "plans" else ("sphere_world",):
                 if sub in value and isinstance(value[sub], dict):

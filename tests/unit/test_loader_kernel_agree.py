@@ -36,3 +36,18 @@ def test_every_spec_the_loader_accepts_the_kernel_reads():
             continue
         accepted += 1
     assert accepted >= 10
+
+
+@pytest.mark.parametrize("header", ['["plans.drive"]', "['plans.drive']"])
+def test_a_quoted_dotted_table_name_is_refused(tmp_path, header):
+    """["plans.drive"] is one top-level table named with a dot (TOML), which the kernel reads as no [plans] drive at
+    all while the loader took it for the sub-table: the two readers disagreed on the spec that ran.  Exit 2 naming the
+    line and the fix, nothing run."""
+    text = (ROOT / "systems" / "unicycle.toml").read_text()
+    assert "\n[plans.drive]" in text
+    path = tmp_path / "quoted.toml"
+    path.write_text(text.replace("\n[plans.drive]", "\n" + header, 1))
+    line = path.read_text().splitlines().index(next(x for x in path.read_text().splitlines() if x.startswith(header))) + 1
+    with pytest.raises(SpecError) as err:
+        load_system(path)
+    assert "without quotes" in str(err.value) and f":{line}:" in str(err.value)
