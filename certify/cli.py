@@ -356,7 +356,7 @@ def check(paths, root, as_json):
                                "certificates": [v.__dict__ for v in verdicts]}, indent=2))
     else:
         for v in verdicts:
-            mark = {"ACCEPTED": "ok", "STALE": "STALE", "REJECTED": "REJECTED"}[v.status]
+            mark = {"ACCEPTED": "ok", "STALE": "STALE", "REJECTED": "REJECTED"}.get(v.status, v.status)
             claim = f" {v.verdict}" if v.verdict else ""
             click.echo(f"{mark:8} {v.path}  {v.system} {v.obligation}{claim}  {v.reason}")
         click.echo(f"{len(verdicts) - len(bad)} accepted, {len(bad)} rejected or stale")
