@@ -336,7 +336,9 @@ def check_morse(cert: dict, spec) -> str:
 
 
 def check_boundary(cert: dict, spec) -> str:
-    """navigation.boundary: gamma >= 0 on B; gamma > 0 and N != 0 on a neighbourhood of the boundary.
+    """navigation.boundary: gamma >= 0 on B; gamma > 0 on a neighbourhood of the boundary, and N != 0 at every point
+    of int B in it (on the boundary itself N may vanish: at a corner of B, where two e_j vanish, beta and grad beta
+    do, so N = 0 there although phi = 1 is no critical value in int B).
 
     REFUTED {"point": b}: every e_j(b) >= 0 (b in B) and gamma(b) < 0, so phi < 0 there."""
     ev = evidence(cert, {"domain", "tree"}, {"point"})
