@@ -123,7 +123,10 @@ def search_smooth_cover(system, ctx: SearchContext = SearchContext()) -> Evidenc
 def search_separated(system, budget, progress, deadline: Deadline) -> Evidence:
     """The separated form (any dim B): cells over body boxes where each gripper acts alone on an arc."""
     if not system.branches:
-        return Evidence("interval", None, "the separated cover needs [contact] branches (a heading per gripper)")
+        return Evidence("interval", None, f"with one heading and dim B = {len(system.body_syms)} the only cover form is "
+                        "the separated one (c with one gripper per body coordinate, each acting on an arc of S), which "
+                        "needs [contact] branches, a heading per gripper; this spec names none, so no method applies "
+                        "(the plane cover is for dim B = 2, cover_n for dim S >= 2)")
     model = SeparatedModel(system)
     search = SeparatedSearch(model, deadline)
     n = len(model.ys)

@@ -283,6 +283,11 @@ def _run_morse(system, maps, seams, budget, progress, t0):
     return state, search
 
 
+def _phi_text(phi: float) -> str:
+    """phi for a message: 3 significant digits, or 1 - x where phi is that close to 1 (0.999999998 is not 1)."""
+    return f"1 - {1 - phi:.2g}" if 0 < 1 - phi < 1e-3 else f"{phi:.3g}"
+
+
 def search_morse(system, ctx: SearchContext = SearchContext()) -> Evidence:
     """navigation.morse: the complete list of zeros of N in B, certified, with indices (a PROVED result is kept in
     system.proved for automaton.progress, which needs the same zeros)."""
@@ -361,7 +366,7 @@ def _morse_verdict(system, state: MorseSearch, search: Search) -> Evidence:
         else:
             where = _component_advice(system, state, mid)
         return Evidence("interval", "REFUTED",
-                        f"spurious local minimum at {_fmt_point(system, mid)}, phi = {phi:.3g} "
+                        f"spurious local minimum at {_fmt_point(system, mid)}, phi = {_phi_text(phi)} "
                         f"(certified: exactly one nondegenerate zero of N of index 0 in a box of radius {z.radius:.2g})"
                         + where,
                         certificate=cert,

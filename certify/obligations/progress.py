@@ -458,6 +458,7 @@ def search_progress(system, ctx: SearchContext = SearchContext()) -> Evidence:
     from certify.kernel import PRECISION
     from certify.kernel.balls import DomainError
     from certify.kernel.boxes import CertError
+    from certify.kernel.exact import saturation_keeps_sign, zero_in_u0
     from certify.kernel.progress import Leaves, periodic_dynamics, progress_bounds, rate_text, thresholds, top_text
     from certify.kernel.spec import read_spec
     from certify.obligations.navigation import search_morse
@@ -466,7 +467,11 @@ def search_progress(system, ctx: SearchContext = SearchContext()) -> Evidence:
     if why:
         return _unknown(why)
     try:
-        periodic_dynamics(read_spec(Path(system.spec_path).read_bytes()))
+        kernel_spec = read_spec(Path(system.spec_path).read_bytes())
+        periodic_dynamics(kernel_spec)
+        saturation_keeps_sign(kernel_spec)  # STEER and DONE turn every coordinate both ways
+        if not zero_in_u0(kernel_spec):
+            raise CertError("decoupled", "0 is not in U0: STEER and DONE apply u0 = 0")
     except CertError as err:
         return _unknown(f"not stated for these dynamics: {err}")
     budget, t0 = ctx.budget or Budget(), time.process_time()
@@ -476,7 +481,7 @@ def search_progress(system, ctx: SearchContext = SearchContext()) -> Evidence:
                         "bound on switches or time holds")
     if morse.claim != "PROVED":
         return _unknown(f"navigation.morse is not proved ({morse.reason}): E needs the certified critical points")
-    spec = read_spec(Path(system.spec_path).read_bytes())
+    spec = kernel_spec
     with flint_ctx.workprec(PRECISION):
         try:
             return _search(system, spec, morse.certificate, budget, t0, Leaves, progress_bounds, thresholds,

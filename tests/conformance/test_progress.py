@@ -333,3 +333,13 @@ def test_a_claim_with_branch_hints_states_what_it_rests_on(small):
 
     verdict = check_certificate(json.loads(beads.read_bytes()), (ROOT / "systems" / "beads.toml").read_bytes())
     assert verdict.status == "ACCEPTED" and "[contact] branches" in verdict.reason and "smooth_cover" in verdict.reason
+
+
+def test_u1_without_zero_inside_names_the_cause(tmp_path):
+    """U1 = [0, 1]: STEER cannot turn backwards; the search says so (it used to report a division by zero)."""
+    path = tmp_path / "one_way.toml"
+    text = ONE_DISK.replace("u1 = [-1.0, 1.0]", "u1 = [0.0, 1.0]")
+    assert text != ONE_DISK
+    path.write_text(text)
+    ev = progress.search_progress(load_spec(path))
+    assert ev.claim is None and "not a neighbourhood of 0" in ev.reason, ev.reason
