@@ -29,4 +29,3 @@ def test_sweep_table_keeps_bracketed_parameters(capsys):
     print_summary(summary, Console(width=200))
     out = capsys.readouterr().out
     assert "[1.0, 2.0]" in out and "'[bold]x'" in out
-
