@@ -182,17 +182,17 @@ def check_smooth_cover(cert: dict, spec) -> str:
     return f"every maximiser of |pi(., b)| is {what} ({len(rebuilt)} leaves, {len(cells)} cells)"
 
 
-def _regular_point(spec, point) -> tuple:
+def _regular_point(spec, point, rule: str = "flat") -> tuple:
     """(env at b, g(b)): b in int B with gamma > 0 and g = grad log(gamma^k / beta) != 0, so dphi = h g != 0."""
-    witness_in_b(spec, tuple((x, x) for x in point), "flat", "the point")
+    witness_in_b(spec, tuple((x, x) for x in point), rule, "the point")
     at_b = env(spec.body, point)
     grads = log_gradient(spec)  # dphi = h g with h > 0 inside B where gamma > 0
     values, m = Tape(list(spec.entries) + [spec.gamma] + grads, spec.body).run(at_b), len(spec.entries)
     if not all(v > 0 for v in values[:m + 1]):
-        raise CertError("flat", "the point is not certified inside int B with gamma > 0")
+        raise CertError(rule, "the point is not certified inside int B with gamma > 0")
     g = values[m + 1:]
     if not any(nonzero(v) for v in g):
-        raise CertError("flat", "grad phi is not certified nonzero at the point")
+        raise CertError(rule, "grad phi is not certified nonzero at the point")
     return at_b, g
 
 
@@ -237,7 +237,7 @@ def _check_endpoint(cert: dict, spec) -> str:
     (s_lo, s_hi), radius = spec.steering_bounds[0], rational(ev["radius"], "radius")
     if not 0 < radius <= s_hi - s_lo:
         raise CertError("format", "radius must lie in (0, the length of S]")
-    at_b, g = _regular_point(spec, vector(ev["point"], len(spec.body), "point"))
+    at_b, g = _regular_point(spec, vector(ev["point"], len(spec.body), "point"), "endpoint")
     pi_log = _pi_log(spec, 1, at_b, g)
     s0 = s_hi if ev["end"] == "hi" else s_lo
     p0 = pi_log(to_fmpq(s0), 0)[0]

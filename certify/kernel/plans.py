@@ -25,7 +25,7 @@ from certify.kernel import poly as P
 from certify.kernel.balls import DomainError, Tape, bounds, env, iv_add, iv_mul, make, nonzero, to_fmpq
 from certify.kernel.boxes import CertError, evidence, integer, rational, vector
 from certify.kernel.calculus import add, call, div, mul, num, power, substitute
-from certify.kernel.domain import headings_periodic, witness_in_b
+from certify.kernel.domain import TWO_PI, headings_periodic, witness_in_b
 from certify.kernel.exact import decoupled, saturation_keeps_sign, steering_invariant, zero_in_u0
 from certify.kernel.navigation import log_gradient
 from certify.kernel.sos import PLANS, plan_claim
@@ -107,7 +107,8 @@ def _drive_rate_at(spec, point) -> tuple:
     names, ns = spec.steering + spec.body, len(spec.steering)
     if not spec.in_steering(point[:ns]):
         raise CertError("decrease", "the steering value of the point is not in S")
-    headings_periodic(spec, "decrease")  # a real heading on a circle is a point of S only modulo 2 pi
+    if spec.steering_bounds is None and not all(0 <= x <= TWO_PI[0] for x in point[:ns]):
+        headings_periodic(spec, "decrease")  # a heading past [0, 2 pi) is a point of S only modulo 2 pi
     witness_in_b(spec, tuple((x, x) for x in point[ns:]), "decrease", "the body point")
     k, gamma, entries = spec.k, spec.gamma, list(spec.entries)
     beta = entries[0]
@@ -171,9 +172,10 @@ def check_gain_decrease(cert: dict, spec) -> str:
         return _gain_refuted(spec, plan, gain, w)
     saturation_keeps_sign(spec)
     steering_invariant(spec)
-    if not zero_in_u0(spec) or not decoupled(spec):
-        raise CertError("decoupled", "0 is not in U0 or delta(0, u1) does not enclose exactly to 0 over U1: the "
-                        "plan's u0 = 0 is not an input, or b is not fixed")
+    if not zero_in_u0(spec):
+        raise CertError("decoupled", f"0 is not in U0 = [{spec.u0[0]}, {spec.u0[1]}]: u0 = 0 (STEER, DONE) is not an input")
+    if not decoupled(spec):
+        raise CertError("decoupled", "delta(0, u1) does not enclose exactly to 0 over U1: b is not fixed")
     circle = {(2, 0): Fraction(1), (0, 2): Fraction(1), (0, 0): Fraction(-1)}
     if P.sub(plan_claim(gain, gain), P.scale(circle, gain / 4)):
         raise CertError("decrease", "-d/dt gamma - gain gamma (1 - gamma) = (gain/4)(c^2 + w^2 - 1) fails")

@@ -185,9 +185,10 @@ def check_progress(cert: dict, spec) -> str:
     th = thresholds(spec)
     gap, n, dim_s = th["align_enter"] - th["align_leave"], len(spec.body), len(spec.steering)
     saturation_keeps_sign(spec)
-    if not zero_in_u0(spec) or not decoupled(spec):
-        raise CertError("decoupled", "0 is not in U0 or delta(0, u1) does not enclose exactly to 0 over U1: STEER "
-                        "and DONE (u0 = 0) are not admissible or move b")
+    if not zero_in_u0(spec):
+        raise CertError("decoupled", f"0 is not in U0 = [{spec.u0[0]}, {spec.u0[1]}]: u0 = 0 (STEER, DONE) is not an input")
+    if not decoupled(spec):
+        raise CertError("decoupled", "delta(0, u1) does not enclose exactly to 0 over U1: STEER and DONE move b")
     _realizes(spec, ev["pieces"])  # delta(u0(v), u1(v)) = v and u(v) in U for |v| <= drive_gain
     eta = rational(ev["eta"], "eta")
     if not isinstance(ev["zeros"], list) or len(ev["zeros"]) > 256 or not isinstance(ev["probes"], list) or not (

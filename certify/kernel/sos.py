@@ -209,9 +209,10 @@ def check_plan(cert: dict, spec) -> str:
     margin, gain = rational(ev["margin"], "margin"), spec.gain(key)
     if margin <= 0:
         raise CertError("sos", f"margin {margin} must be > 0")
-    if not zero_in_u0(spec) or not decoupled(spec):
-        raise CertError("decoupled", "0 is not in U0 or delta(0, u1) does not enclose exactly to 0 over U1: the "
-                        "plan's u0 = 0 is not an input, or b is not fixed")
+    if not zero_in_u0(spec):
+        raise CertError("decoupled", f"0 is not in U0 = [{spec.u0[0]}, {spec.u0[1]}]: u0 = 0 (STEER, DONE) is not an input")
+    if not decoupled(spec):
+        raise CertError("decoupled", "delta(0, u1) does not enclose exactly to 0 over U1: b is not fixed")
     saturation_keeps_sign(spec)  # the automaton saturates each s_i' to U1[i]: only then is the sign kept
     steering_invariant(spec)
     circle = {(2, 0): Fraction(1), (0, 2): Fraction(1), (0, 0): Fraction(-1)}

@@ -339,9 +339,18 @@ def _component_advice(system, state: MorseSearch, point) -> str:
             "[body] component = \"destination\" to the spec")
 
 
+def _past_bounds(system, z) -> bool:
+    """A certified zero box wholly past a plane's declared [body] bounds: a zero of N outside B (as the kernel counts
+    it; free boxes never cross a face, which check_faces certifies outside the free space)."""
+    if not system.body_box_declared or system.component:
+        return False
+    return any(hi < float(lo_b) or lo > float(hi_b) for lo, hi, (lo_b, hi_b) in zip(z.lo, z.hi, system.body_box))
+
+
 def _morse_verdict(system, state: MorseSearch, search: Search) -> Evidence:
     n = len(system.body_syms)
-    zeros = state.zeros
+    listed = state.zeros
+    zeros = [z for z in listed if not _past_bounds(system, z)]  # the zeros in B: what the claim counts
     chi = system.euler_characteristic
     detail = {"critical_points": _critical_detail(system, zeros), **_search_detail(search),
               "euler_characteristic": chi}
@@ -390,7 +399,7 @@ def _morse_verdict(system, state: MorseSearch, search: Search) -> Evidence:
         return _unknown(f"the destination is a critical point of index {dest[0].index}, not a minimum", detail)
     count = sum((-1) ** z.index for z in zeros)
     counts = _count_words(zeros, n)
-    cert = {"domain": domain, "tree": search.tree, "zeros": [_zero_json(z) for z in zeros]}
+    cert = {"domain": domain, "tree": search.tree, "zeros": [_zero_json(z) for z in listed]}
     if chi is None:
         return _unknown(f"complete list ({counts}; sum (-1)^index = {count}) but chi(B) is unknown: "
                         "declare [navigation] euler_characteristic", detail)

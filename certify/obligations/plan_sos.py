@@ -49,6 +49,10 @@ def decrease_polynomials(gain: Fraction) -> tuple[dict, dict]:
 
 
 def _check(system, plan: str, gain: Fraction) -> Evidence:
+    lo0, hi0 = system.U0
+    if not lo0 <= 0 <= hi0:  # the kernel needs it: the plan applies u0 = 0
+        return Evidence("sos", None, f"0 is not in U0 = [{float(lo0):g}, {float(hi0):g}]: the plan's u0 = 0 is not "
+                        "an input (inputs.decoupled is REFUTED)")
     rate, vanishing = decrease_polynomials(Fraction(gain))
     circle = P.trig_identities(("x", "cos(x)", "sin(x)"))[0]
     circle = {m[1:]: v for m, v in circle.items()}

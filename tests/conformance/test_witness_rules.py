@@ -126,3 +126,17 @@ def test_the_plans_with_u0_fixed_at_zero_need_zero_in_u0(obligation):
     bent = text.replace("u0 = [-1.0, 1.0]", "u0 = [0.5, 1.0]", 1).encode()
     verdict = check_certificate(dict(cert, spec_sha256=hashlib.sha256(bent).hexdigest()), bent)
     assert verdict.status == "REJECTED" and "0 is not in U0" in verdict.reason, verdict.reason
+
+
+def test_a_minimum_past_the_bounds_is_not_a_refutation_in_the_search():
+    """The search counts zeros as the kernel does: a certified zero box wholly past a plane's declared bounds is a zero
+    of N outside B, so it is neither a spurious minimum nor counted in the summary (navigation._past_bounds)."""
+    from types import SimpleNamespace
+
+    from certify.obligations.navigation import _past_bounds
+
+    plane = SimpleNamespace(body_box_declared=True, component=None, body_box=((F(-2), F(2)),))
+    assert _past_bounds(plane, SimpleNamespace(lo=(5.9,), hi=(6.1,)))
+    assert not _past_bounds(plane, SimpleNamespace(lo=(0.9,), hi=(1.1,)))
+    assert not _past_bounds(SimpleNamespace(body_box_declared=False, component=None, body_box=None),
+                            SimpleNamespace(lo=(5.9,), hi=(6.1,)))

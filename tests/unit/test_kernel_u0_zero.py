@@ -59,10 +59,21 @@ def test_progress_is_not_accepted_without_zero_in_u0(tmp_path):
     import json
 
     cert = json.loads((ROOT / "proofs" / "unicycle" / "automaton.progress.json").read_bytes())
-    path = _spec(tmp_path, "[0.0, 1.0]")  # 0 in U0: the committed certificate's checks get past this rule
+    path = _spec(tmp_path, "[-1.0, 2.0]")  # 0 in U0 (and DRIVE's u0(v) = v still in it): the certificate holds
     moved = dict(cert, spec_path="systems/u.toml", spec_sha256=hashlib.sha256(path.read_bytes()).hexdigest())
-    assert "0 is not in U0" not in check_certificate(moved, path.read_bytes()).reason
+    verdict = check_certificate(moved, path.read_bytes())
+    assert verdict.status == "ACCEPTED", verdict.reason
     path = _spec(tmp_path, "[0.001, 1.0]")
     moved = dict(cert, spec_path="systems/u.toml", spec_sha256=hashlib.sha256(path.read_bytes()).hexdigest())
     verdict = check_certificate(moved, path.read_bytes())
     assert verdict.status == "REJECTED" and "0 is not in U0" in verdict.reason, verdict.reason
+
+
+@pytest.mark.parametrize("obligation", ["plan.steer.decrease", "plan.done.decrease"])
+def test_the_plan_searches_say_why_before_the_kernel_does(tmp_path, obligation):
+    from certify import pipeline
+
+    path = _spec(tmp_path, "[0.5, 1.0]")
+    (result,) = pipeline.run_system(load_spec(path), pipeline.RunOptions(proofs=tmp_path / "proofs", only=(obligation,)))
+    assert result.verdict.value == "UNKNOWN" and "0 is not in U0" in result.detail
+    assert "rejected" not in result.detail, result.detail
