@@ -95,14 +95,22 @@ def check_faces(spec) -> None:
     _FACES_CHECKED[spec.sha256] = True
 
 
+def c_not_periodic_in(spec, names) -> str | None:
+    """The first of `names` in which some c_j is not visibly 2 pi-periodic (calculus.periodic, syntactic), or None."""
+    return next((name for name in names if not all(periodic(cj, name) for cj in spec.c)), None)
+
+
 def headings_periodic(spec, rule: str, why: str = "a heading is a point of S only modulo 2*pi") -> None:
     """On a circle (torus) of headings c is visibly 2 pi-periodic in every steering coordinate (calculus.periodic,
     syntactic), so any real standing for a heading (a probe, a branch value, a point past a seam) is a point of S."""
-    if spec.steering_bounds is not None:
-        return
-    for name in spec.steering:
-        if not all(periodic(cj, name) for cj in spec.c):
-            raise CertError(rule, f"c is not visibly 2*pi-periodic in {name}: {why}")
+    name = None if spec.steering_bounds is not None else c_not_periodic_in(spec, spec.steering)
+    if name is not None:
+        raise CertError(rule, f"c is not visibly 2*pi-periodic in {name}: {why}")
+
+
+def in_bounds(spec, region) -> bool:
+    """region inside a plane's [body] bounds (True where none are declared or B is a torus)."""
+    return spec.bounds is None or spec.periodic or inside(region, spec.bounds)
 
 
 def witness_in_b(spec, region, rule: str, what: str = "the witness") -> None:
@@ -112,7 +120,7 @@ def witness_in_b(spec, region, rule: str, what: str = "the witness") -> None:
     such a refutation needs a path from d, as navigation.morse's has)."""
     if spec.component:
         raise CertError(rule, f"[body] component is set: {what} may lie in the free space outside B")
-    if spec.bounds is not None and not spec.periodic and not inside(region, spec.bounds):
+    if not in_bounds(spec, region):
         raise CertError(rule, f"{what} is not inside [body] bounds (B is the free space inside them)")
 
 

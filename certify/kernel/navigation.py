@@ -39,7 +39,7 @@ from certify.kernel.boxes import (
 )
 from certify.kernel.calculus import add, derivative, div, mul, nonnegative, num, sub
 from certify.kernel.component import check_component, check_path
-from certify.kernel.domain import TWO_PI, _disjoint, check_domain, inside_translate, point_in_box, witness_in_b
+from certify.kernel.domain import TWO_PI, _disjoint, check_domain, in_bounds, inside_translate, point_in_box, witness_in_b
 from certify.kernel.linear import krawczyk_inside
 from certify.kernel.poly import inertia
 from certify.kernel.slopes import slope_fails, slope_tape
@@ -319,14 +319,9 @@ def check_morse(cert: dict, spec) -> str:
             raise CertError("morse", "no zero of index 0 with gamma > 0 away from d")
         if spec.component:
             check_path(field, spec, ev["path"], [zeros[q] for q in spurious])
-        else:  # at least one spurious minimum must lie in B (inside [body] bounds)
-            for q in spurious:
-                try:
-                    witness_in_b(spec, zeros[q].box, "morse", "every spurious minimum's box")
-                    break
-                except CertError:
-                    if q == spurious[-1]:
-                        raise
+        elif not any(in_bounds(spec, zeros[q].box) for q in spurious):  # one of them must lie in B
+            raise CertError("morse", "every spurious minimum's box is not inside [body] bounds (B is the free space "
+                            "inside them)")
     count = check_leaves(field, spec, zeros, ev["tree"], root, "oxz") if full else 0
     past = "" if all(in_b) else f" ({len(in_b) - sum(in_b)} of them past [body] bounds, not in B)"
     if not refuted and total != chi:

@@ -56,16 +56,16 @@ from fractions import Fraction
 
 from certify.kernel.balls import DomainError, Tape
 from certify.kernel.boxes import CertError, box, evidence, integer, leaves, rational
-from certify.kernel.calculus import add, call, div, mul, num, periodic
+from certify.kernel.calculus import add, call, div, mul, num
 from certify.kernel.component import check_component
-from certify.kernel.domain import check_domain, headings_periodic, inside_translate, point_in_box
+from certify.kernel.domain import c_not_periodic_in, check_domain, headings_periodic, inside_translate, point_in_box
 from certify.kernel.exact import decoupled, saturation_keeps_sign, zero_in_u0
 from certify.kernel.navigation import _read_zero, check_zero, navigation_field
 from certify.kernel.plans import _realizes
 from certify.kernel.progress_leaves import BITS, Leaves, _hi, outward
 
-__all__ = ["BITS", "Leaves", "check_progress", "hint_condition", "outward", "periodic_dynamics", "progress_bounds",
-           "rotation_bound", "steer_done_times", "thresholds"]
+__all__ = ["BITS", "Leaves", "check_progress", "hint_condition", "outward", "progress_bounds",
+           "rotation_bound", "stated_dynamics", "steer_done_times", "thresholds"]
 
 DEFAULTS = {"align_enter": Fraction(99, 100), "align_leave": Fraction(9, 10), "done_phi": Fraction(1, 1000),
             "nest_tol": Fraction(1, 10000)}
@@ -136,18 +136,25 @@ def top_text(phi_top: Fraction) -> str:
     return f"with phi <= {shown if Fraction(shown) == phi_top else phi_top} "
 
 
-def periodic_dynamics(spec) -> None:
-    """S a torus of headings and c visibly 2 pi-periodic in every steering coordinate (and in every body coordinate
-    on a torus B): the STEER argument needs grad_s f = 0 at a maximiser of |f(., b)| over S, and every bound over
-    [0, 2 pi]^m (and over B's root box) must hold at the points a run reaches (calculus.periodic, syntactic)."""
+def stated_dynamics(spec) -> None:
+    """The dynamics the claim is stated for (CertError otherwise; the search asks first, to say why): S a torus of
+    headings and c visibly 2 pi-periodic in every steering coordinate (and in every body coordinate on a torus B),
+    since the STEER argument needs grad_s f = 0 at a maximiser of |f(., b)| over S and every bound over [0, 2 pi]^m
+    (and over B's root box) must hold at the points a run reaches (calculus.periodic, syntactic); every interval of U1
+    a neighbourhood of 0 (saturation keeps the sign of STEER and DONE); u0 = 0 an input that fixes b."""
     if spec.steering_bounds is not None:
         raise CertError("progress", "the STEER bound needs a circle of headings (an interval S is not handled)")
     why = ("the bounds over one turn do not hold where a run goes (and a maximiser of |pi(., b)| at the seam need not "
            "be critical)")
     headings_periodic(spec, "domain", why)
-    for name in spec.body if spec.periodic else ():
-        if not all(periodic(cj, name) for cj in spec.c):
-            raise CertError("domain", f"c is not visibly 2*pi-periodic in {name}: {why}")
+    name = c_not_periodic_in(spec, spec.body) if spec.periodic else None
+    if name is not None:
+        raise CertError("domain", f"c is not visibly 2*pi-periodic in {name}: {why}")
+    saturation_keeps_sign(spec)
+    if not zero_in_u0(spec):
+        raise CertError("decoupled", f"0 is not in U0 = [{spec.u0[0]}, {spec.u0[1]}]: u0 = 0 (STEER, DONE) is not an input")
+    if not decoupled(spec):
+        raise CertError("decoupled", "delta(0, u1) does not enclose exactly to 0 over U1: STEER and DONE move b")
 
 
 def steer_done_times(spec, th, w_enter: Fraction, theta: Fraction) -> tuple[Fraction, Fraction]:
@@ -181,14 +188,9 @@ def check_progress(cert: dict, spec) -> str:
     "d:i" a drive leaf with probe i, "c" another component with `[body] component`), the bands from done_phi to
     phi_top, their rates and drifts dominated, w_enter, the STEER/DONE times, N and T."""
     ev = evidence(cert, PROVED_KEYS)
-    periodic_dynamics(spec)
+    stated_dynamics(spec)
     th = thresholds(spec)
     gap, n, dim_s = th["align_enter"] - th["align_leave"], len(spec.body), len(spec.steering)
-    saturation_keeps_sign(spec)
-    if not zero_in_u0(spec):
-        raise CertError("decoupled", f"0 is not in U0 = [{spec.u0[0]}, {spec.u0[1]}]: u0 = 0 (STEER, DONE) is not an input")
-    if not decoupled(spec):
-        raise CertError("decoupled", "delta(0, u1) does not enclose exactly to 0 over U1: STEER and DONE move b")
     _realizes(spec, ev["pieces"])  # delta(u0(v), u1(v)) = v and u(v) in U for |v| <= drive_gain
     eta = rational(ev["eta"], "eta")
     if not isinstance(ev["zeros"], list) or len(ev["zeros"]) > 256 or not isinstance(ev["probes"], list) or not (

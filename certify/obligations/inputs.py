@@ -36,11 +36,20 @@ def _u1_names(system) -> tuple[str, ...]:
     return tuple(s.name for s in system.u1_syms)
 
 
-def search_decoupled(system, ctx: SearchContext = SearchContext()) -> Evidence:
+PLAN_U0 = ": the plan's u0 = 0 is not an input (inputs.decoupled is REFUTED)"  # the plan searches' reason
+
+
+def u0_without_zero(system) -> str | None:
+    """"0 is not in U0 = [lo, hi]" when U0 excludes the input u0 = 0 that STEER and DONE apply, else None."""
     lo, hi = system.U0
-    if not lo <= 0 <= hi:
-        return Evidence("exact", "REFUTED", f"0 is not in U0 = [{float(lo):g}, {float(hi):g}]: STEER and DONE apply "
-                        "u0 = 0, which is not an admissible input", certificate={"u0": [str(lo), str(hi)]})
+    return None if lo <= 0 <= hi else f"0 is not in U0 = [{float(lo):g}, {float(hi):g}]"
+
+
+def search_decoupled(system, ctx: SearchContext = SearchContext()) -> Evidence:
+    why = u0_without_zero(system)
+    if why:
+        return Evidence("exact", "REFUTED", f"{why}: STEER and DONE apply u0 = 0, which is not an admissible input",
+                        certificate={"u0": [str(x) for x in system.U0]})
     at_zero = sympy.simplify(system.delta.xreplace({system.u0: sympy.Integer(0)}))
     if at_zero == 0:
         return Evidence("exact", "PROVED", "delta(0, u1) simplifies to 0", certificate={})

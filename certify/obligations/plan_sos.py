@@ -28,6 +28,7 @@ from certify.engines.sos.sdp import build_and_solve
 from certify.expr.functions import DIST
 from certify.kernel import poly as P
 from certify.obligations.declaration import SearchContext
+from certify.obligations.inputs import PLAN_U0, u0_without_zero
 from certify.verdict import Evidence
 
 COORDS = ("c", "w")
@@ -49,10 +50,9 @@ def decrease_polynomials(gain: Fraction) -> tuple[dict, dict]:
 
 
 def _check(system, plan: str, gain: Fraction) -> Evidence:
-    lo0, hi0 = system.U0
-    if not lo0 <= 0 <= hi0:  # the kernel needs it: the plan applies u0 = 0
-        return Evidence("sos", None, f"0 is not in U0 = [{float(lo0):g}, {float(hi0):g}]: the plan's u0 = 0 is not "
-                        "an input (inputs.decoupled is REFUTED)")
+    why = u0_without_zero(system)  # the kernel needs 0 in U0: the plan applies u0 = 0
+    if why:
+        return Evidence("sos", None, why + PLAN_U0)
     rate, vanishing = decrease_polynomials(Fraction(gain))
     circle = P.trig_identities(("x", "cos(x)", "sin(x)"))[0]
     circle = {m[1:]: v for m, v in circle.items()}

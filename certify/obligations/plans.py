@@ -21,6 +21,7 @@ from certify.engines.arb_eval import arb_float, run_arb, sign_of, to_arb
 from certify.expr.program import Program, as_sympy
 from certify.kernel.exact import PI_BELOW
 from certify.obligations.declaration import Obligation, Prover, SearchContext
+from certify.obligations.inputs import PLAN_U0, u0_without_zero
 from certify.verdict import Evidence, Witness
 
 
@@ -109,10 +110,9 @@ def search_drive_decrease(system, ctx: SearchContext = SearchContext()) -> Evide
 def _gain_decrease(system, which: str) -> Evidence:
     """s_i' = -gain sin(s_i - t_i) / 2 on every steering coordinate: d/dt sum_i DIST(s_i - t_i) < 0 off the critical set."""
     gain = system.plans.steer_gain if which == "steer" else system.plans.nest_gain
-    lo0, hi0 = system.U0
-    if not lo0 <= 0 <= hi0:
-        return Evidence("exact", None, f"0 is not in U0 = [{float(lo0):g}, {float(hi0):g}]: the plan's u0 = 0 is not "
-                        "an input (inputs.decoupled is REFUTED)")
+    why = u0_without_zero(system)
+    if why:
+        return Evidence("exact", None, why + PLAN_U0)
     at_zero = sympy.simplify(as_sympy(system.delta).xreplace({system.u0: sympy.Integer(0)}))
     if at_zero != 0:
         return Evidence("exact", None, "delta(0, u1) is not identically 0: u0 = 0 does not fix b (inputs.decoupled)")

@@ -458,8 +458,7 @@ def search_progress(system, ctx: SearchContext = SearchContext()) -> Evidence:
     from certify.kernel import PRECISION
     from certify.kernel.balls import DomainError
     from certify.kernel.boxes import CertError
-    from certify.kernel.exact import saturation_keeps_sign, zero_in_u0
-    from certify.kernel.progress import Leaves, periodic_dynamics, progress_bounds, rate_text, thresholds, top_text
+    from certify.kernel.progress import Leaves, progress_bounds, rate_text, stated_dynamics, thresholds, top_text
     from certify.kernel.spec import read_spec
     from certify.obligations.navigation import search_morse
 
@@ -468,10 +467,7 @@ def search_progress(system, ctx: SearchContext = SearchContext()) -> Evidence:
         return _unknown(why)
     try:
         kernel_spec = read_spec(Path(system.spec_path).read_bytes())
-        periodic_dynamics(kernel_spec)
-        saturation_keeps_sign(kernel_spec)  # STEER and DONE turn every coordinate both ways
-        if not zero_in_u0(kernel_spec):
-            raise CertError("decoupled", "0 is not in U0: STEER and DONE apply u0 = 0")
+        stated_dynamics(kernel_spec)  # the kernel's own first rules, asked before any search
     except CertError as err:
         return _unknown(f"not stated for these dynamics: {err}")
     budget, t0 = ctx.budget or Budget(), time.process_time()

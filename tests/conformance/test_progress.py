@@ -310,15 +310,15 @@ def test_a_c_not_periodic_in_the_heading_is_never_proved(tmp_path, small):
 
 
 def test_c_must_be_periodic_in_a_torus_body():
-    from certify.kernel.progress import periodic_dynamics
+    from certify.kernel.progress import stated_dynamics
     from certify.kernel.spec import read_spec
 
     text = (ROOT / "systems" / "beads.toml").read_text()
-    periodic_dynamics(read_spec(text.encode()))
+    stated_dynamics(read_spec(text.encode()))
     bent = text.replace('c = ["xi(DIST(r - t1))", "xi(DIST(r - t2))"]', 'c = ["xi(DIST(r - t1)) + t1 / 100", "xi(DIST(r - t2))"]')
     assert bent != text
     with pytest.raises(CertError) as err:
-        periodic_dynamics(read_spec(bent.encode()))
+        stated_dynamics(read_spec(bent.encode()))
     assert "periodic in t1" in str(err.value)
 
 
