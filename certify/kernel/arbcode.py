@@ -70,8 +70,12 @@ def to_ball(value) -> arb:
     return ball(*bounds(value))
 
 
+_ORIGIN = arb(0)
+
+
 def _nonzero(a: arb) -> bool:
-    return a > 0 or a < 0
+    """a > 0 or a < 0 (one call: a ball that does not contain 0; a NaN ball contains every number)."""
+    return not a.contains(_ORIGIN)
 
 
 WIDE = 3  # a ball whose radius exceeds 2^-WIDE of its midpoint's magnitude is multiplied by its endpoints
@@ -108,11 +112,19 @@ def _mul_pow(a: arb, n: int) -> arb:
     return out
 
 
+NARROW = 8  # a ball whose radius is below 2^-NARROW of its midpoint's magnitude is squared as a a
+
+
 def _square(a: arb) -> arb:
-    """power_pos(a, 2), one call: [lo^2, hi^2] (or [hi^2, lo^2]), joined with 0 where a may contain it."""
-    lo, hi = a.lower(), a.upper()
-    ends = (ONE * (lo * lo)).union(ONE * (hi * hi))
-    return ends if a > 0 or a < 0 else ends.union(ZERO)
+    """a^2 over the ball a = m +- r: the hull of (|m| - r)^2 (0 where a may contain 0: abs_lower) and the upper end
+    of the ball product a a, m^2 + 2 |m| r + r^2 = (|m| + r)^2, the tight range; for a narrow ball (r below 2^-NARROW
+    of |m|) the ball product itself, whose lower end lies 2 r^2 below (|m| - r)^2, under 2^-(NARROW + 1) of its width
+    (one arb call)."""
+    product = a * a
+    if a.rel_accuracy_bits() > NARROW:
+        return product
+    low = a.abs_lower()
+    return (low * low).union(product.upper())
 
 
 def _ipow(n: int) -> Callable:
@@ -133,11 +145,10 @@ def power_pos(a: arb, n: int) -> arb:
     even power of a ball that straddles 0 as [0, max(lo^n, hi^n)] (tighter than the ball product)."""
     if n < 2:
         return a if n else arb(1)
+    if n == 2:
+        return _square(a)
     lo, hi = a.lower(), a.upper()
-    if n == 2:  # _mul_pow's steps for n = 2, unrolled (1 * x rounds its radius up, so it stays)
-        ends = (ONE * (lo * lo)).union(ONE * (hi * hi))
-    else:
-        ends = _mul_pow(lo, n).union(_mul_pow(hi, n))
+    ends = _mul_pow(lo, n).union(_mul_pow(hi, n))
     return ends.union(arb(0)) if n % 2 == 0 and not _nonzero(a) else ends
 
 

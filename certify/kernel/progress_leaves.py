@@ -18,9 +18,10 @@ the rate of y does not pay for the width of the other entries' products).
 
 Evaluation: every tape of a leaf (levels, the field with its Jacobian, the headings) runs as a compiled arb ball
 program (Tape.balls, BITS_BALL = 128 bits; N and DN near the boundary with products of wide balls by their
-endpoints); the dot products and the mean-value form combine the balls (wide products by endpoints), and each
-number is read from a ball's bounds rounded outward to BITS bits (phi^k's beta and psi likewise from ball products
-of the level bounds).  Where a ball evaluation raises DomainError (a domain it cannot decide, a non-finite value)
+endpoints); the dot products and the mean-value form combine the balls (wide products by endpoints).  The level
+ranges, |f| and its derivatives' bounds are the exact ends of their balls; every number of the leaf (phi^k's beta
+and psi, the rates, the drift, K) is a monotone expression in such bounds of positive quantities, evaluated in balls
+and read once from the safe end, rounded outward to BITS bits.  Where a ball evaluation raises DomainError (a domain it cannot decide, a non-finite value)
 that step of the leaf (the levels, or the fields and the contact bound together) runs exactly (Tape.run,
 intervals.py) instead.  Balls are rigorous (arbcode.py), so every number is a bound all the same; the rule depends
 on the leaf alone (not on BALLS, a search shortcut or the machine), so the search and the kernel, which share this
@@ -38,7 +39,7 @@ from fractions import Fraction
 from flint import arb, ctx, fmpq
 
 from certify.kernel.arbcode import BITS as BITS_BALL
-from certify.kernel.arbcode import ZERO, ball
+from certify.kernel.arbcode import ZERO, ball, to_ball
 from certify.kernel.arbcode import _mul as ball_mul
 from certify.kernel.balls import (
     ENCLOSE,
@@ -53,7 +54,7 @@ from certify.kernel.balls import (
     iv_mul,
 )
 from certify.kernel.boxes import CertError
-from certify.kernel.calculus import derivative, num, power
+from certify.kernel.calculus import derivative
 from certify.kernel.complete import steering_range
 from certify.kernel.navigation import log_gradient, partial_field
 from certify.kernel.plans import _drive
@@ -84,9 +85,14 @@ def near_entries(ranges, m: int) -> tuple[int, ...]:
     return tuple(j for j, (lo, hi) in enumerate(ranges[:m]) if not _within(lo, hi))
 
 
-def _within(lo: Fraction, hi: Fraction) -> bool:
-    """INTERIOR lo >= hi > 0, in integers (denominators are positive)."""
+def _within(lo, hi) -> bool:
+    """INTERIOR lo >= hi > 0: for exact balls (level_ranges) in arb (INTERIOR a power of 2: exact), for rationals in
+    integers (denominators are positive)."""
+    if isinstance(lo, arb):
+        return bool(hi > 0 and INTERIOR * lo >= hi)
     return hi.numerator > 0 and INTERIOR * lo.numerator * hi.denominator >= hi.numerator * lo.denominator
+
+
 BITS = 64  # kernel-side bounds are rounded outward to this many bits, so the exact arithmetic stays small
 
 
@@ -136,10 +142,51 @@ def _abs_hi(v) -> Fraction:
     return max(-_lo(v), _hi(v))
 
 
-def _abs_lo(v) -> Fraction:
-    """A lower bound of |v| (0 when v may vanish), rounded down to BITS bits."""
-    lo, hi = _lo(v), _hi(v)
-    return lo if lo > 0 else -hi if hi < 0 else Fraction(0)
+def _q(x: Fraction) -> arb:
+    """x as a ball (exact for the dyadic bounds of BITS bits; at the caller's precision)."""
+    return arb(fmpq(x.numerator, x.denominator))
+
+
+def _ball(v) -> arb:
+    """v (a ball, an interval or a point of intervals.py) as a ball containing it."""
+    return v if isinstance(v, arb) else to_ball(v)
+
+
+def _abs_up(v) -> arb:
+    """An exact ball: an upper bound of |v| (v a ball, an interval or a point)."""
+    b = _ball(v)
+    if not b.is_finite():
+        raise DomainError("a value that is not finite")
+    return b.abs_upper()
+
+
+def _abs_down(v) -> arb:
+    """An exact ball: a lower bound of |v|, 0 when v may vanish."""
+    b = _ball(v)
+    if not b.is_finite():
+        raise DomainError("a value that is not finite")
+    return b.abs_lower()
+
+
+def ball_range(v) -> tuple[arb, arb]:
+    """(lower, upper) ends of v (a ball, or an interval or point of intervals.py), exact balls, at BITS_BALL bits
+    (rounded outward there): the same ends whatever the caller's precision."""
+    with ctx.workprec(BITS_BALL):
+        b = _ball(v)
+        if not b.is_finite():
+            raise DomainError("a value that is not finite")
+        return b.lower(), b.upper()
+
+
+def _floor(v: arb) -> arb:
+    """max(lower end of v, 0), an exact ball."""
+    low = v.lower()
+    return low if low > 0 else ZERO
+
+
+def _larger(a: arb, b: arb) -> arb:
+    """The larger of two exact balls (their order is decided)."""
+    return a if a >= b else b
 
 
 def _add(a, b):
@@ -172,7 +219,6 @@ class Leaves:
         self.fields: dict[tuple[int, ...], Tape] = {(): Tape(grads + [derivative(g, name) for g in grads for name in spec.body], spec.body)}
         self.gain = spec.gain("drive_gain")
         self.log = spec.plans().get("projection", "log") == "log"
-        self.root = Tape([power(("var", "w"), num(1 + Fraction(1, spec.k)))], ("w",))
         self.u1 = Tape(list(_drive(spec)[0][1:]), ("v",))  # DRIVE's s'_a = u1_a(v) (not delta(u(v)) = v)
         self.s_range = steering_range(spec)
         self.names = spec.steering + spec.body
@@ -208,9 +254,9 @@ class Leaves:
         except DomainError:
             return self.evaluate(tape, names, values, which, mode, False)
 
-    def level_ranges(self, leaf) -> list[tuple[Fraction, Fraction]]:
-        """(lower, upper) bounds of e_1..e_m, gamma over the leaf, each smooth there (SMOOTH)."""
-        return [(_lo(v), _hi(v)) for v in self._tapes(self.levels, self.spec.body, leaf)]
+    def level_ranges(self, leaf) -> list[tuple[arb, arb]]:
+        """(lower, upper) bounds of e_1..e_m, gamma over the leaf, each smooth there (SMOOTH): exact balls."""
+        return [ball_range(v) for v in self._tapes(self.levels, self.spec.body, leaf)]
 
     def outside(self, leaf, which=None) -> int | None:
         """The first j (of which, default all) with e_j certified < 0 on the leaf (ENCLOSE), else None."""
@@ -220,27 +266,28 @@ class Leaves:
 
     def phik(self, leaf, ranges=None) -> tuple[Fraction, Fraction, list]:
         """(lower, upper) bounds of phi^k = gamma^k / (gamma^k + beta) over the leaf and B (each e_j >= 0 there),
-        with [beta_lo, beta_hi, gamma_lo, gamma_hi]; ranges: level_ranges(leaf), computed when absent."""
+        with [beta_lo, beta_hi, gamma_lo, gamma_hi] (exact balls); ranges: level_ranges(leaf), computed when
+        absent."""
         if ranges is None:
             ranges = self.level_ranges(leaf)
         (g_lo, g_hi), k = ranges[self.m], self.spec.k
-        g_lo = max(g_lo, Fraction(0))
         with ctx.workprec(BITS_BALL):  # products of exact endpoints as balls, each read in the safe direction
+            g_lo = g_lo if g_lo > 0 else ZERO
             b_lo, b_hi = arb(1), arb(1)
             for lo, hi in ranges[:self.m]:  # each e_j >= 0 over the leaf and B
-                b_lo = b_lo * (arb(fmpq(lo.numerator, lo.denominator)) if lo > 0 else ZERO)
-                b_hi = b_hi * (arb(fmpq(hi.numerator, hi.denominator)) if hi > 0 else ZERO)
-            beta_lo, beta_hi = max(_lo(b_lo), Fraction(0)), _hi(b_hi)
+                b_lo = b_lo * (lo if lo > 0 else ZERO)
+                b_hi = b_hi * (hi if hi > 0 else ZERO)
+            beta_lo, beta_hi = _floor(b_lo), b_hi.upper()
             # phi^k = 1 / (1 + psi), psi = beta / gamma^k: psi is rounded (to BITS bits, in the safe direction),
             # not phi^k, so a phi^k within 2^-BITS of 1 (phi flat far from d, large k) keeps its distance from 1
-            lower = 1 / (1 + _hi(ball(beta_hi, beta_hi) / ball(g_lo, g_lo) ** k)) if g_lo > 0 else Fraction(0)
-            upper = 1 / (1 + max(_lo(ball(beta_lo, beta_lo) / ball(g_hi, g_hi) ** k), Fraction(0))) if g_hi > 0 else Fraction(0)
+            lower = 1 / (1 + _hi(beta_hi / g_lo ** k)) if g_lo > 0 else Fraction(0)
+            upper = 1 / (1 + _lo(_floor(beta_lo / g_hi ** k))) if g_hi > 0 else Fraction(0)
         return lower, upper, [beta_lo, beta_hi, g_lo, g_hi]
 
-    def contact_bound(self, leaf, probe: tuple, normal, dn, field: Tape, fast: bool = True) -> tuple[Fraction, Fraction]:
-        """(lower bound of |f(probe, b)| over the leaf, upper bound of |f(probe, m)| at its centre m; probe: a point
-        of S, one rational per steering coordinate): the better of
-        the direct enclosure and the mean-value form f(m) + sum_i D_bi f(probe, leaf) (b_i - m_i) (f smooth)."""
+    def contact_bound(self, leaf, probe: tuple, normal, dn, field: Tape, fast: bool = True) -> tuple[arb, arb]:
+        """(lower bound of |f(probe, b)| over the leaf, upper bound of |f(probe, m)| at its centre m), two exact
+        balls; probe: a point of S, one rational per steering coordinate): the better of the direct enclosure and
+        the mean-value form f(m) + sum_i D_bi f(probe, leaf) (b_i - m_i) (f smooth)."""
         n, names, at_b = self.n, self.names, self.at_b
         h = self.evaluate(self.headings, names, tuple((p, p) for p in probe) + tuple(leaf), fast=fast)
         centre = tuple((lo + hi) / 2 for lo, hi in leaf)
@@ -251,18 +298,13 @@ class Leaves:
             f_bi = _add(dot([dn[j * n + i] for j in range(n)], h[:n]), dot(normal, h[at_b + i * n:at_b + (i + 1) * n]))
             offset = (ball if isinstance(f_bi, arb) else box_value)(leaf[i][0] - centre[i], leaf[i][1] - centre[i])
             form = _add(form, _mul(f_bi, offset))
-        return max(_abs_lo(dot(normal, h[:n])), _abs_lo(form)), _abs_hi(f_m)
-
-    def _power(self, w: Fraction, up: bool) -> Fraction:
-        """A bound of w^(1 + 1/k)."""
-        value = self.root.run(env(("w",), ((w, w),)))[0]
-        return _hi(value) if up else _lo(value)
+        return _larger(_abs_down(dot(normal, h[:n])), _abs_down(form)), _abs_up(f_m)
 
     def _fields(self, leaf, probe: tuple, near: tuple[int, ...], tight, fast: bool) -> tuple:
         """(P_lo, |f(probe, centre)| upper, (|f_sa| upper for each a), max_a sum_b |f_sa sb| upper, |f| upper over
-        S x leaf, sum_i |D_bi f| |c_i|): from the field of the form (field(near)) and its Jacobian over the leaf
-        (CertError unless P_lo > 0, or with tight below it).  The second bound is the infinity norm of f's s-Hessian,
-        which bounds its spectral norm (symmetric)."""
+        S x leaf, sum_i |D_bi f| |c_i| upper), each an exact ball: from the field of the form (field(near)) and its
+        Jacobian over the leaf (CertError unless P_lo > 0, or with tight below it).  The fourth is the infinity
+        norm of f's s-Hessian, which bounds its spectral norm (symmetric)."""
         field, n, m = self.field(near), self.n, self.dim_s
         # N's products of the near e_j are wide next to the boundary: there products by endpoints
         both = self.evaluate(field, self.spec.body, leaf, fast=fast, endpoints=bool(near))
@@ -270,22 +312,25 @@ class Leaves:
         p_lo, at_centre = self.contact_bound(leaf, probe, normal, dn, field, fast)
         if not p_lo > 0:
             raise CertError("tree", "|f(probe, b)| is not certified > 0 on a drive leaf")
-        if tight is not None and p_lo < tight * at_centre:
+        if tight is not None and p_lo < _q(tight) * at_centre:
             raise CertError("tree", "P_lo below tight |f(probe, centre)|")
         h = self.evaluate(self.headings, self.names, self.s_range + tuple(leaf), fast=fast)
         c, at_s, at_ss, at_b = h[:n], self.at_s, self.at_ss, self.at_b
-        f_s = tuple(_abs_hi(dot(normal, h[at_s + a * n:at_s + (a + 1) * n])) for a in range(m))
-        rows = [Fraction(0)] * m  # sum_b |f_sa sb| per row a
+        f_s = tuple(_abs_up(dot(normal, h[at_s + a * n:at_s + (a + 1) * n])) for a in range(m))
+        rows = [ZERO] * m  # sum_b |f_sa sb| per row a
         for q, (a, b) in enumerate(hessian_pairs(m)):
-            entry = _abs_hi(dot(normal, h[at_ss + q * n:at_ss + (q + 1) * n]))
+            entry = _abs_up(dot(normal, h[at_ss + q * n:at_ss + (q + 1) * n]))
             rows[a] += entry
             if b != a:
                 rows[b] += entry
-        moving = Fraction(0)  # sum_i |D_bi f| |c_i|, D_bi f = sum_j D_i normal_j c_j + normal_j D_bi c_j
+        moving = ZERO  # sum_i |D_bi f| |c_i|, D_bi f = sum_j D_i normal_j c_j + normal_j D_bi c_j
         for i in range(n):
             f_bi = _add(dot([dn[j * n + i] for j in range(n)], c), dot(normal, h[at_b + i * n:at_b + (i + 1) * n]))
-            moving += _abs_hi(f_bi) * _abs_hi(c[i])
-        return p_lo, at_centre, f_s, max(rows), _abs_hi(dot(normal, c)), moving
+            moving += _abs_up(f_bi) * _abs_up(c[i])
+        widest = ZERO
+        for row in rows:
+            widest = _larger(widest, row.upper())
+        return p_lo, at_centre, f_s, widest, _abs_up(dot(normal, c)), moving.upper()
 
     def drive(self, leaf, probe: tuple, ranges=None, phik=None, tight=None) -> tuple[Fraction, ...]:
         """(rate, drift, K, phi^k lower, phi^k upper, P_lo, |f(probe, centre)| upper, rate_y) on a "d" leaf, probe
@@ -297,7 +342,12 @@ class Leaves:
         F between the products of their lower and upper bounds (F = 1 when no entry is far).
         ranges and phik, when given, are level_ranges(leaf) and phik(leaf, ranges); with `tight` (a search's
         shortcut, never the kernel's) CertError as soon as P_lo < tight |f(probe, centre)|.  The fields run on balls,
-        all of them exactly where a ball evaluation raises DomainError (whether or not tight is given)."""
+        all of them exactly where a ball evaluation raises DomainError (whether or not tight is given).
+
+        Every bound below is a monotone expression in bounds of positive quantities (lower bounds where it rises,
+        upper where it falls), evaluated in balls from exact balls (BITS_BALL bits): each result ball contains the
+        expression's exact value, so its lower (upper) end, rounded down (up) to BITS bits, is a lower (upper)
+        bound of the quantity."""
         probe = tuple(probe) if isinstance(probe, (tuple, list)) else (probe,)  # one rational: dim S = 1
         if len(probe) != self.dim_s:
             raise CertError("tree", f"a probe of {len(probe)} coordinates for dim S = {self.dim_s}")
@@ -311,40 +361,46 @@ class Leaves:
         near = near_entries(ranges, self.m)
         interior = not near
         k = self.spec.k
-        with ctx.workprec(BITS_BALL):  # the ball sums at a fixed precision, whatever the caller's
+        with ctx.workprec(BITS_BALL):  # every ball below at a fixed precision, whatever the caller's
             try:
                 p_lo, at_centre, f_s, f_ss, f_hi, moving = self._fields(leaf, probe, near, tight, True)
             except DomainError:
                 p_lo, at_centre, f_s, f_ss, f_hi, moving = self._fields(leaf, probe, near, tight, False)
-        pow_hi = self._power(outward(g_hi ** k + beta_hi, True), True)
-        pow_lo = self._power(outward(g_lo ** k + beta_lo, False), False)
-        # F = prod of the far e_j, B_near = prod of the near ones (each >= 0 over the leaf and B): N . c = F f
-        far_lo, far_hi, near_lo, near_hi = Fraction(1), Fraction(1), Fraction(1), Fraction(1)
-        for j, (lo, hi) in enumerate(ranges[:self.m]):
-            if j in near:
-                lo, hi = max(lo, Fraction(0)), max(hi, Fraction(0))
-                near_lo, near_hi = outward(near_lo * lo, False), outward(near_hi * hi, True)
-            else:
-                far_lo, far_hi = outward(far_lo * lo, False), outward(far_hi * hi, True)
-        pi_log_hi: Fraction | None  # an upper bound of |pi_log| over S x leaf (None: none)
-        if interior:  # f = pi_log, pi = h pi_log
-            x_log = self.lam * p_lo  # |pi_log| >= x_log where a >= align_leave
-            x_phi = g_lo * beta_lo / (k * pow_hi) * x_log  # |pi| >= x_phi there
-            pi_log_hi, pi_hi = f_hi, g_hi * beta_hi / (k * pow_lo) * f_hi
-        else:  # pi_log = N . c / (gamma beta) = f / (gamma B_near), pi = F f / (k W^(1 + 1/k))
-            if not near_hi > 0:
-                raise CertError("tree", "the near entries are not certified > 0 anywhere on a drive leaf")
-            x_log = self.lam * p_lo / (g_hi * near_hi)
-            x_phi = self.lam * far_lo * p_lo / (k * pow_hi)
-            pi_log_hi = f_hi / (g_lo * near_lo) if near_lo > 0 else None
-            pi_hi = far_hi * f_hi / (k * pow_lo)
-        # -d/dt phi = gain |pi| |p| / (1 + |p|), d/dt y = gain |pi_log| |p| / (1 + |p|), p = pi_log or pi
-        x_p, p_hi = (x_log, pi_log_hi) if self.log else (x_phi, pi_hi)  # p_hi >= |p| over S x leaf (None: none)
-        share = x_p / (1 + x_p)
-        rate, rate_y = self.gain * x_phi * share, self.gain * x_log * share
-        # |v| = gain |p| / (1 + |p|) <= gain p_hi / (1 + p_hi): DRIVE is slow where pi is small
-        v_max = self.gain if p_hi is None else outward(self.gain * p_hi / (1 + p_hi), True)
-        s_max = [_abs_hi(x) for x in self.u1.run(env(("v",), ((-v_max, v_max),)))]  # |s'_a| = |u1_a(v)|
-        drift = (sum((x * y for x, y in zip(f_s, s_max)), Fraction(0)) + 2 * moving * v_max) / p_lo
-        return (outward(rate, False), outward(drift, True), outward(f_ss / p_lo, True), lower, upper, p_lo,
-                at_centre, outward(rate_y, False))
+            gain, lam, kk, root = _q(self.gain), _q(self.lam), arb(k), arb(fmpq(k + 1, k))
+            pow_hi = ((g_hi ** k + beta_hi) ** root).upper()  # W^(1 + 1/k) over the leaf, W = gamma^k + beta
+            pow_lo = ((g_lo ** k + beta_lo) ** root).lower()
+            if not pow_lo > 0:
+                raise CertError("tree", "gamma^k + beta is not certified > 0 on a drive leaf")
+            # F = prod of the far e_j, B_near = prod of the near ones (each >= 0 over the leaf and B): N . c = F f
+            far_lo, far_hi, near_lo, near_hi = arb(1), arb(1), arb(1), arb(1)
+            for j, (lo, hi) in enumerate(ranges[:self.m]):
+                if j in near:
+                    near_lo, near_hi = near_lo * (lo if lo > 0 else ZERO), near_hi * (hi if hi > 0 else ZERO)
+                else:
+                    far_lo, far_hi = far_lo * lo, far_hi * hi
+            far_lo, far_hi, near_lo, near_hi = far_lo.lower(), far_hi.upper(), near_lo.lower(), near_hi.upper()
+            pi_log_hi: arb | None  # an upper bound of |pi_log| over S x leaf (None: none)
+            if interior:  # f = pi_log, pi = h pi_log
+                x_log = lam * p_lo  # |pi_log| >= x_log where a >= align_leave
+                x_phi = g_lo * beta_lo / (kk * pow_hi) * x_log  # |pi| >= x_phi there
+                pi_log_hi, pi_hi = f_hi, g_hi * beta_hi / (kk * pow_lo) * f_hi
+            else:  # pi_log = N . c / (gamma beta) = f / (gamma B_near), pi = F f / (k W^(1 + 1/k))
+                if not near_hi > 0:
+                    raise CertError("tree", "the near entries are not certified > 0 anywhere on a drive leaf")
+                x_log = lam * p_lo / (g_hi * near_hi)
+                x_phi = lam * far_lo * p_lo / (kk * pow_hi)
+                pi_log_hi = f_hi / (g_lo * near_lo) if near_lo > 0 else None
+                pi_hi = far_hi * f_hi / (kk * pow_lo)
+            # -d/dt phi = gain |pi| |p| / (1 + |p|), d/dt y = gain |pi_log| |p| / (1 + |p|), p = pi_log or pi
+            x_log, x_phi = _floor(x_log), _floor(x_phi)  # lower bounds >= 0 (exact balls): products stay bounds
+            x_p, p_hi = (x_log, pi_log_hi) if self.log else (x_phi, pi_hi)  # p_hi >= |p| over S x leaf (None: none)
+            share = _floor(x_p / (1 + x_p))
+            rate, rate_y = gain * x_phi * share, gain * x_log * share
+            # |v| = gain |p| / (1 + |p|) <= gain p_hi / (1 + p_hi): DRIVE is slow where pi is small
+            v_max = self.gain if p_hi is None else _hi(gain * p_hi.upper() / (1 + p_hi.upper()))
+            s_max = [_q(_abs_hi(x)) for x in self.u1.run(env(("v",), ((-v_max, v_max),)))]  # |s'_a| = |u1_a(v)|
+            drift = ZERO
+            for x, y in zip(f_s, s_max):
+                drift += x * y
+            drift = (drift + 2 * moving * _q(v_max)).upper() / p_lo
+            return (_lo(rate), _hi(drift), _hi(f_ss / p_lo), lower, upper, _lo(p_lo), _hi(at_centre), _lo(rate_y))

@@ -122,6 +122,7 @@ class _Tree:
         from certify.automaton.plans import TWO_PI, Plans
 
         self.spec, self.tool, self.grown, self.powers, self.comps = spec, tool, grown, powers, comps
+        self.grown_widths = [[float(hi - lo) for lo, hi in g] for g in grown]
         self.budget, self.t0, self.nodes = budget, t0, 0
         self.plans = Plans.from_system(system)
         self.probes = probe_grid(len(spec.steering), TWO_PI)
@@ -188,7 +189,7 @@ class _Tree:
         (outside's ENCLOSE balls are then the same operations on the same balls, so the same answer), else
         (tool.outside(leaf), None); DomainError where outside raises it."""
         from certify.kernel.balls import SMOOTH, DomainError
-        from certify.kernel.progress_leaves import _hi, _lo
+        from certify.kernel.progress_leaves import ball_range
 
         tool = self.tool
         if tool.fast:
@@ -197,7 +198,7 @@ class _Tree:
             except DomainError:
                 values = None
             if values is not None:
-                return next((j for j in range(tool.m) if values[j] < 0), None), [(_lo(v), _hi(v)) for v in values]
+                return next((j for j in range(tool.m) if values[j] < 0), None), [ball_range(v) for v in values]
         return tool.outside(leaf), None
 
     def _class(self, node: _Node) -> int:
@@ -227,8 +228,9 @@ class _Tree:
             return f"o:{j}"
         if cls != 1:
             return None  # a leaf of B here might meet a "c" leaf
-        for i, g in enumerate(self.grown):
-            if inside_translate(leaf, g, spec.periodic):
+        widths = [float(hi - lo) for lo, hi in leaf]
+        for i, g in enumerate(self.grown):  # a leaf twice as wide as E_i on a side is not inside it: not asked
+            if all(w <= 2 * v for w, v in zip(widths, self.grown_widths[i])) and inside_translate(leaf, g, spec.periodic):
                 return f"e:{i}"
         try:
             ranges = tool.level_ranges(leaf) if ranges is None else ranges

@@ -117,27 +117,45 @@ def test_balls_contain_their_boxes_and_comparisons_hold_for_every_point():
     assert cube[0] <= -27 and -8 <= cube[1] < fmpq(-799, 100)
 
 
-def test_the_square_is_power_pos_ball_for_ball_and_encloses_every_square():
-    """_square (a program's x^2) is power_pos(x, 2) to the last bit of midpoint and radius, and holds x^2 for
-    points of the ball, on balls of every sign (straddling 0 too) and width."""
-    from certify.kernel.arbcode import BITS, _ipow, _mul_pow, _square
+def _exact(end: arb) -> Fraction:
+    """An exact arb (a ball's endpoint) as a Fraction."""
+    m, e = end.man_exp()
+    return Fraction(int(m)) * Fraction(2) ** int(e)
+
+
+def test_the_square_encloses_every_square_and_is_tight():
+    """_square (a program's x^2) holds x^2 for every point of the ball, on balls of every sign (straddling 0 too)
+    and width, and is the tight range [min, max of x^2 over the ball] up to rounding at BITS bits, except for a
+    narrow ball (radius r below 2^-NARROW of the midpoint), squared as the ball product: its lower end then lies
+    at most 2 r^2 (plus rounding) below.  The range is computed here exactly, from the ball's exact endpoints;
+    rounding is of the midpoint at BITS bits and of the radius (30-bit magnitudes in arb, summed) upwards."""
+    from certify.kernel.arbcode import BITS, NARROW, _ipow, _square, power_pos
 
     rng = random.Random(11)
     assert _ipow(2) is _square
+    narrow = wide = 0
     with ctx.workprec(BITS):
         for _ in range(2000):
             mid = Fraction(rng.randint(-10**9, 10**9), rng.randint(1, 10**6))
             rad = Fraction(rng.randint(0, 10**6), 10 ** rng.randint(0, 40))
             x = arb(fmpq(mid.numerator, mid.denominator), fmpq(rad.numerator, rad.denominator))
-            lo, hi = x.lower(), x.upper()
-            general = _mul_pow(lo, 2).union(_mul_pow(hi, 2))  # power_pos's general path
-            if not (x > 0 or x < 0):
-                general = general.union(arb(0))
             got = _square(x)
-            assert got.mid() == general.mid() and got.rad() == general.rad()
+            assert power_pos(x, 2).mid() == got.mid() and power_pos(x, 2).rad() == got.rad()
+            # the ball's exact ends (lower() and upper() round outward at the working precision)
+            lo, hi = _exact(x.mid()) - _exact(x.rad()), _exact(x.mid()) + _exact(x.rad())
             for t in (Fraction(0), Fraction(1, 3), Fraction(1)):
-                point = mid - rad + 2 * rad * t
-                assert got.contains(arb(fmpq((point * point).numerator, (point * point).denominator)))
+                point = lo + (hi - lo) * t
+                assert _exact(got.lower()) <= point * point <= _exact(got.upper())
+            top = max(lo * lo, hi * hi)
+            bottom = Fraction(0) if lo <= 0 <= hi else min(lo * lo, hi * hi)
+            r = (hi - lo) / 2
+            # rounding: of the midpoint at BITS bits, and of the radius (30-bit magnitudes in arb) upwards
+            slack = top * Fraction(1, 2 ** (BITS - 8)) + _exact(got.rad()) * Fraction(1, 2 ** 24)
+            is_narrow = x.rel_accuracy_bits() > NARROW
+            narrow, wide = narrow + is_narrow, wide + (not is_narrow)
+            assert _exact(got.upper()) <= top + slack
+            assert _exact(got.lower()) >= bottom - slack - (2 * r * r if is_narrow else 0)
+    assert narrow > 100 and wide > 100  # both paths were taken
 
 
 def test_near_entries_is_the_factor_rule_in_integers():
