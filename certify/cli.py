@@ -353,7 +353,8 @@ def check(paths, root, as_json):
     bad = [v for v in verdicts if v.status != "ACCEPTED"]
     if as_json:
         click.echo(json.dumps({"checked": len(verdicts), "rejected": len(bad),
-                               "certificates": [v.__dict__ for v in verdicts]}, indent=2))
+                               "certificates": [{k: x for k, x in v.__dict__.items() if k != "witness"}
+                                                for v in verdicts]}, indent=2))
     else:
         for v in verdicts:
             mark = {"ACCEPTED": "ok", "STALE": "STALE", "REJECTED": "REJECTED"}.get(v.status, v.status)

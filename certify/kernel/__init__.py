@@ -20,6 +20,7 @@ from certify.kernel.balls import CPU_DEADLINE, DomainError, OutOfTime
 from certify.kernel.boxes import CertError, canonical_bytes, rational
 from certify.kernel.checkers import CHECKERS
 from certify.kernel.spec import SpecError, read_spec
+from certify.kernel.witness import Refuted, Witnessed
 
 ADHOC = ("sos.nonnegative", "sos.lower_bound")  # the claims of `certify sos`, checked without a spec
 PRECISION = 128  # bits of the arb balls; enclosures are rigorous at any precision
@@ -27,13 +28,14 @@ ENVELOPE = {"format", "certify_version", "system", "spec_path", "spec_sha256", "
             "evidence"}
 _NUMBER_LIKE = re.compile(r"[ \t]*[-+]?[0-9]*\.?[0-9]+([eE][-+]?[0-9]+)?([ \t]*/[ \t]*[-+]?[0-9]+)?[ \t]*")
 
-__all__ = ["KernelVerdict", "check_certificate", "check_file", "canonical_bytes", "CHECKERS"]
+__all__ = ["KernelVerdict", "Witnessed", "check_certificate", "check_file", "canonical_bytes", "CHECKERS"]
 
 
 @dataclass(frozen=True)
 class KernelVerdict:
     """ACCEPTED (then `verdict` is the certificate's claim), REJECTED, STALE, or OUT_OF_TIME (only under a caller's
-    CPU-time cap), with a "RULE: reason"."""
+    CPU-time cap), with a "RULE: reason".  An accepted REFUTED certificate carries the witness its checker
+    established (certify.kernel.witness); every other verdict carries none."""
 
     path: str
     system: str
@@ -41,6 +43,7 @@ class KernelVerdict:
     status: str
     verdict: str | None
     reason: str
+    witness: Witnessed | None = None
 
 
 def _adhoc(cert: dict) -> bool:
@@ -70,16 +73,17 @@ def _envelope(cert) -> None:
             seen.add(item)
 
 
-def _verdict(cert, path: str, status: str, reason: str) -> KernelVerdict:
+def _verdict(cert, path: str, status: str, reason: str, witness: Witnessed | None = None) -> KernelVerdict:
     def get(key: str) -> str:
         value = cert.get(key) if isinstance(cert, dict) else None
         return value if isinstance(value, str) else ""
 
     return KernelVerdict(path, get("system"), get("obligation"), status, get("verdict") if status == "ACCEPTED" else None,
-                         reason)
+                         reason, witness)
 
 
-def _check(cert: dict, spec_bytes: bytes | None) -> str:
+def _check(cert: dict, spec_bytes: bytes | None) -> tuple[str, Witnessed | None]:
+    """The checker's summary, and the witness it established for a REFUTED claim (exactly then, or REJECTED)."""
     spec = None if _adhoc(cert) else read_spec(spec_bytes or b"")
     if spec is not None and cert["system"] != spec.name:
         raise CertError("envelope", f"system {cert['system']!r:.40} is not the spec's {spec.name!r}")
@@ -89,7 +93,12 @@ def _check(cert: dict, spec_bytes: bytes | None) -> str:
                         f"{cert['method']!r:.20}")
     if spec is None and cert["obligation"] not in ADHOC:
         raise CertError("envelope", f"{cert['obligation']} is re-derived from a spec; none was given")
-    return checker(cert, spec)
+    out = checker(cert, spec)
+    summary, witness = (out.summary, out.witness) if isinstance(out, Refuted) else (out, None)
+    if (witness is None) != (cert["verdict"] == "PROVED"):
+        raise CertError("kernel", f"the checker of a {cert['verdict']} claim returned {'no ' if witness is None else 'a '}"
+                        "witness")
+    return summary, witness
 
 
 def check_certificate(cert: dict, spec_bytes: bytes | None, path: str = "", cpu_seconds: float | None = None
@@ -106,7 +115,8 @@ def check_certificate(cert: dict, spec_bytes: bytes | None, path: str = "", cpu_
             return _verdict(cert, path, "STALE", f"stale: spec_sha256 {cert['spec_sha256'][:16]:.16}... is not the"
                                                  f" spec's {actual[:16]}...: re-run `certify run {cert['spec_path']}`")
         with ctx.workprec(PRECISION):
-            return _verdict(cert, path, "ACCEPTED", f"{cert['obligation']}: {_check(cert, spec_bytes)}")
+            summary, witness = _check(cert, spec_bytes)
+        return _verdict(cert, path, "ACCEPTED", f"{cert['obligation']}: {summary}", witness)
     except CertError as err:
         return _verdict(cert, path, "REJECTED", str(err))
     except (SpecError, DomainError) as err:

@@ -1,5 +1,7 @@
 """The dispatch table: one checker per (obligation, method), `check(cert, spec) -> summary`, raising CertError.
 
+A REFUTED claim's checker returns `Refuted(summary, witness)` instead (certify.kernel.witness): the witness it checked.
+
 The registry of certify.obligations declares the same (obligation, method) pairs; a conformance test ties the
 two (tests/conformance/test_declarations.py).  A certificate whose pair is not here is REJECTED.
 """
@@ -9,8 +11,9 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from certify.kernel import brockett, complete, contact, exact, navigation, plans, progress, sos
+from certify.kernel.witness import Refuted
 
-Checker = Callable[[dict, object], str]
+Checker = Callable[[dict, object], str | Refuted]
 
 CHECKERS: dict[tuple[str, str], Checker] = {
     ("structure.decoupled_obstacles", "exact"): exact.check_decoupled_obstacles,

@@ -17,6 +17,7 @@ from certify.kernel.calculus import add, collapse, free_vars, mul, num, periodic
 from certify.kernel.contact_separated import check_transform, transform_map
 from certify.kernel.domain import TWO_PI, check_domain, headings_periodic, witness_in_b
 from certify.kernel.navigation import log_gradient
+from certify.kernel.witness import Refuted, centre, reach, refutation
 
 
 def _definite(upper: list, n: int) -> bool:
@@ -39,7 +40,7 @@ def steering_range(spec) -> tuple:
     return tuple((Fraction(0), TWO_PI[1]) for _ in spec.steering)
 
 
-def _check_stuck(cert: dict, spec) -> str:
+def _check_stuck(cert: dict, spec) -> Refuted:
     """REFUTED {"moving": i, "segment": BOX}: c_j = 0 exactly on S x segment for every j != i, the segment (one
     coordinate varying) lies in int B with gamma > 0, g_i changes sign strictly between its ends and some g_j,
     j != i, is nonzero on all of it.  By the intermediate value theorem g_i(b*) = 0 at some b* of the segment:
@@ -69,11 +70,14 @@ def _check_stuck(cert: dict, spec) -> str:
     if not ((ends[0] > 0 and ends[1] < 0) or (ends[0] < 0 and ends[1] > 0)):
         raise CertError("complete", f"D_{spec.body[i]} phi does not change sign strictly along the segment")
     j = varying[0]
-    return (f"on the segment {spec.body[j]} in [{seg[j][0]}, {seg[j][1]}] some b has D_{spec.body[i]} phi = 0 and "
-            f"dphi != 0, while only c_{i} is nonzero on S: pi(s, b) = 0 for every s, Complete Contact fails")
+    mid = centre(seg)
+    return refutation(f"on the segment {spec.body[j]} in [{seg[j][0]}, {seg[j][1]}] some b has D_{spec.body[i]} phi = 0 "
+                      f"and dphi != 0, while only c_{i} is nonzero on S: pi(s, b) = 0 for every s, Complete Contact fails",
+                      "no_contact", spec.body, mid, reach(seg, mid), moving=spec.body[i], along=spec.body[j],
+                      segment=[float(seg[j][0]), float(seg[j][1])])
 
 
-def check_complete(cert: dict, spec) -> str:
+def check_complete(cert: dict, spec) -> str | Refuted:
     """Probes z_i (branch or constant headings) with sum_i c c^T - kappa2 I positive definite on every "p" leaf.
 
     Each probe must be a point of S; on an interval S only constant probes {"s": r} with r in S are taken."""

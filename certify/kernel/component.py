@@ -142,9 +142,10 @@ def check_component(spec, rebuilt, root) -> str:
 MAX_PATH = 100_000
 
 
-def check_path(field, spec, raw, targets: list) -> None:
+def check_path(field, spec, raw, targets: list) -> int:
     """B is the component of d: a chain of boxes inside int B (every e_j > 0), each meeting the next (in R^n, no
-    translation), the first holding d (modulo 2 pi), the last meeting a target zero's box, joins d to that zero."""
+    translation), the first holding d (modulo 2 pi), the last meeting a target zero's box, joins d to that zero.
+    Returns the index in `targets` of the first zero the last box meets."""
     if not isinstance(raw, list) or not 0 < len(raw) <= MAX_PATH:
         raise CertError("format", f"path: expected a list of 1 to {MAX_PATH} boxes")
     chain = [box(b, field.n, f"path[{i}]") for i, b in enumerate(raw)]
@@ -159,5 +160,8 @@ def check_path(field, spec, raw, targets: list) -> None:
             raise CertError("component", f"path[{i}] does not meet path[{i - 1}]")
     if point_in_box(spec, chain[0], spec.destination) != "yes":
         raise CertError("component", "path[0] does not hold d")
-    if not any(all(lo <= z_hi and z_lo <= hi for (lo, hi), (z_lo, z_hi) in zip(chain[-1], z.box)) for z in targets):
+    met = [q for q, z in enumerate(targets)
+           if all(lo <= z_hi and z_lo <= hi for (lo, hi), (z_lo, z_hi) in zip(chain[-1], z.box))]
+    if not met:
         raise CertError("component", "the last box of the path meets no spurious minimum's box")
+    return met[0]

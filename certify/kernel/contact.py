@@ -41,6 +41,7 @@ from certify.kernel.contact_separated import (
 from certify.kernel.contact_vertical import check_vertical
 from certify.kernel.domain import TWO_PI, check_domain, headings_periodic, witness_in_b
 from certify.kernel.navigation import log_gradient
+from certify.kernel.witness import Refuted, approx, refutation
 
 ALPHA, SIGMA, MAX_ORDER = "@alpha", "@s", 8
 
@@ -126,7 +127,7 @@ def _check_cell(cover: _Cover, raw, q: int, leaf) -> None:
         raise CertError("cover", f"cell {q}: the branches and pieces do not cover the circle for every b of the cell")
 
 
-def check_smooth_cover(cert: dict, spec) -> str:
+def check_smooth_cover(cert: dict, spec) -> str | Refuted:
     """PROVED: every cell on its leaf of the (alpha, y) tree, or of the y tree in the "separated" form
     (certify.kernel.contact_separated, any dim B), or the "cover_n" form (certify.kernel.contact_cover_n,
     any dim S and dim B); REFUTED "flat", "endpoint" or "vertical" at one point b."""
@@ -226,7 +227,7 @@ def _below(pi_log, raw, level, where: str) -> list:
     return spans
 
 
-def _check_endpoint(cert: dict, spec) -> str:
+def _check_endpoint(cert: dict, spec) -> Refuted:
     """REFUTED "endpoint" (an interval S): at b, |pi(., b)| is largest only at an end s0 of S, where D_s pi != 0.
 
     Near s0 (radius r inside S) sign(pi(s0)) D_s pi keeps the sign that makes |pi| grow towards s0, and the
@@ -237,7 +238,8 @@ def _check_endpoint(cert: dict, spec) -> str:
     (s_lo, s_hi), radius = spec.steering_bounds[0], rational(ev["radius"], "radius")
     if not 0 < radius <= s_hi - s_lo:
         raise CertError("format", "radius must lie in (0, the length of S]")
-    at_b, g = _regular_point(spec, vector(ev["point"], len(spec.body), "point"), "endpoint")
+    point = vector(ev["point"], len(spec.body), "point")
+    at_b, g = _regular_point(spec, point, "endpoint")
     pi_log = _pi_log(spec, 1, at_b, g)
     s0 = s_hi if ev["end"] == "hi" else s_lo
     p0 = pi_log(to_fmpq(s0), 0)[0]
@@ -256,11 +258,12 @@ def _check_endpoint(cert: dict, spec) -> str:
         reach = max(reach, hi)
     if reach < s_hi:
         raise CertError("endpoint", "the pieces and the interval near s0 do not cover S")
-    return (f"at b = ({', '.join(str(v) for v in ev['point'])}) the only maximiser of |pi(., b)| is the end "
-            f"{ev['end']} = {s0} of S, where D_s pi != 0: Smooth Contact Cover fails")
+    return refutation(f"at b = ({', '.join(str(v) for v in point)}) the only maximiser of |pi(., b)| is the end "
+                      f"{ev['end']} = {s0} of S, where D_s pi != 0: Smooth Contact Cover fails", "maximiser_at_end_of_S",
+                      spec.steering + spec.body, (s0, *point), end=ev["end"], pi_log=approx(p0))
 
 
-def _check_flat(cert: dict, spec) -> str:
+def _check_flat(cert: dict, spec) -> Refuted:
     """At b: e_j > 0, gamma > 0, g = grad log(gamma^k / beta) != 0; D_s^j c(s0, b) = 0 for 0 < j < m; Taylor."""
     ev = evidence(cert, set(), {"reason", "point", "anchor", "s0", "order", "radius", "pieces"})
     spec.steering_coordinate()
@@ -298,5 +301,6 @@ def _check_flat(cert: dict, spec) -> str:
     spans += [(to_fmpq(lo), to_fmpq(hi)) for lo, hi in _below(pi_log, ev["pieces"], level, "flat")]
     if not covers_period(spans):
         raise CertError("flat", "the pieces and the Taylor interval do not cover the circle")
-    return (f"at b = ({', '.join(str(v) for v in point)}) the only maximiser s0 = {s0} of |pi(., b)| has "
-            f"D_s^2 pi(s0, b) = 0 (first nonzero derivative of order {order}): Smooth Contact Cover fails")
+    return refutation(f"at b = ({', '.join(str(v) for v in point)}) the only maximiser s0 = {s0} of |pi(., b)| has "
+                      f"D_s^2 pi(s0, b) = 0 (first nonzero derivative of order {order}): Smooth Contact Cover fails",
+                      "flat_contact", spec.steering + spec.body, (s0, *point), order=order, pi_log=approx(p0))

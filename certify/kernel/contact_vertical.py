@@ -19,9 +19,10 @@ from certify.kernel.calculus import derivative, simplify
 from certify.kernel.domain import witness_in_b
 from certify.kernel.linear import krawczyk_inside
 from certify.kernel.navigation import navigation_field
+from certify.kernel.witness import Refuted, reach, refutation
 
 
-def check_vertical(cert: dict, spec) -> str:
+def check_vertical(cert: dict, spec) -> Refuted:
     ev = keys(cert["evidence"], {"reason", "yaw", "vertical", "height", "box", "m", "Y"}, "evidence")
     n = len(spec.body)
     if n < 2:
@@ -65,6 +66,9 @@ def check_vertical(cert: dict, spec) -> str:
     if bad is not None:
         raise CertError("krawczyk", f"K is not inside the interior of the box (coordinate {spec.body[others[bad]]})")
     where = ", ".join(f"{spec.body[j]} in [{float(lo):.6g}, {float(hi):.6g}]" for j, (lo, hi) in zip(others, x))
-    return (f"some b* with {where}, {spec.body[v]} = {height} has dphi(b*) parallel to e_{spec.body[v]} and nonzero, "
-            f"and c_{spec.body[v]} does not depend on {spec.steering[i]}: D_{spec.steering[i]} pi(., b*) = 0, so "
-            "D_s^2 pi(r, b*) is singular at every r of C_phi(b*): Smooth Contact Cover fails")
+    point = tuple(lo for lo, _ in full((c, c) for c in m))  # the Krawczyk centre m at b_v = height; b* is in the box
+    return refutation(f"some b* with {where}, {spec.body[v]} = {height} has dphi(b*) parallel to e_{spec.body[v]} and "
+                      f"nonzero, and c_{spec.body[v]} does not depend on {spec.steering[i]}: D_{spec.steering[i]} "
+                      "pi(., b*) = 0, so D_s^2 pi(r, b*) is singular at every r of C_phi(b*): Smooth Contact Cover fails",
+                      "vertical_gradient", spec.body, point, reach(full(x), point), yaw=spec.steering[i],
+                      vertical=spec.body[v])

@@ -10,6 +10,7 @@ from flint import fmpq
 from certify.kernel.balls import CONTINUOUS, ENCLOSE, DomainError, Tape, env, iv_add, nonzero, to_fmpq
 from certify.kernel.boxes import CertError, evidence, integer, rational, vector
 from certify.kernel.calculus import collapse, free_vars
+from certify.kernel.witness import Refuted, approx, refutation
 
 _ENTRY = re.compile(r"obstacles\[(0|[1-9][0-9]*)\]")
 
@@ -61,7 +62,7 @@ def steering_invariant(spec) -> None:
                             "drive s out of S")
 
 
-def check_decoupled_obstacles(cert: dict, spec) -> str:
+def check_decoupled_obstacles(cert: dict, spec) -> str | Refuted:
     """structure.decoupled_obstacles: no obstacle entry nor gamma mentions s (read after dropping 0 * s).
 
     REFUTED: the entry takes rigorously different values at (s1, b) and (s2, b), so it is not a function of b.
@@ -93,10 +94,11 @@ def check_decoupled_obstacles(cert: dict, spec) -> str:
         raise CertError("decoupled", f"domain error: {err}") from None
     if not nonzero(iv_add(a, -b)):
         raise CertError("decoupled", f"{entry} is not rigorously different at the two steering values")
-    return f"{entry} depends on {coordinate}"
+    return refutation(f"{entry} depends on {coordinate}", "steering_dependence", names, point, entry=entry,
+                      coordinate=coordinate, other_steering=[float(x) for x in other[:ns]], values=[approx(a), approx(b)])
 
 
-def check_inputs_decoupled(cert: dict, spec) -> str:
+def check_inputs_decoupled(cert: dict, spec) -> str | Refuted:
     """inputs.decoupled: delta(0, u1) = 0 for every u1 in the box U1 (the enclosure is exactly 0).
 
     REFUTED {"u1": r} (dim S = 1) or {"u1": [r_1, ..., r_m]}: a point of U1 with delta(0, u1) certainly nonzero;
@@ -114,16 +116,18 @@ def check_inputs_decoupled(cert: dict, spec) -> str:
     if refuted_u0:
         if vector(ev["u0"], 2, "evidence.u0") != spec.u0 or zero_in_u0(spec):
             raise CertError("decoupled", "evidence.u0 is not the spec's U0, or U0 holds 0")
-        return f"0 is not in U0 = [{spec.u0[0]}, {spec.u0[1]}]: STEER and DONE (u0 = 0) are not admissible"
+        return refutation(f"0 is not in U0 = [{spec.u0[0]}, {spec.u0[1]}]: STEER and DONE (u0 = 0) are not admissible",
+                          "zero_not_in_U0", (f"{spec.inputs[0]}_lo", f"{spec.inputs[0]}_hi"), spec.u0)
     ns = len(spec.steering)
     u1 = (rational(ev["u1"], "evidence.u1"),) if ns == 1 else vector(ev["u1"], ns, "evidence.u1")
     shown = ", ".join(str(x) for x in u1)
-    if not _in_u1(spec, u1) or not nonzero(delta(spec, 0, u1)):
+    value = delta(spec, 0, u1) if _in_u1(spec, u1) else 0
+    if not nonzero(value):
         raise CertError("decoupled", f"u1 = ({shown}) is not in U1 with delta(0, u1) certainly nonzero")
-    return f"delta(0, {shown}) != 0"
+    return refutation(f"delta(0, {shown}) != 0", "coupled_inputs", spec.inputs, (0, *u1), delta=approx(value))
 
 
-def check_steering_range(cert: dict, spec) -> str:
+def check_steering_range(cert: dict, spec) -> str | Refuted:
     """inputs.full_steering_range: the box U1 contains a neighbourhood of 0 in R^m, i.e. lo_i < 0 < hi_i for every i.
 
     REFUTED repeats the spec's failing bounds: {"u1": [lo, hi]}, with "coordinate": i when dim S >= 2.
@@ -140,10 +144,12 @@ def check_steering_range(cert: dict, spec) -> str:
     lo, hi = spec.u1_box[i]
     if vector(ev["u1"], 2, "evidence.u1") != (lo, hi) or lo < 0 < hi:
         raise CertError("steering", "evidence.u1 is not the spec's U1 failing lo < 0 < hi")
-    return f"U1{'' if ns == 1 else f'[{i}]'} = [{lo}, {hi}] misses a neighbourhood of 0"
+    name = spec.inputs[1 + i]
+    return refutation(f"U1{'' if ns == 1 else f'[{i}]'} = [{lo}, {hi}] misses a neighbourhood of 0", "steering_range",
+                      (f"{name}_lo", f"{name}_hi"), (lo, hi))
 
 
-def check_driving_range(cert: dict, spec) -> str:
+def check_driving_range(cert: dict, spec) -> str | Refuted:
     """inputs.full_driving_range: delta(u+) >= floor > 0 >= -floor >= delta(u-), u+- = (u0, u1_1, ..., u1_m) in the
     box U = U0 x U1, delta continuous on U.
 
@@ -156,10 +162,14 @@ def check_driving_range(cert: dict, spec) -> str:
         bound = rational(ev["bound"], "evidence.bound")
         value = delta(spec, spec.u0, spec.u1_box)
         if ev["side"] == "+" and bound <= 0 and value <= to_fmpq(bound):
-            return f"delta <= {bound} on U"
-        if ev["side"] == "-" and bound >= 0 and value >= to_fmpq(bound):
-            return f"delta >= {bound} on U"
-        raise CertError("driving", "the enclosure of delta over U does not keep to the stated side")
+            said = f"delta <= {bound} on U"
+        elif ev["side"] == "-" and bound >= 0 and value >= to_fmpq(bound):
+            said = f"delta >= {bound} on U"
+        else:
+            raise CertError("driving", "the enclosure of delta over U does not keep to the stated side")
+        box = (spec.u0, *spec.u1_box)  # no point: the whole box U, on which delta keeps to one side
+        return refutation(said, "driving_range", (f"{name}_{end}" for name in spec.inputs for end in ("lo", "hi")),
+                          (x for pair in box for x in pair), side=ev["side"], bound=float(bound))
     floor = rational(ev["floor"], "evidence.floor")
     if floor <= 0:
         raise CertError("driving", "floor is not > 0")
@@ -174,7 +184,7 @@ def check_driving_range(cert: dict, spec) -> str:
     return f"[-{floor}, {floor}] lies in delta(U)"
 
 
-def check_destination(cert: dict, spec) -> str:
+def check_destination(cert: dict, spec) -> str | Refuted:
     """navigation.destination: every e_j(d) > 0 and, with declared [body] bounds, d strictly inside them (d in the
     interior of B, the free space inside the box); REFUTED: e_j(d) <= 0."""
     values = Tape(list(spec.entries), spec.body).run(env(spec.body, spec.destination))
@@ -189,4 +199,5 @@ def check_destination(cert: dict, spec) -> str:
         return "every e_j(d) > 0"
     if not isinstance(j, int) or isinstance(j, bool) or not 0 <= j < len(values) or not values[j] <= 0:
         raise CertError("destination", f"entry {j!r:.20}: e_j(d) is not certainly <= 0")
-    return f"e_{j}(d) <= 0"
+    return refutation(f"e_{j}(d) <= 0", "destination_outside", spec.body, spec.destination, entry=j,
+                      value=approx(values[j]))

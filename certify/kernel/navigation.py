@@ -7,6 +7,7 @@ phi = gamma / (gamma^k + beta)^(1/k); at a zero other than d (gamma > 0) Hess(ph
 from __future__ import annotations
 
 from dataclasses import dataclass
+from fractions import Fraction
 
 from flint import fmpq
 
@@ -37,12 +38,13 @@ from certify.kernel.boxes import (
     tag,
     vector,
 )
-from certify.kernel.calculus import add, derivative, div, mul, nonnegative, num, sub
+from certify.kernel.calculus import add, derivative, div, mul, nonnegative, num, power, sub
 from certify.kernel.component import check_component, check_path
 from certify.kernel.domain import TWO_PI, _disjoint, check_domain, in_bounds, inside_translate, point_in_box, witness_in_b
 from certify.kernel.linear import krawczyk_inside
 from certify.kernel.poly import inertia
 from certify.kernel.slopes import slope_fails, slope_tape
+from certify.kernel.witness import Refuted, approx, reach, refutation
 
 
 @dataclass(frozen=True)
@@ -259,7 +261,7 @@ def check_zero(field: Field, spec, z: Zero, q: int) -> tuple[str, bool]:
     return point_in_box(spec, z.box, spec.destination), levels[field.m] > 0
 
 
-def check_morse(cert: dict, spec) -> str:
+def check_morse(cert: dict, spec) -> str | Refuted:
     """navigation.morse: the listed zeros are exactly the critical points of phi in B, with their indices.
 
     PROVED: one zero of index 0, at d; the others have gamma > 0; the tree shows the list complete.  Then
@@ -318,19 +320,40 @@ def check_morse(cert: dict, spec) -> str:
         if not spurious:
             raise CertError("morse", "no zero of index 0 with gamma > 0 away from d")
         if spec.component:
-            check_path(field, spec, ev["path"], [zeros[q] for q in spurious])
-        elif not any(in_bounds(spec, zeros[q].box) for q in spurious):  # one of them must lie in B
-            raise CertError("morse", "every spurious minimum's box is not inside [body] bounds (B is the free space "
-                            "inside them)")
+            shown = spurious[check_path(field, spec, ev["path"], [zeros[q] for q in spurious])]
+        else:  # one of them must lie in B
+            shown = next((q for q in spurious if in_bounds(spec, zeros[q].box)), -1)
+            if shown < 0:
+                raise CertError("morse", "every spurious minimum's box is not inside [body] bounds (B is the free "
+                                "space inside them)")
     count = check_leaves(field, spec, zeros, ev["tree"], root, "oxz") if full else 0
     past = "" if all(in_b) else f" ({len(in_b) - sum(in_b)} of them past [body] bounds, not in B)"
     if not refuted and total != chi:
         return (f"{len(zeros)} zeros{past}, {count} leaves; WARNING: the declared euler_characteristic {chi} is wrong: "
                 f"the certified complete list gives chi(B) = {total} (Poincare-Hopf)")
+    if refuted:
+        z = zeros[shown]
+        radius = reach(z.box, z.m)  # the Krawczyk centre m and the box holding the zero
+        return refutation(f"zeros[{shown}] is a zero of N of index 0 with gamma > 0 away from d, in B: a spurious "
+                          f"local minimum of phi ({len(zeros)} zeros{past}, {count} leaves)", "minimum", spec.body,
+                          z.m, radius, **_phi_at(spec, z.m), index=0, box_radius=float(radius))
     return f"{len(zeros)} zeros{past}, {count} leaves"
 
 
-def check_boundary(cert: dict, spec) -> str:
+def _phi_at(spec, point) -> dict:
+    """{"phi": phi(point)} (phi = gamma (gamma^k + beta)^(-1/k)), shown with a spurious minimum; {} where it cannot
+    be evaluated: a displayed value, never a condition of the verdict."""
+    beta = num(1)
+    for e in spec.entries:
+        beta = mul(beta, e)
+    phi = mul(spec.gamma, power(add(power(spec.gamma, num(spec.k)), beta), num(Fraction(-1, spec.k))))
+    try:
+        return {"phi": approx(Tape([phi], spec.body).run(_point(spec, point))[0])}
+    except (ValueError, ArithmeticError):  # DomainError is an ArithmeticError
+        return {}
+
+
+def check_boundary(cert: dict, spec) -> str | Refuted:
     """navigation.boundary: gamma >= 0 on B; gamma > 0 on a neighbourhood of the boundary, and N != 0 at every point
     of int B in it (on the boundary itself N may vanish: at a corner of B, where two e_j vanish, beta and grad beta
     do, so N = 0 there although phi = 1 is no critical value in int B).
@@ -343,7 +366,8 @@ def check_boundary(cert: dict, spec) -> str:
         values = Tape(list(spec.entries) + [spec.gamma], spec.body).run(_point(spec, point))
         if not all(v >= 0 for v in values[:-1]) or not values[-1] < 0:
             raise CertError("boundary", "the point is not certified in B with gamma < 0")
-        return "gamma < 0 at a point of B, so phi < 0 there"
+        return refutation("gamma < 0 at a point of B, so phi < 0 there", "gamma_negative", spec.body, point,
+                          gamma=approx(values[-1]))
     root = box(ev["domain"], len(spec.body), "domain")
     check_domain(spec, root)
     return f"{check_leaves(navigation_field(spec), spec, [], ev['tree'], root, 'obn')} leaves"

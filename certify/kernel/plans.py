@@ -29,6 +29,7 @@ from certify.kernel.domain import TWO_PI, headings_periodic, witness_in_b
 from certify.kernel.exact import decoupled, saturation_keeps_sign, steering_invariant, zero_in_u0
 from certify.kernel.navigation import log_gradient
 from certify.kernel.sos import PLANS, plan_claim
+from certify.kernel.witness import Refuted, approx, refutation
 
 MAX_PIECES = 4096
 
@@ -76,7 +77,7 @@ def _realizes(spec, pieces) -> Fraction:
     return gain
 
 
-def check_drive_realizes(cert: dict, spec) -> str:
+def check_drive_realizes(cert: dict, spec) -> str | Refuted:
     """PROVED {"pieces": N}; REFUTED {"v": r, "kind": "identity" | an input name}: at v that fails for certain.
 
     The input names are u0 and u1 (dim S = 1) or u1_1, ..., u1_m; each u_j(v) must lie in its interval of U."""
@@ -89,10 +90,13 @@ def check_drive_realizes(cert: dict, spec) -> str:
                         f"{', '.join(spec.inputs)}")
     inputs, composed = _drive(spec)
     node, (a, b) = (dict(zip(spec.inputs, zip(inputs, _input_box(spec)))) | {"identity": (composed, (v, v))})[kind]
-    lo, hi = bounds(Tape([node], ("v",)).run({"v": to_fmpq(v)})[0])
+    value = Tape([node], ("v",)).run({"v": to_fmpq(v)})[0]
+    lo, hi = bounds(value)
     if not (hi < to_fmpq(a) or lo > to_fmpq(b)):
         raise CertError("realizes", f"{kind} at v = {v} is not certified to fail (delta(u(v)) != v, u(v) outside U)")
-    return f"{kind} fails at v = {v}"
+    if kind == "identity":
+        return refutation(f"{kind} fails at v = {v}", "drive_mismatch", ("v",), (v,), residual=approx(value) - float(v))
+    return refutation(f"{kind} fails at v = {v}", "drive_outside_U", ("v",), (v,), **{kind: approx(value)})
 
 
 def saturate(value, lo: Fraction, hi: Fraction):
@@ -133,7 +137,7 @@ def _drive_rate_at(spec, point) -> tuple:
     return pi_log, Tape([spec.delta], spec.inputs).run(dict(zip(spec.inputs, u)))[0]
 
 
-def check_drive_decrease(cert: dict, spec) -> str:
+def check_drive_decrease(cert: dict, spec) -> str | Refuted:
     """{"projection": the spec's, "pieces": N}: realizes re-checked, then d/dt phi = -drive_gain pi p / (1 + |p|)."""
     ev = evidence(cert, {"projection", "pieces"}, {"point"})
     if cert["verdict"] == "REFUTED":
@@ -142,9 +146,11 @@ def check_drive_decrease(cert: dict, spec) -> str:
             pi_log, rate = _drive_rate_at(spec, point)
         except DomainError as err:
             raise CertError("decrease", f"domain error at the point: {err}") from None
-        if not iv_mul(pi_log, rate) > 0:
+        product = iv_mul(pi_log, rate)
+        if not product > 0:
             raise CertError("decrease", "pi_log * delta(u) > 0 (phi rises under DRIVE) is not certified at the point")
-        return "d/dt phi = h pi_log delta(u(v)) > 0 at the point (h > 0): DRIVE raises phi there"
+        return refutation("d/dt phi = h pi_log delta(u(v)) > 0 at the point (h > 0): DRIVE raises phi there", "phi_rises",
+                          spec.steering + spec.body, point, pi_log_delta=approx(product))
     projection = spec.plans().get("projection", "log")
     if ev["projection"] != projection or projection not in ("log", "phi"):
         raise CertError("decrease", f"projection {ev['projection']!r:.20} is not the spec's {projection!r:.20}")
@@ -155,7 +161,7 @@ def check_drive_decrease(cert: dict, spec) -> str:
             "where gamma > 0: <= 0, = 0 exactly where pi = 0")
 
 
-def check_gain_decrease(cert: dict, spec) -> str:
+def check_gain_decrease(cert: dict, spec) -> str | Refuted:
     """plan.steer.decrease and plan.done.decrease by the exact identity (method "exact"; "sos" goes to sos.py).
 
     Coordinate by coordinate (s_i' = sat_i(-gain sin(w_i) / 2), w_i = s_i - target_i) the identity is the same one
@@ -187,7 +193,7 @@ def check_gain_decrease(cert: dict, spec) -> str:
             f"the sum decreases strictly away from every s_i - target_i in {{0, pi}} ({', '.join(spec.steering)})")
 
 
-def _gain_refuted(spec, plan: str, gain: Fraction, w: tuple[Fraction, ...]) -> str:
+def _gain_refuted(spec, plan: str, gain: Fraction, w: tuple[Fraction, ...]) -> Refuted:
     """At w = s - target with some sin w_i != 0, the saturated s_i' = sat_i(-gain sin(w_i) / 2) give
     d/dt sum_i DIST(w_i) >= 0: the plan as applied does not decrease it at a point off its critical set."""
     if spec.steering_bounds is not None and (
@@ -205,8 +211,10 @@ def _gain_refuted(spec, plan: str, gain: Fraction, w: tuple[Fraction, ...]) -> s
         raise CertError("decrease", "d/dt DIST(s - target) >= 0 after saturation is not certified at w")
     where = ", ".join(str(x) for x in w)
     box = " x ".join(f"[{lo}, {hi}]" for lo, hi in spec.u1_box)
-    return (f"{plan.upper()}: at s - target = ({where}) the input saturated to U1 = {box} gives "
-            "d/dt DIST >= 0: the plan as applied does not decrease DIST")
+    target = "n" if plan == "done" else "z(b)"
+    return refutation(f"{plan.upper()}: at s - target = ({where}) the input saturated to U1 = {box} gives d/dt DIST >= 0: "
+                      "the plan as applied does not decrease DIST", "no_decrease",
+                      (f"{name} - {target}" for name in spec.steering), w, rate=approx(rate))
 
 
 check_steer_decrease = check_done_decrease = check_gain_decrease

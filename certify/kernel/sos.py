@@ -14,6 +14,7 @@ from certify.kernel import poly as P
 from certify.kernel.boxes import CertError, canonical_bytes, integer, keys, rational
 from certify.kernel.exact import decoupled, saturation_keeps_sign, steering_invariant, zero_in_u0
 from certify.kernel.expr import parse
+from certify.kernel.witness import Refuted, refutation
 
 MAX_BASIS, MAX_BLOCKS, MAX_TERMS = 400, 64, 200000
 # the integer characteristic polynomial costs about n^4 * bits: 2^37 is a few seconds at most
@@ -35,7 +36,8 @@ def check(cert: dict, spec=None) -> tuple[bool, str]:
         checker = CHECKERS.get((str(cert.get("obligation")), "sos"))
         if checker is None:
             raise CertError("sos", f"obligation {cert.get('obligation')!r:.60} has no sums-of-squares form")
-        return True, checker(cert, spec)
+        out = checker(cert, spec)
+        return True, out.summary if isinstance(out, Refuted) else out
     except (ValueError, ArithmeticError) as exc:
         return False, str(exc)
     except (KeyError, TypeError, AttributeError, IndexError) as exc:
@@ -133,7 +135,7 @@ def read_claim(claim: dict):
     return coords, P.from_node(expr, coords), inequalities, equalities
 
 
-def check_adhoc(cert: dict, spec=None) -> str:
+def check_adhoc(cert: dict, spec=None) -> str | Refuted:
     """sos.nonnegative / sos.lower_bound: the identity (PROVED) or a point of K where p < 0 (REFUTED, nonnegative)."""
     refuted, lower = cert["verdict"] == "REFUTED", cert["obligation"] == "sos.lower_bound"
     if cert["verdict"] not in ("PROVED", "REFUTED") or (refuted and lower):
@@ -149,7 +151,9 @@ def check_adhoc(cert: dict, spec=None) -> str:
         p = P.sub(p, P.constant(rational(claim["lower_bound"], "lower_bound"), len(coords)))
     where = f" on {{{', '.join(claim['constraints'])}}}" if claim["constraints"] else ""
     if refuted:
-        return _check_refutation(ev["point"], claim, coords, p, ineqs, eqs) + where
+        said = _check_refutation(ev["point"], claim, coords, p, ineqs, eqs) + where
+        variables = claim["variables"]
+        return refutation(said, "negative", variables, (rational(ev["point"][v], v) for v in variables))
     if list(ev["coordinates"]) != list(coords):
         raise CertError("sos", f"coordinates {ev['coordinates']!r:.80} differ from the claim's {list(coords)}")
     residual = P.sub(p, certified_sum(ev, len(coords), ineqs, eqs + P.trig_identities(coords)))

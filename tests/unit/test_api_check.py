@@ -87,7 +87,8 @@ def test_check_certificates_is_certify_check(cli, tmp_path, monkeypatch):
     target = some[0] if some else ROOT / "proofs" / "unicycle" / "inputs.decoupled.json"
     run = cli("check", "--json", target)
     listed = json.loads(run.stdout)["certificates"]
-    assert [v.__dict__ for v in certify.check_certificates(target)] == listed
+    # the JSON of `certify check` lists each verdict's fields but the witness (the run's JSON shows it)
+    assert [{k: x for k, x in v.__dict__.items() if k != "witness"} for v in certify.check_certificates(target)] == listed
     with pytest.raises(FileNotFoundError, match="no such file or folder"):
         certify.check_certificates(tmp_path / "absent")
     with pytest.raises(FileNotFoundError, match="no certificate files found"):
