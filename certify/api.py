@@ -39,7 +39,8 @@ _CANONICAL: WeakKeyDictionary[System, bytes] = WeakKeyDictionary()
 class Result(_verdict.Result):
     """The verdict on one obligation: id, verdict, method(s), detail (the reason), witness, certificate, facts.
 
-    `witness` (REFUTED) holds `point` (values for `coords`), `kind` and rigorous `values`;
+    `witness` (REFUTED) holds `point` (values for `coords`), `kind` and `values`: the witness the kernel checked in
+    the certificate (certify.refuted);
     `certificate` is the path of the file under proofs/ the kernel accepted.
     """
 

@@ -2,8 +2,9 @@
 
 For every obligation: run its checkers in order; a certificate goes to the kernel and,
 accepted, to proofs/; only the kernel's acceptance gives PROVED or REFUTED (a sampled
-witness too must come as a certificate the kernel re-checks).  Everything else is
-UNKNOWN with the reasons of every method tried.
+witness too must come as a certificate the kernel re-checks, and the witness a REFUTED result
+shows is the one the kernel checked: certify.refuted).  Everything else is UNKNOWN with the
+reasons of every method tried.
 """
 
 from __future__ import annotations
@@ -13,9 +14,9 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from certify import certificates
+from certify import certificates, refuted
 from certify.expr.program import LoweringError
-from certify.kernel import check_certificate
+from certify.kernel import Witnessed, check_certificate
 from certify.obligations.declaration import SearchContext, resolve
 from certify.obligations.registry import IDS, OBLIGATIONS
 from certify.verdict import Evidence, Result, Verdict
@@ -104,15 +105,17 @@ def _decide(system, oid, tried: list[Evidence], options, start, cpu_start: float
     for ev in tried:
         if ev.claim in ("PROVED", "REFUTED") and ev.certificate is not None:
             cpu_left = None if cpu_start is None else _cap(options, oid) - (time.process_time() - cpu_start)
-            status, verdict, why, path = _kernel(system, oid, ev, options, cpu_left)
+            status, verdict, why, path, witnessed = _kernel(system, oid, ev, options, cpu_left)
             if status == "ACCEPTED":
                 if verdict == "PROVED":
                     proved_by.append(ev.method)
                     accepted = accepted or (ev, path)
                     continue  # the first accepted certificate is the one stored under proofs/
-                if verdict == "REFUTED":
-                    return _result(oid, Verdict.REFUTED, ev, ev.reason, start, witness=ev.witness,
-                                   certificate=_store(path, options))
+                if verdict == "REFUTED" and witnessed is not None:  # the kernel gives one with every REFUTED
+                    witness, detail, facts = refuted.shown(ev, witnessed, why.removeprefix(f"{oid}: "))
+                    result = _result(oid, Verdict.REFUTED, ev, detail, start, witness=witness,
+                                     certificate=_store(path, options))
+                    return replace(result, facts=facts)
             reasons.append(f"{ev.method}: {ev.reason}; {why}")
         elif ev.claim == "REFUTED":  # a witness without a certificate is never a verdict
             reasons.append(f"{ev.method}: {ev.reason}; no certificate for the kernel, so not a refutation")
@@ -143,7 +146,8 @@ def _result(oid, verdict, ev: Evidence, detail, start, witness=None, certificate
 
 
 def _kernel(system, oid, ev: Evidence, options, cpu_left: float | None = None
-            ) -> tuple[str, str | None, str, str | None]:
+            ) -> tuple[str, str | None, str, tuple | None, Witnessed | None]:
+    """(status, verdict, reason, (path, certificate) or None, the kernel's witness of a REFUTED claim or None)."""
     root = options.proofs.resolve().parent
     cert = certificates.envelope(system, oid, ev.claim, ev.method, ev.certificate, root)
     path = certificates.certificate_path(options.proofs, system.name, oid)
@@ -151,10 +155,10 @@ def _kernel(system, oid, ev: Evidence, options, cpu_left: float | None = None
     if verdict.status == "OUT_OF_TIME":
         return verdict.status, None, (f"the CPU-time safety cap of {_cap(options, oid):g} s ran out during the kernel "
                                       "re-check (a limit of this machine, not a property of the spec: raise "
-                                      "--seconds)"), None
+                                      "--seconds)"), None, None
     if verdict.status != "ACCEPTED":
-        return verdict.status, None, f"the kernel rejected the certificate ({verdict.reason})", None
-    return "ACCEPTED", verdict.verdict, verdict.reason, (path, cert)
+        return verdict.status, None, f"the kernel rejected the certificate ({verdict.reason})", None, None
+    return "ACCEPTED", verdict.verdict, verdict.reason, (path, cert), verdict.witness
 
 
 def _store(path_and_cert, options) -> str:

@@ -49,7 +49,8 @@ def search_decoupled(system, ctx: SearchContext = SearchContext()) -> Evidence:
     why = u0_without_zero(system)
     if why:
         return Evidence("exact", "REFUTED", f"{why}: STEER and DONE apply u0 = 0, which is not an admissible input",
-                        certificate={"u0": [str(x) for x in system.U0]})
+                        certificate={"u0": [str(x) for x in system.U0]},
+                        witness=Witness(tuple(float(x) for x in system.U0), ("u0_lo", "u0_hi"), "zero_not_in_U0"))
     at_zero = sympy.simplify(system.delta.xreplace({system.u0: sympy.Integer(0)}))
     if at_zero == 0:
         return Evidence("exact", "PROVED", "delta(0, u1) simplifies to 0", certificate={})
@@ -125,13 +126,13 @@ def search_full_driving_range(system, ctx: SearchContext = SearchContext()) -> E
                                 detail={"driving_floor": float(floor)})
     side = "-" if vals[i_minus] >= 0 else "+"
     sign = _certified_sign(system, program, side)
-    where = pts[i_minus] if side == "-" else pts[i_plus]
     if sign is not None:
         word = "negative" if side == "-" else "positive"
+        names = tuple(f"{name}_{end}" for name in ("u0", *_u1_names(system)) for end in ("lo", "hi"))
         return Evidence("exact", "REFUTED", f"delta takes no {word} value on U (certified {sign}), so Im delta "
                         "contains no interval around 0", certificate={"side": side, "bound": "0"},
-                        witness=Witness(tuple(float(q) for q in where), ("u0", *_u1_names(system)), "driving_range",
-                                        {"delta": float(vals[i_minus] if side == '-' else vals[i_plus])}))
+                        witness=Witness(tuple(float(x) for pair in inputs for x in pair), names, "driving_range",
+                                        {"side": side, "bound": 0.0}))
     return Evidence("exact", None, f"sampling found delta of one sign only ({'>= 0' if side == '-' else '<= 0'}) "
                     f"in {len(pts)} points, but no certificate of the sign was found")
 

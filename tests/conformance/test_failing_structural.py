@@ -19,7 +19,7 @@ FAILING = ROOT / "systems" / "failing"
 
 CASES = [
     pytest.param("heading_obstacle", "structure.decoupled_obstacles", ["s", "x", "y"], "steering_dependence"),
-    pytest.param("delta_squared", "inputs.full_driving_range", ["u0", "u1"], "driving_range"),
+    pytest.param("delta_squared", "inputs.full_driving_range", ["u0_lo", "u0_hi", "u1_lo", "u1_hi"], "driving_range"),
     pytest.param("coupled_inputs", "inputs.decoupled", ["u0", "u1"], "coupled_inputs"),
     pytest.param("steering_excludes_zero", "inputs.full_steering_range", ["u1_lo", "u1_hi"], "steering_range"),
 ]

@@ -29,7 +29,7 @@ CHECKS = {
 # failing spec -> (refuted id, witness coords, witness kind)
 STRUCTURAL = {
     "heading_obstacle": ("structure.decoupled_obstacles", ("s", "x", "y"), "steering_dependence"),
-    "delta_squared": ("inputs.full_driving_range", ("u0", "u1"), "driving_range"),
+    "delta_squared": ("inputs.full_driving_range", ("u0_lo", "u0_hi", "u1_lo", "u1_hi"), "driving_range"),
     "coupled_inputs": ("inputs.decoupled", ("u0", "u1"), "coupled_inputs"),
     "steering_excludes_zero": ("inputs.full_steering_range", ("u1_lo", "u1_hi"), "steering_range"),
 }

@@ -161,7 +161,7 @@ def test_a_steering_interval_off_zero_refutes_range_and_plans(tmp_path):
 def test_a_one_signed_delta_over_the_box_refutes_the_driving_range(tmp_path):
     system = _variant(tmp_path, ('delta = "u0"', 'delta = "u0^2 * (1 + u1_1^2)"'))
     ev = inputs.search_full_driving_range(system)
-    assert ev.claim == "REFUTED" and ev.witness.coords == ("u0", "u1_1", "u1_2")
+    assert ev.claim == "REFUTED" and ev.witness.coords == ("u0_lo", "u0_hi", "u1_1_lo", "u1_1_hi", "u1_2_lo", "u1_2_hi")
     cert = _cert(system, "inputs.full_driving_range", ev)
     assert _kernel(system, cert)[:2] == ("ACCEPTED", "REFUTED")
     assert _kernel(system, _tampered(cert, side="+" if cert["evidence"]["side"] == "-" else "-"))[0] == "REJECTED"
