@@ -112,19 +112,12 @@ def _mul_pow(a: arb, n: int) -> arb:
     return out
 
 
-NARROW = 8  # a ball whose radius is below 2^-NARROW of its midpoint's magnitude is squared as a a
-
-
 def _square(a: arb) -> arb:
     """a^2 over the ball a = m +- r: the hull of (|m| - r)^2 (0 where a may contain 0: abs_lower) and the upper end
-    of the ball product a a, m^2 + 2 |m| r + r^2 = (|m| + r)^2, the tight range; for a narrow ball (r below 2^-NARROW
-    of |m|) the ball product itself, whose lower end lies 2 r^2 below (|m| - r)^2, under 2^-(NARROW + 1) of its width
-    (one arb call)."""
-    product = a * a
-    if a.rel_accuracy_bits() > NARROW:
-        return product
+    of the ball product a a, m^2 + 2 |m| r + r^2 = (|m| + r)^2: the tight range (the ball product alone reaches 2 r^2
+    lower, which cancellation in a sum of squares can magnify)."""
     low = a.abs_lower()
-    return (low * low).union(product.upper())
+    return (low * low).union((a * a).upper())
 
 
 def _ipow(n: int) -> Callable:

@@ -21,11 +21,12 @@ program (Tape.balls, BITS_BALL = 128 bits; N and DN near the boundary with produ
 endpoints); the dot products and the mean-value form combine the balls (wide products by endpoints).  The level
 ranges, |f| and its derivatives' bounds are the exact ends of their balls; every number of the leaf (phi^k's beta
 and psi, the rates, the drift, K) is a monotone expression in such bounds of positive quantities, evaluated in balls
-and read once from the safe end, rounded outward to BITS bits.  Where a ball evaluation raises DomainError (a domain it cannot decide, a non-finite value)
-that step of the leaf (the levels, or the fields and the contact bound together) runs exactly (Tape.run,
-intervals.py) instead.  Balls are rigorous (arbcode.py), so every number is a bound all the same; the rule depends
-on the leaf alone (not on BALLS, a search shortcut or the machine), so the search and the kernel, which share this
-class, derive the same numbers.  fast=False (tests) runs every tape exactly.
+and read once from the safe end, rounded outward to BITS bits.  Where a ball evaluation raises DomainError (a
+domain it cannot decide, a non-finite value) that step of the leaf (the levels, or the fields and the contact
+bound together) runs exactly (Tape.run, intervals.py) instead.  Balls are rigorous (arbcode.py), so every number
+is a bound all the same; the rule depends on the leaf alone (not on BALLS, a search shortcut or the machine), so the
+search and the kernel, which share this class, derive the same numbers.  fast=False (tests) runs every tape
+exactly.
 
 Why r_y: grad y = grad(beta) / beta - k grad(gamma) / gamma = -N / (gamma beta), so under DRIVE (b' = c v,
 v = -gain p / (1 + |p|), p of the sign of f) d/dt y = -pi_log v = gain |pi_log| |p| / (1 + |p|), pi_log = N . c / (gamma beta):
@@ -89,7 +90,8 @@ def _within(lo, hi) -> bool:
     """INTERIOR lo >= hi > 0: for exact balls (level_ranges) in arb (INTERIOR a power of 2: exact), for rationals in
     integers (denominators are positive)."""
     if isinstance(lo, arb):
-        return bool(hi > 0 and INTERIOR * lo >= hi)
+        with ctx.workprec(BITS_BALL):  # exact ends of BITS_BALL bits times a power of 2: exact at this precision
+            return bool(hi > 0 and INTERIOR * lo >= hi)
     return hi.numerator > 0 and INTERIOR * lo.numerator * hi.denominator >= hi.numerator * lo.denominator
 
 
@@ -143,7 +145,7 @@ def _abs_hi(v) -> Fraction:
 
 
 def _q(x: Fraction) -> arb:
-    """x as a ball (exact for the dyadic bounds of BITS bits; at the caller's precision)."""
+    """A ball containing x, at the caller's precision (x itself for the dyadic bounds of BITS bits)."""
     return arb(fmpq(x.numerator, x.denominator))
 
 

@@ -125,15 +125,14 @@ def _exact(end: arb) -> Fraction:
 
 def test_the_square_encloses_every_square_and_is_tight():
     """_square (a program's x^2) holds x^2 for every point of the ball, on balls of every sign (straddling 0 too)
-    and width, and is the tight range [min, max of x^2 over the ball] up to rounding at BITS bits, except for a
-    narrow ball (radius r below 2^-NARROW of the midpoint), squared as the ball product: its lower end then lies
-    at most 2 r^2 (plus rounding) below.  The range is computed here exactly, from the ball's exact endpoints;
+    and width, and is the tight range [min, max of x^2 over the ball] up to rounding at BITS bits (the ball
+    product's lower end lies 2 r^2 below).  The range is computed here exactly, from the ball's exact endpoints;
     rounding is of the midpoint at BITS bits and of the radius (30-bit magnitudes in arb, summed) upwards."""
-    from certify.kernel.arbcode import BITS, NARROW, _ipow, _square, power_pos
+    from certify.kernel.arbcode import BITS, _ipow, _square, power_pos
 
     rng = random.Random(11)
     assert _ipow(2) is _square
-    narrow = wide = 0
+    narrow = 0
     with ctx.workprec(BITS):
         for _ in range(2000):
             mid = Fraction(rng.randint(-10**9, 10**9), rng.randint(1, 10**6))
@@ -151,11 +150,12 @@ def test_the_square_encloses_every_square_and_is_tight():
             r = (hi - lo) / 2
             # rounding: of the midpoint at BITS bits, and of the radius (30-bit magnitudes in arb) upwards
             slack = top * Fraction(1, 2 ** (BITS - 8)) + _exact(got.rad()) * Fraction(1, 2 ** 24)
-            is_narrow = x.rel_accuracy_bits() > NARROW
-            narrow, wide = narrow + is_narrow, wide + (not is_narrow)
+            narrow += x.rel_accuracy_bits() > 8
             assert _exact(got.upper()) <= top + slack
-            assert _exact(got.lower()) >= bottom - slack - (2 * r * r if is_narrow else 0)
-    assert narrow > 100 and wide > 100  # both paths were taken
+            assert _exact(got.lower()) >= bottom - slack
+            if r * r > slack:  # the ball product's lower end would fail the test: the check can see it
+                assert _exact((x * x).lower()) < bottom - slack
+    assert narrow > 100  # narrow balls too, where the ball product is closest to the range
 
 
 def test_near_entries_is_the_factor_rule_in_integers():

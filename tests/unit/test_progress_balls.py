@@ -5,7 +5,9 @@ test evaluates phi^k, N, g = grad log(gamma^k / beta) and f = N . c / F (or g . 
 within a factor INTERIOR on the leaf) at many points of each leaf with
 python-flint arb at 320 bits, straight from the disk geometry (not through the kernel's tapes), and checks that
 every bound of both paths holds there: the range of phi^k, P_lo <= |f(probe, b)|, |f(probe, centre)| <= the
-centre bound, |f_ss(s, b)| <= K P_lo for every heading s.  The two paths agree up to rounding (relative 1e-2 on
+centre bound, |f_ss(s, b)| <= K P_lo for every heading s; and where the automaton drives (|f| >= align_leave
+P_lo) the DRIVE rates of phi and of y and the drift's moving term (D_b f by central differences), on random and
+near-wall leaves.  The two paths agree up to rounding (relative 1e-2 on
 rate, r_y and P_lo); a ball evaluation that raises DomainError is replaced by the exact one (the same numbers as
 fast=False); the "o:j" test agrees with the exact one.
 """
@@ -161,6 +163,75 @@ def test_both_paths_bound_the_sampled_truth(tools):
                     a, b = values[0][i], values[1][i]
                     assert abs(a - b) <= abs(b) / 100, (leaf, i, float(a), float(b))
     assert checked > 1000 and drives > 40, (checked, drives)
+
+
+def _near_wall_leaves(count: int, seed: int):
+    """Small boxes with a corner near a circle of B's boundary (the near-entry form N . c / F there)."""
+    import math
+
+    rng, out, walls = random.Random(seed), [], [((Fraction(0), Fraction(0)), R0)] + DISKS
+    while len(out) < count:
+        (cx, cy), r = rng.choice(walls)
+        t, side = rng.random() * 2 * math.pi, Fraction(1, rng.choice([64, 256, 1024]))
+        x = Fraction(round((float(cx) + float(r) * math.cos(t)) * 4096), 4096) - side * Fraction(rng.randint(0, 8), 8)
+        y = Fraction(round((float(cy) + float(r) * math.sin(t)) * 4096), 4096) - side * Fraction(rng.randint(0, 8), 8)
+        out.append(((x, x + side), (y, y + side)))
+    return out
+
+
+def test_the_rates_and_the_drift_hold_at_sampled_points(tools):
+    """Against the geometry (arb, PREC bits): at sampled points b of a drive leaf with every e_j > 0 and headings s
+    with |f(s, b)| >= align_leave P_lo (where the automaton drives), the leaf's rate <= -d/dt phi = gain |pi| |p| /
+    (1 + |p|) and rate_y <= d/dt y = gain |pi_log| |p| / (1 + |p|) (p = pi_log, pi = N . c / (k W^(1 + 1/k)),
+    pi_log = N . c / (gamma beta)); and the drift bound >= 2 sum_i |D_bi f| |c_i| |v| / P_lo (DRIVE's u1 = 0, D_b f
+    by central differences), on random and on near-wall leaves, for both paths."""
+    spec, fast, exact = tools
+    lam, gain = thresholds(spec)["align_leave"], spec.gain("drive_gain")
+    rng, rated, drifted, walls = random.Random(3), 0, 0, 0
+    h = Fraction(1, 2 ** 80)
+    for leaf in _leaves(40, 5) + _near_wall_leaves(40, 6):
+        probe = Fraction(rng.randint(0, 50), 8)
+        with ctx.workprec(PREC):
+            ranges = fast.level_ranges(leaf)
+            far = [j for j, (lo, hi) in enumerate(ranges[:len(spec.entries)]) if INTERIOR * lo >= hi > 0]
+            got = [_drive_or_none(tool, leaf, probe) for tool in (fast, exact)]
+            if all(g is None for g in got):
+                continue
+            walls += len(far) < len(spec.entries)
+            pts = [p for p in _points(leaf, rng, 6) if all(v > 0 for v in _entries(*p))]
+
+            def f_at(x, y, s, far=far):
+                """(f, pi, pi_log, c) at (x, y), heading s, in the leaf's form."""
+                _, big_n, g, e = _truth(x, y)
+                gamma = (_q(x) - _q(DEST[0])) ** 2 + (_q(y) - _q(DEST[1])) ** 2
+                beta = arb(1)
+                for v in e:
+                    beta *= v
+                cs, ss = _heading(s)
+                nc = big_n[0] * cs + big_n[1] * ss
+                scale = arb(1)
+                for j in far:
+                    scale *= e[j]
+                f = (g[0] * cs + g[1] * ss) if len(far) == len(e) else nc / scale
+                w = gamma ** K + beta
+                return f, nc / (K * w ** (arb(K + 1) / K)), nc / (gamma * beta), (cs, ss)
+            for values in got:
+                if values is None:
+                    continue
+                rate, drift, p_lo, rate_y = _q(values[0]), _q(values[1]), _q(values[5]), _q(values[7])
+                for x, y in pts:
+                    for s in HEADINGS[::5] + [probe]:
+                        f, pi, pi_log, (cs, ss) = f_at(x, y, s)
+                        v = _q(gain) * abs(pi_log) / (1 + abs(pi_log))
+                        if abs(f) >= _q(lam) * p_lo:
+                            assert rate <= v * abs(pi) and rate_y <= v * abs(pi_log), (leaf, (x, y), s, values)
+                            rated += 1
+                        fx = (f_at(x + h, y, s)[0] - f_at(x - h, y, s)[0]) / _q(2 * h)
+                        fy = (f_at(x, y + h, s)[0] - f_at(x, y - h, s)[0]) / _q(2 * h)
+                        moving = 2 * (abs(fx) * abs(cs) + abs(fy) * abs(ss)) * v / p_lo
+                        assert moving.mid() <= drift.mid(), (leaf, (x, y), s, float(drift), moving)
+                        drifted += 1
+    assert rated > 500 and drifted > 2000 and walls > 10, (rated, drifted, walls)
 
 
 def test_a_ball_domain_error_falls_back_to_the_exact_numbers(tools, monkeypatch):
