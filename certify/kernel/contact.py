@@ -39,7 +39,7 @@ from certify.kernel.contact_separated import (
     transform_map,
 )
 from certify.kernel.contact_vertical import check_vertical
-from certify.kernel.domain import TWO_PI, check_domain, headings_periodic, witness_in_b
+from certify.kernel.domain import TWO_PI, c_not_periodic_in, check_domain, headings_periodic, witness_in_b
 from certify.kernel.navigation import log_gradient
 from certify.kernel.witness import Refuted, approx, refutation
 
@@ -151,7 +151,7 @@ def check_smooth_cover(cert: dict, spec) -> str | Refuted:
         raise CertError("format", "anchors: expected a list of 1 to 16 anchors")
     check_transform(spec, transform)
     s = spec.steering_coordinate()
-    if not all(periodic(cj, s) for cj in spec.c):
+    if c_not_periodic_in(spec, [s]):
         raise CertError("domain", f"c is not visibly 2*pi-periodic in the heading {s}: the cover of one turn proves nothing")
     cover = Separated(spec, anchors, transform) if separated else _Cover(spec, anchors, transform)
     cells, head = ev["cells"], 0 if separated else 1  # head: the direction side of the root box
@@ -163,9 +163,10 @@ def check_smooth_cover(cert: dict, spec) -> str | Refuted:
         raise CertError("domain", "the direction side of the root box is not longer than 2*pi")
     if on_body:
         check_domain(spec, root[head:])
+        name = c_not_periodic_in(spec, spec.body if spec.periodic else ())
+        if name is not None:
+            raise CertError("domain", f"c is not visibly 2*pi-periodic in {name}")
         for name in spec.body if spec.periodic else ():
-            if not all(periodic(cj, name) for cj in spec.c):
-                raise CertError("domain", f"c is not visibly 2*pi-periodic in {name}")
             if not all(integer_slope(z, name) or periodic(z, name) for z in cover.z_raw):
                 raise CertError("domain", f"a branch heading does not move by whole turns in {name}")
     rebuilt = leaves(ev["tree"], root, "oc|")

@@ -43,8 +43,8 @@ from certify.kernel.balls import (
     to_fmpq,
 )
 from certify.kernel.boxes import CertError, box, contains_point, inside, integer, keys, leaves, matrix, vector
-from certify.kernel.calculus import add, collapse, derivative, free_vars, mul, num, periodic, simplify, sub, substitute
-from certify.kernel.domain import TWO_PI, check_domain, turns
+from certify.kernel.calculus import add, collapse, derivative, free_vars, mul, num, simplify, sub, substitute
+from certify.kernel.domain import TWO_PI, c_not_periodic_in, check_domain, turns
 from certify.kernel.linear import det, krawczyk_inside
 
 MAX_CELLS, MAX_BRANCHES, MAX_PARTS, SHIFTS = 100_000, 16, 8, range(-2, 3)
@@ -194,9 +194,9 @@ def check_cover_n(cert: dict, spec) -> str:
     if circle:
         if not all(hi - lo > TWO_PI[1] for lo, hi in s_root):
             raise CertError("domain", "s_domain: a side is not longer than 2*pi")
-        for s in spec.steering:
-            if not all(periodic(cj, s) for cj in spec.c):
-                raise CertError("domain", f"c is not visibly 2*pi-periodic in the steering angle {s}")
+        name = c_not_periodic_in(spec, spec.steering)
+        if name is not None:
+            raise CertError("domain", f"c is not visibly 2*pi-periodic in the steering angle {name}")
     elif not inside(spec.steering_bounds, s_root):
         raise CertError("domain", "s_domain does not contain S")
     cells = ev["cells"]
@@ -210,9 +210,9 @@ def check_cover_n(cert: dict, spec) -> str:
             raise CertError("domain", f"face ({axis}, {sign}): the direction side does not contain [-1, 1]")
         if cov.body_dependent:
             check_domain(spec, root[n - 1:])
-            for name in spec.body if spec.periodic else ():
-                if not all(periodic(cj, name) for cj in spec.c):
-                    raise CertError("domain", f"c is not visibly 2*pi-periodic in {name}")
+            name = c_not_periodic_in(spec, spec.body if spec.periodic else ())
+            if name is not None:
+                raise CertError("domain", f"c is not visibly 2*pi-periodic in {name}")
         for pos, (leaf, kind, idx) in enumerate(leaves(tree, root, "co|")):
             body = leaf[n - 1:] if cov.body_dependent else tuple((fmpq(0), fmpq(0)) for _ in range(n))
             if kind == "o" and cov.levels is not None and idx < len(spec.entries):
