@@ -119,9 +119,13 @@ class CoverSearch:
     PARTS = 16
     GRID = 96
 
-    def __init__(self, model: CoverModel, deadline: Deadline | None = None):
+    def __init__(self, model: CoverModel, deadline: Deadline | None = None, branch_test=None):
         self.m = model
         self.deadline = deadline if deadline is not None else Deadline()
+        # branch_test(lo, hi, branch) -> bool: the kernel's own test of one branch over a box (lo, hi: the box's
+        # float ends); the float Krawczyk test below can pass where the kernel's exact enclosures of D_s^2 P are
+        # wider, and then the next, narrower [lo, hi] is tried instead of a cell the kernel would reject
+        self.branch_test = branch_test
         self.cells: list = []
         self.gaps: list[float] = []
 
@@ -265,7 +269,9 @@ class CoverSearch:
                     if not (k[0] > float(lo) + 0.2 * width and k[1] < float(hi) - 0.2 * width):
                         continue
                     level = min(abs(plo[mrow]), abs(phi[mrow])) if plo[mrow] * phi[mrow] > 0 else 0.0
-                    if level > 0:
+                    i = idx[r]
+                    if level > 0 and (self.branch_test is None or self.branch_test(
+                            (a_lo[i], *y_lo[i]), (a_hi[i], *y_hi[i]), (a, lo, hi, mid, y, parts))):
                         chosen = ((a, lo, hi, mid, y, parts), float(level))
                         break
                 if chosen is not None:

@@ -88,6 +88,30 @@ def _elements(raw, branch: bool, where: str, count: int):
     return out
 
 
+def branch_level(cover: _Cover, base: dict, branch: tuple, where: str):
+    """A lower bound of |P| at the branch's zero over the cell (base: its box as intervals), after checking one sign
+    of P D_s^2 P < 0 on [lo, hi] (the union of its parts' enclosures) and Krawczyk's K = m - y DP(m) + (1 - y D2P)
+    ([lo, hi] - m) inside the interior of [lo, hi]: a unique zero of DP there, which maximises the strictly concave
+    |P| (|P(s*)| >= |P(m)|)."""
+    a, lo, hi, m, y, parts = branch
+    if not lo <= m <= hi:
+        raise CertError("krawczyk", f"{where}: m is not in [lo, hi]")
+    tape, d2, sign = cover.tapes[a][0], None, None
+    for j in range(parts):  # the union of the parts' enclosures encloses [lo, hi]
+        part = box_value(lo + (hi - lo) * j / parts, lo + (hi - lo) * (j + 1) / parts)
+        p, _, d2j = tape.run(base | {SIGMA: part}, SMOOTH)
+        here = 1 if (p > 0 and d2j < 0) else -1 if (p < 0 and d2j > 0) else None
+        if here is None or sign not in (None, here):
+            raise CertError("cover", f"{where}: P D_s^2 P < 0 is not certified on part {j}")
+        sign, d2 = here, d2j if d2 is None else make(min(bounds(d2)[0], bounds(d2j)[0]), max(bounds(d2)[1], bounds(d2j)[1]))
+    pm, dpm = tape.run(base | {SIGMA: to_fmpq(m)}, ENCLOSE, (0, 1))
+    assert d2 is not None  # parts >= 1: the loop above ran
+    k = to_fmpq(m) - to_fmpq(y) * dpm + (1 - to_fmpq(y) * d2) * box_value(lo - m, hi - m)
+    if not (to_fmpq(lo) < k < to_fmpq(hi)):
+        raise CertError("krawczyk", f"{where}: K is not inside the interior of [lo, hi]")
+    return lower_abs(pm)
+
+
 def _check_cell(cover: _Cover, raw, q: int, leaf) -> None:
     """Branches: one sign of P D^2 P < 0, Krawczyk; level L > 0; pieces |P| < L; spans cover the circle."""
     if not isinstance(raw, dict) or set(raw) != {"primary", "branches", "pieces"}:
@@ -99,23 +123,8 @@ def _check_cell(cover: _Cover, raw, q: int, leaf) -> None:
     if not branches:
         raise CertError("cover", f"cell {q}: no branch")
     base, level = env((ALPHA,) + cover.ys, leaf), fmpq(0)
-    for i, (a, lo, hi, m, y, parts) in enumerate(branches):
-        if not lo <= m <= hi:
-            raise CertError("krawczyk", f"cell {q} branch {i}: m is not in [lo, hi]")
-        tape, d2, sign = cover.tapes[a][0], None, None
-        for j in range(parts):  # the union of the parts' enclosures encloses [lo, hi]
-            part = box_value(lo + (hi - lo) * j / parts, lo + (hi - lo) * (j + 1) / parts)
-            p, _, d2j = tape.run(base | {SIGMA: part}, SMOOTH)
-            here = 1 if (p > 0 and d2j < 0) else -1 if (p < 0 and d2j > 0) else None
-            if here is None or sign not in (None, here):
-                raise CertError("cover", f"cell {q} branch {i}: P D_s^2 P < 0 is not certified on part {j}")
-            sign, d2 = here, d2j if d2 is None else make(min(bounds(d2)[0], bounds(d2j)[0]), max(bounds(d2)[1], bounds(d2j)[1]))
-        pm, dpm = tape.run(base | {SIGMA: to_fmpq(m)}, ENCLOSE, (0, 1))
-        assert d2 is not None  # parts >= 1: the loop above ran
-        k = to_fmpq(m) - to_fmpq(y) * dpm + (1 - to_fmpq(y) * d2) * box_value(lo - m, hi - m)
-        if not (to_fmpq(lo) < k < to_fmpq(hi)):
-            raise CertError("krawczyk", f"cell {q} branch {i}: K is not inside the interior of [lo, hi]")
-        level = max(level, lower_abs(pm))  # the zero s* maximises the strictly concave |P|: |P(s*)| >= |P(m)|
+    for i, branch in enumerate(branches):
+        level = max(level, branch_level(cover, base, branch, f"cell {q} branch {i}"))
     if not level > 0:
         raise CertError("cover", f"cell {q}: no branch value is certified > 0")
     for i, (a, lo, hi) in enumerate(pieces):

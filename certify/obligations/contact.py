@@ -83,7 +83,7 @@ def search_smooth_cover(system, ctx: SearchContext = SearchContext()) -> Evidenc
     if len(system.body_syms) != 2:
         return search_separated(system, budget, progress, deadline)
     model = CoverModel(system)
-    search = CoverSearch(model, deadline)
+    search = CoverSearch(model, deadline, _kernel_branch_test(system, model))
     dims = [0] + model.relevant
     root_lo = [0.0] + ([0.0] * len(model.ys) if model.T is not None else [])
     root_hi = [float(TWO_PI_UP)] + ([float(TWO_PI_UP)] * len(model.ys) if model.T is not None else [])
@@ -118,6 +118,42 @@ def search_smooth_cover(system, ctx: SearchContext = SearchContext()) -> Evidenc
     return Evidence("interval", "PROVED", f"every maximiser of |pi(., b)| is a nondegenerate branch for every b in B "
                     f"outside E_phi ({len(search.cells)} cells; |pi| off the branches stays below "
                     f"{1 - margin:.3f} of the branch value)", certificate=cert, detail=detail)
+
+
+def _kernel_branch_test(system, model):
+    """The kernel's test of one branch of a cell (certify.kernel.contact.branch_level) over a box of the search, as
+    the kernel will see it: the box's float ends are the tree's dyadic ends exactly (bisection of the root), over
+    alpha and, for a cover that depends on b, the body coordinates.  None when the kernel cannot read the spec (its
+    re-check then says why)."""
+    from fractions import Fraction
+    from pathlib import Path
+
+    from flint import ctx as flint_ctx
+
+    from certify.kernel import PRECISION
+    from certify.kernel.balls import DomainError, env
+    from certify.kernel.boxes import CertError
+    from certify.kernel.contact import ALPHA, _Cover, branch_level
+    from certify.kernel.spec import SpecError, read_spec
+
+    try:
+        with flint_ctx.workprec(PRECISION):
+            cover = _Cover(read_spec(Path(system.spec_path).read_bytes()), model.anchors, model.T)
+    except (CertError, SpecError, DomainError, OSError):
+        return None
+    width = 1 + (len(cover.ys) if cover.body_dependent else 0)
+
+    def test(lo, hi, branch) -> bool:
+        leaf = tuple((Fraction(float(a)), Fraction(float(b))) for a, b in zip(lo[:width], hi[:width]))
+        a, b_lo, b_hi, m, y, parts = branch
+        try:
+            with flint_ctx.workprec(PRECISION):
+                branch_level(cover, env((ALPHA,) + cover.ys, leaf),
+                             (a, Fraction(b_lo), Fraction(b_hi), Fraction(m), Fraction(y), parts), "")
+        except (CertError, DomainError, ValueError, ArithmeticError):
+            return False
+        return True
+    return test
 
 
 def search_separated(system, budget, progress, deadline: Deadline) -> Evidence:
