@@ -97,7 +97,9 @@ def load_spec(path: str | Path) -> Spec:
     except tomllib.TOMLDecodeError as exc:
         msg = str(exc)
         m = re.search(r"line (\d+)", msg)
-        raise SpecError(shown, "", f"not valid TOML: {msg}", line=int(m.group(1)) if m else None) from None
+        line = int(m.group(1)) if m else None
+        twice = _given_twice(text, line) if msg.startswith("Cannot overwrite a value") else ""
+        raise SpecError(shown, "", f"not valid TOML: {msg}{twice}", line=line) from None
     except ValueError as exc:  # ExactFloat: a number longer than 400 characters or with an exponent beyond 400
         raise SpecError(shown, "", f"not valid TOML for a spec: {exc}") from None
     except RecursionError:
@@ -109,6 +111,20 @@ def load_spec(path: str | Path) -> Spec:
 
 
 MAX_DEPTH = 32  # the spec format nests at most four tables and two arrays deep
+
+
+def _given_twice(text: str, line: int | None) -> str:
+    """": [table] key is given twice" for tomllib's "Cannot overwrite a value" at `line` (1-based): the key written
+    on that line, under the last table header above it; "" where the line holds no plain `key =`."""
+    lines = text.split("\n")
+    if line is None or not 1 <= line <= len(lines):
+        return ""
+    key = re.match(r"\s*([A-Za-z0-9_.-]+)\s*=", lines[line - 1])
+    if key is None:
+        return ""
+    header = next((h.group(1).strip() for h in (re.match(r"\s*\[([^\[\]]+)\]", x) for x in reversed(lines[:line - 1]))
+                   if h), None)
+    return f": {f'[{header}] ' if header else ''}{key.group(1)} is given twice"
 
 
 def _depth(value, limit: int = MAX_DEPTH + 1) -> int:

@@ -222,3 +222,18 @@ def test_a_real_process_prints_one_line_and_exits_2(case, tmp_path):
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and str(path) in lines[0] and "Traceback" not in proc.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_key_given_twice_is_named_with_its_table(tmp_path):
+    """tomllib says "Cannot overwrite a value (at line L, column C)"; the message also names the key on that line and
+    the table it is in (top-level keys without a table), and says nothing more where the line holds no `key =`."""
+    from certify.spec.loader import _given_twice
+
+    path = tmp_path / "twice.toml"
+    path.write_text((Path(__file__).resolve().parents[1] / "specs" / "invalid" / "duplicate_key.toml").read_text())
+    with pytest.raises(SpecError) as err:
+        load_system(path)
+    assert "Cannot overwrite a value" in str(err.value) and str(err.value).endswith("[navigation] k is given twice")
+    assert _given_twice('name = "a"\nname = "b"\n', 2) == ": name is given twice"
+    assert _given_twice('[a.b]\nx = 1\n[c]\n  y.z = 2\n', 4) == ": [c] y.z is given twice"
+    assert _given_twice('[a]\nt = { u = 1, u = 2 }\n', 1) == "" and _given_twice("x = 1\n", None) == ""
