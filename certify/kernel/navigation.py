@@ -103,6 +103,15 @@ def partial_field(spec, near: tuple[int, ...]) -> list:
     return field
 
 
+def beta_and_total(spec) -> tuple:
+    """(beta, W) as expressions: beta = e_1 ... e_m (1 with no entries), W = gamma^k + beta; phi = gamma W^(-1/k)."""
+    entries = list(spec.entries)
+    beta = entries[0] if entries else num(1)
+    for e in entries[1:]:
+        beta = mul(beta, e)
+    return beta, add(power(spec.gamma, num(spec.k)), beta)
+
+
 def log_gradient(spec) -> list:
     """g = grad log(gamma^k / beta) = k grad(gamma) / gamma - sum_j grad(e_j) / e_j; dphi = h g, h > 0 where gamma > 0."""
     grads = []
@@ -343,10 +352,7 @@ def check_morse(cert: dict, spec) -> str | Refuted:
 def _phi_at(spec, point) -> dict:
     """{"phi": phi(point)} (phi = gamma (gamma^k + beta)^(-1/k)), shown with a spurious minimum; {} where it cannot
     be evaluated: a displayed value, never a condition of the verdict."""
-    beta = num(1)
-    for e in spec.entries:
-        beta = mul(beta, e)
-    phi = mul(spec.gamma, power(add(power(spec.gamma, num(spec.k)), beta), num(Fraction(-1, spec.k))))
+    phi = mul(spec.gamma, power(beta_and_total(spec)[1], num(Fraction(-1, spec.k))))
     try:
         return {"phi": approx(Tape([phi], spec.body).run(_point(spec, point))[0])}
     except (ValueError, ArithmeticError):  # DomainError is an ArithmeticError

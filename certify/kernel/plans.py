@@ -27,7 +27,7 @@ from certify.kernel.boxes import CertError, evidence, integer, rational, vector
 from certify.kernel.calculus import add, call, div, mul, num, power, substitute
 from certify.kernel.domain import TWO_PI, headings_periodic, witness_in_b
 from certify.kernel.exact import decoupled, saturation_keeps_sign, steering_invariant, zero_in_u0
-from certify.kernel.navigation import log_gradient
+from certify.kernel.navigation import beta_and_total, log_gradient
 from certify.kernel.sos import PLANS, plan_claim
 from certify.kernel.witness import Refuted, approx, refutation
 
@@ -115,10 +115,7 @@ def _drive_rate_at(spec, point) -> tuple:
         headings_periodic(spec, "decrease")  # a heading past [0, 2 pi) is a point of S only modulo 2 pi
     witness_in_b(spec, tuple((x, x) for x in point[ns:]), "decrease", "the body point")
     k, gamma, entries = spec.k, spec.gamma, list(spec.entries)
-    beta = entries[0]
-    for e in entries[1:]:
-        beta = mul(beta, e)
-    total = add(power(gamma, num(k)), beta)  # phi = gamma total^(-1/k), 1 - phi^k = beta / total
+    beta, total = beta_and_total(spec)  # phi = gamma total^(-1/k), 1 - phi^k = beta / total
     h = div(mul(mul(gamma, beta), power(total, num(Fraction(-1, k) - 1))), num(k))  # phi (1 - phi^k) / k
     tape = Tape(entries + [gamma, h] + log_gradient(spec) + list(spec.c), names)
     values = tape.run(env(names, point))

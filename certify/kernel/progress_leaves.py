@@ -144,40 +144,29 @@ def _abs_hi(v) -> Fraction:
     return max(-_lo(v), _hi(v))
 
 
-def _q(x: Fraction) -> arb:
-    """A ball containing x, at the caller's precision (x itself for the dyadic bounds of BITS bits)."""
-    return arb(fmpq(x.numerator, x.denominator))
-
-
-def _ball(v) -> arb:
-    """v (a ball, an interval or a point of intervals.py) as a ball containing it."""
-    return v if isinstance(v, arb) else to_ball(v)
+def _finite(v) -> arb:
+    """v (a ball, or an interval or point of intervals.py) as a ball containing it; DomainError unless finite."""
+    b = to_ball(v)
+    if not b.is_finite():
+        raise DomainError("a value that is not finite")
+    return b
 
 
 def _abs_up(v) -> arb:
     """An exact ball: an upper bound of |v| (v a ball, an interval or a point)."""
-    b = _ball(v)
-    if not b.is_finite():
-        raise DomainError("a value that is not finite")
-    return b.abs_upper()
+    return _finite(v).abs_upper()
 
 
 def _abs_down(v) -> arb:
     """An exact ball: a lower bound of |v|, 0 when v may vanish."""
-    b = _ball(v)
-    if not b.is_finite():
-        raise DomainError("a value that is not finite")
-    return b.abs_lower()
+    return _finite(v).abs_lower()
 
 
 def ball_range(v) -> tuple[arb, arb]:
     """(lower, upper) ends of v (a ball, or an interval or point of intervals.py), exact balls, at BITS_BALL bits
     (rounded outward there): the same ends whatever the caller's precision."""
     with ctx.workprec(BITS_BALL):
-        b = _ball(v)
-        if not b.is_finite():
-            raise DomainError("a value that is not finite")
-        return b.lower(), b.upper()
+        return _ends(to_ball(v))
 
 
 def _floor(v: arb) -> arb:
@@ -314,7 +303,7 @@ class Leaves:
         p_lo, at_centre = self.contact_bound(leaf, probe, normal, dn, field, fast)
         if not p_lo > 0:
             raise CertError("tree", "|f(probe, b)| is not certified > 0 on a drive leaf")
-        if tight is not None and p_lo < _q(tight) * at_centre:
+        if tight is not None and p_lo < ball(tight, tight) * at_centre:
             raise CertError("tree", "P_lo below tight |f(probe, centre)|")
         h = self.evaluate(self.headings, self.names, self.s_range + tuple(leaf), fast=fast)
         c, at_s, at_ss, at_b = h[:n], self.at_s, self.at_ss, self.at_b
@@ -368,7 +357,7 @@ class Leaves:
                 p_lo, at_centre, f_s, f_ss, f_hi, moving = self._fields(leaf, probe, near, tight, True)
             except DomainError:
                 p_lo, at_centre, f_s, f_ss, f_hi, moving = self._fields(leaf, probe, near, tight, False)
-            gain, lam, kk, root = _q(self.gain), _q(self.lam), arb(k), arb(fmpq(k + 1, k))
+            gain, lam, kk, root = ball(self.gain, self.gain), ball(self.lam, self.lam), arb(k), arb(fmpq(k + 1, k))
             pow_hi = ((g_hi ** k + beta_hi) ** root).upper()  # W^(1 + 1/k) over the leaf, W = gamma^k + beta
             pow_lo = ((g_lo ** k + beta_lo) ** root).lower()
             if not pow_lo > 0:
@@ -400,9 +389,10 @@ class Leaves:
             rate, rate_y = gain * x_phi * share, gain * x_log * share
             # |v| = gain |p| / (1 + |p|) <= gain p_hi / (1 + p_hi): DRIVE is slow where pi is small
             v_max = self.gain if p_hi is None else _hi(gain * p_hi.upper() / (1 + p_hi.upper()))
-            s_max = [_q(_abs_hi(x)) for x in self.u1.run(env(("v",), ((-v_max, v_max),)))]  # |s'_a| = |u1_a(v)|
+            u1 = self.u1.run(env(("v",), ((-v_max, v_max),)))
+            s_max = [ball(h, h) for h in map(_abs_hi, u1)]  # |s'_a| = |u1_a(v)|, rounded up to BITS bits
             drift = ZERO
             for x, y in zip(f_s, s_max):
                 drift += x * y
-            drift = (drift + 2 * moving * _q(v_max)).upper() / p_lo
+            drift = (drift + 2 * moving * ball(v_max, v_max)).upper() / p_lo
             return (_lo(rate), _hi(drift), _hi(f_ss / p_lo), lower, upper, _lo(p_lo), _hi(at_centre), _lo(rate_y))
